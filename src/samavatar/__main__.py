@@ -1,0 +1,5 @@
+import sys
+
+from samavatar.cli import main
+
+sys.exit(main())

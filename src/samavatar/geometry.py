@@ -1,0 +1,101 @@
+"""Small rigid-body geometry helpers: skew matrices, homogeneous transforms, ZYX Euler angles.
+
+Conventions (see the design notes): Euler angles Phi = (phi, theta, psi) = roll, pitch,
+yaw in ZYX order, so R = Rz(psi) Ry(theta) Rx(phi); quaternions are (w, x, y, z).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+Array = NDArray[np.float64]
+
+
+def as_vector(name: str, value: ArrayLike, n: int) -> Array:
+    """``value`` as a finite float vector of length ``n``, or a ValueError naming ``name``."""
+    v = np.asarray(value, dtype=np.float64)
+    if v.shape != (n,):
+        raise ValueError(f"{name} must have shape ({n},), got {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"{name} must be finite, got {v}")
+    return v
+
+
+def skew(v: ArrayLike) -> Array:
+    """S(v) such that S(v) @ w == cross(v, w)."""
+    x, y, z = np.asarray(v, dtype=np.float64)
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def transform(R: ArrayLike, p: ArrayLike) -> Array:
+    """Homogeneous 4x4 transform from a rotation and a translation."""
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = p
+    return T
+
+
+def rot_x(a: float) -> Array:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def rot_y(a: float) -> Array:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def rot_z(a: float) -> Array:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rotation_from_euler(phi: float, theta: float, psi: float) -> Array:
+    """R = Rz(psi) Ry(theta) Rx(phi) (roll phi, pitch theta, yaw psi)."""
+    return rot_z(psi) @ rot_y(theta) @ rot_x(phi)
+
+
+def euler_from_rotation(R: ArrayLike) -> Array:
+    """(phi, theta, psi) of a rotation matrix, ZYX; theta in [-pi/2, pi/2]."""
+    M = np.asarray(R, dtype=np.float64)
+    theta = float(np.arcsin(np.clip(-M[2, 0], -1.0, 1.0)))
+    phi = float(np.arctan2(M[2, 1], M[2, 2]))
+    psi = float(np.arctan2(M[1, 0], M[0, 0]))
+    return np.array([phi, theta, psi])
+
+
+def quat_from_rotation(R: ArrayLike) -> Array:
+    """Unit quaternion (w, x, y, z) with w >= 0 of a rotation matrix."""
+    M = np.asarray(R, dtype=np.float64)
+    tr = M[0, 0] + M[1, 1] + M[2, 2]
+    if tr > 0.0:
+        s = 2.0 * np.sqrt(tr + 1.0)
+        q = np.array([0.25 * s, (M[2, 1] - M[1, 2]) / s, (M[0, 2] - M[2, 0]) / s, (M[1, 0] - M[0, 1]) / s])
+    elif M[0, 0] > M[1, 1] and M[0, 0] > M[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + M[0, 0] - M[1, 1] - M[2, 2])
+        q = np.array([(M[2, 1] - M[1, 2]) / s, 0.25 * s, (M[0, 1] + M[1, 0]) / s, (M[0, 2] + M[2, 0]) / s])
+    elif M[1, 1] > M[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + M[1, 1] - M[0, 0] - M[2, 2])
+        q = np.array([(M[0, 2] - M[2, 0]) / s, (M[0, 1] + M[1, 0]) / s, 0.25 * s, (M[1, 2] + M[2, 1]) / s])
+    else:
+        s = 2.0 * np.sqrt(1.0 + M[2, 2] - M[0, 0] - M[1, 1])
+        q = np.array([(M[1, 0] - M[0, 1]) / s, (M[0, 2] + M[2, 0]) / s, (M[1, 2] + M[2, 1]) / s, 0.25 * s])
+    q /= np.linalg.norm(q)
+    return q if q[0] >= 0.0 else -q
+
+
+def rotation_from_quat(q: ArrayLike) -> Array:
+    """Rotation matrix of a quaternion (w, x, y, z); the quaternion is normalised first."""
+    v = as_vector("quaternion", q, 4)
+    n = float(np.linalg.norm(v))
+    if n < 1e-12:
+        raise ValueError("quaternion must be non-zero")
+    w, x, y, z = v / n
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )

@@ -1,0 +1,156 @@
+"""Standard-DH kinematic chains of the arms ([paper] Table II) and head (Table III).
+
+A :class:`DHChain` maps joint angles q to the pose of its last frame in the chain's
+base frame {0} (``forward``) and gives the 6 x n geometric Jacobian there
+(``jacobian``: rows [linear velocity; angular velocity] of the last frame's origin).
+Mount transforms (``params.Mount``) place each chain's base frame in the body frame {B}.
+
+``ARM_DH`` and ``HEAD_DH`` are the chains of the default robot; ``frames_B`` gives every
+link frame of the whole torso in {B} for a 12-joint configuration q_lb.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from samavatar.geometry import Array, as_vector
+from samavatar.params import DEFAULT_ROBOT, ChainParams, DHLink, Mount, RobotParams
+
+
+def dh_transform(link: DHLink, q: float) -> Array:
+    """T_{i-1,i} = Rz(theta) Tz(d) Tx(a) Rx(alpha), theta = theta_offset + q."""
+    theta = link.theta_offset_rad + q
+    ct, st = np.cos(theta), np.sin(theta)
+    ca, sa = np.cos(link.alpha_rad), np.sin(link.alpha_rad)
+    return np.array(
+        [
+            [ct, -st * ca, st * sa, link.a_m * ct],
+            [st, ct * ca, -ct * sa, link.a_m * st],
+            [0.0, sa, ca, link.d_m],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
+
+
+@dataclass(frozen=True)
+class DHChain:
+    """A serial chain of revolute joints described by standard DH rows."""
+
+    name: str
+    links: tuple[DHLink, ...]
+
+    @classmethod
+    def from_params(cls, chain: ChainParams) -> DHChain:
+        return cls(chain.name, chain.links)
+
+    @property
+    def dof(self) -> int:
+        return len(self.links)
+
+    def _q(self, q: ArrayLike) -> Array:
+        return as_vector(f"{self.name} joint vector q", q, self.dof)
+
+    def frames(self, q: ArrayLike) -> Array:
+        """(n+1, 4, 4): T_00 = I, T_01, ..., T_0n, every frame in the base frame."""
+        qv = self._q(q)
+        out = np.empty((self.dof + 1, 4, 4))
+        out[0] = np.eye(4)
+        for i, link in enumerate(self.links):
+            out[i + 1] = out[i] @ dh_transform(link, qv[i])
+        return out
+
+    def forward(self, q: ArrayLike) -> Array:
+        """(4, 4) pose of the last frame in the base frame."""
+        T: Array = self.frames(q)[-1]
+        return T
+
+    def jacobian(self, q: ArrayLike) -> Array:
+        """(6, n) geometric Jacobian of the last frame, in the base frame.
+
+        Column i: [z_{i} x (p_n - p_{i}); z_{i}] with z_i, p_i of frame i (joint i+1's axis).
+        """
+        T = self.frames(q)
+        p_end = T[-1, :3, 3]
+        J = np.empty((6, self.dof))
+        for i in range(self.dof):
+            z = T[i, :3, 2]
+            J[:3, i] = np.cross(z, p_end - T[i, :3, 3])
+            J[3:, i] = z
+        return J
+
+    def position_jacobian_at(self, q: ArrayLike, frame: int, point: ArrayLike) -> Array:
+        """(3, n) Jacobian of a point fixed in link ``frame`` (given in that frame's coords).
+
+        Joints after ``frame`` do not move the point, so their columns are zero.
+        """
+        T = self.frames(q)
+        if not 0 <= frame <= self.dof:
+            raise ValueError(f"frame must be in [0, {self.dof}], got {frame}")
+        p = T[frame, :3, :3] @ as_vector("point", point, 3) + T[frame, :3, 3]
+        J = np.zeros((3, self.dof))
+        for i in range(frame):
+            J[:, i] = np.cross(T[i, :3, 2], p - T[i, :3, 3])
+        return J
+
+
+def mount_transform(mount: Mount) -> Array:
+    """(4, 4) T_B0 of a chain's base frame in the body frame."""
+    T = np.eye(4)
+    T[:3, :3] = np.asarray(mount.R_B0, dtype=np.float64)
+    T[:3, 3] = mount.p_B
+    return T
+
+
+ARM_DH = DHChain.from_params(DEFAULT_ROBOT.arm.chain)
+"""The arm chain of Table II (both arms use it, each through its own mount)."""
+
+HEAD_DH = DHChain.from_params(DEFAULT_ROBOT.head.chain)
+"""The head chain of Table III."""
+
+
+def split_q_lb(q_lb: ArrayLike, robot: RobotParams = DEFAULT_ROBOT) -> tuple[Array, Array, Array]:
+    """q_lb (12,) -> (left arm (5,), right arm (5,), head (2,))."""
+    q = as_vector("q_lb", q_lb, robot.n_joints)
+    n = robot.arm.chain.dof
+    return q[:n], q[n : 2 * n], q[2 * n :]
+
+
+def mirror_arm_q(q_arm: ArrayLike) -> Array:
+    """The joint vector that puts the other arm in the mirror pose about the body x-z plane.
+
+    Both arms share one DH chain and mount rotation; reflecting across the plane normal
+    to the elbow axes keeps the elbow angles and negates the two twists q1 and q5.
+    """
+    q = as_vector("q_arm", q_arm, 5).copy()
+    q[0] = -q[0]
+    q[4] = -q[4]
+    return q
+
+
+@dataclass(frozen=True)
+class TorsoFrames:
+    """Every link frame of the torso in {B} for one q_lb."""
+
+    left_arm: Array  # (6, 4, 4): arm base frame, then frames 1..5
+    right_arm: Array
+    head: Array  # (3, 4, 4)
+
+
+def frames_B(q_lb: ArrayLike, robot: RobotParams = DEFAULT_ROBOT) -> TorsoFrames:
+    q_left, q_right, q_head = split_q_lb(q_lb, robot)
+    arm = DHChain.from_params(robot.arm.chain)
+    head = DHChain.from_params(robot.head.chain)
+    return TorsoFrames(
+        left_arm=mount_transform(robot.left_arm_mount) @ arm.frames(q_left),
+        right_arm=mount_transform(robot.right_arm_mount) @ arm.frames(q_right),
+        head=mount_transform(robot.head_mount) @ head.frames(q_head),
+    )
+
+
+def hand_poses_B(q_lb: ArrayLike, robot: RobotParams = DEFAULT_ROBOT) -> tuple[Array, Array]:
+    """(4, 4) poses of the left and right palm (arm frame 5) in the body frame."""
+    f = frames_B(q_lb, robot)
+    return f.left_arm[-1], f.right_arm[-1]

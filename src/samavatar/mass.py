@@ -1,0 +1,101 @@
+"""Whole-body mass properties of SAM-A as functions of the torso configuration q_lb.
+
+[paper] Sec. IV-B:
+
+    m        = m_fb + m_rod + sum m_i
+    c(q_lb)  = (m_fb p_fb + m_rod p_rod + sum m_i p_i(q_lb)) / m          (in {B})
+    I_O'(q_lb) = I_fb + I_rod + sum I_i(q_lb)                             (about O', in {B})
+
+where each I_i is body i's inertia about O' (its own central inertia rotated into {B}
+plus the parallel-axis term). q_lb is (12,): left arm (5), right arm (5), head (2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from samavatar.geometry import Array
+from samavatar.kinematics import TorsoFrames, frames_B
+from samavatar.params import DEFAULT_ROBOT, Inertial, RobotParams
+
+# Where a body is attached: ("body", 0) is fixed in {B}; ("left_arm", i), ("right_arm", i)
+# and ("head", i) are DH frame i of that chain (0 = the chain's base frame).
+_FIXED = "body"
+
+
+@dataclass(frozen=True)
+class MassProperties:
+    mass_kg: float
+    com_B: Array  # (3,) CoM c in {B}
+    inertia_O_B: Array  # (3, 3) about O', axes of {B}
+    inertia_com_B: Array  # (3, 3) about the CoM, axes of {B}
+
+
+class MassModel:
+    """Precomputed body list of one robot; ``evaluate(q_lb)`` gives its mass properties."""
+
+    def __init__(self, robot: RobotParams = DEFAULT_ROBOT) -> None:
+        self.robot = robot
+        attached: list[tuple[str, int, Inertial]] = [(_FIXED, 0, robot.airframe.inertial)]
+        if robot.rod is not None:
+            attached.append((_FIXED, 0, robot.rod.inertial))
+        for side in ("left_arm", "right_arm"):
+            attached.append((side, 0, robot.arm.shoulder_unit))
+            attached.extend((side, i + 1, b) for i, b in enumerate(robot.arm.chain.inertials))
+        attached.append(("head", 0, robot.head.base))
+        attached.extend(("head", i + 1, b) for i, b in enumerate(robot.head.chain.inertials))
+        self.names = [b.name for _, _, b in attached]
+        self._where = [(chain, idx) for chain, idx, _ in attached]
+        self.masses = np.array([b.mass_kg for _, _, b in attached])
+        self._com_local = np.array([b.com_m for _, _, b in attached])
+        self.central_inertias_local = np.array([np.diag(b.inertia_kgm2) for _, _, b in attached])
+        self.mass_kg = float(self.masses.sum())
+
+    def body_poses_B(self, q_lb: ArrayLike) -> tuple[Array, Array]:
+        """(n_bodies, 3, 3) rotations and (n_bodies, 3) CoM positions of every body in {B}."""
+        frames: TorsoFrames = frames_B(q_lb, self.robot)
+        lookup = {"left_arm": frames.left_arm, "right_arm": frames.right_arm, "head": frames.head}
+        n = len(self._where)
+        R = np.empty((n, 3, 3))
+        p = np.empty((n, 3))
+        for k, (chain, idx) in enumerate(self._where):
+            T = np.eye(4) if chain == _FIXED else lookup[chain][idx]
+            R[k] = T[:3, :3]
+            p[k] = T[:3, :3] @ self._com_local[k] + T[:3, 3]
+        return R, p
+
+    def evaluate(self, q_lb: ArrayLike) -> MassProperties:
+        R, p = self.body_poses_B(q_lb)
+        m = self.masses
+        c = (m[:, None] * p).sum(axis=0) / self.mass_kg
+        # rotated central inertias + parallel axis about O'
+        I_rot = np.einsum("kij,kjl,kml->kim", R, self.central_inertias_local, R)
+        sq = np.einsum("ki,ki->k", p, p)
+        I_O = I_rot.sum(axis=0) + np.einsum(
+            "k,kij->ij", m, sq[:, None, None] * np.eye(3) - p[:, :, None] * p[:, None, :]
+        )
+        I_O = 0.5 * (I_O + I_O.T)
+        I_c = I_O - self.mass_kg * (float(c @ c) * np.eye(3) - np.outer(c, c))
+        return MassProperties(self.mass_kg, c, I_O, I_c)
+
+
+_DEFAULT_MODEL = MassModel(DEFAULT_ROBOT)
+
+
+def com(q_lb: ArrayLike) -> Array:
+    """c(q_lb): (3,) whole-body CoM in {B} for the default (rig) robot."""
+    return _DEFAULT_MODEL.evaluate(q_lb).com_B
+
+
+def inertia(q_lb: ArrayLike) -> Array:
+    """I_O'(q_lb): (3, 3) whole-body inertia about O' in {B} for the default (rig) robot."""
+    return _DEFAULT_MODEL.evaluate(q_lb).inertia_O_B
+
+
+def mass_properties(q_lb: ArrayLike, robot: RobotParams = DEFAULT_ROBOT) -> MassProperties:
+    """Mass, CoM and inertia of any robot variant (e.g. ``robot.without_rod()``)."""
+    model = _DEFAULT_MODEL if robot is DEFAULT_ROBOT else MassModel(robot)
+    return model.evaluate(q_lb)

@@ -1,0 +1,57 @@
+"""`samavatar model`, as a user runs it."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from samavatar.cli import main
+from samavatar.params import DEFAULT_ROBOT, G
+
+
+def _run_json(capsys: pytest.CaptureFixture[str], *args: str) -> dict[str, object]:
+    assert main(["model", "--json", *args]) == 0
+    return json.loads(capsys.readouterr().out)  # type: ignore[no-any-return]
+
+
+def test_model_json_contract(capsys: pytest.CaptureFixture[str]) -> None:
+    s = _run_json(capsys)
+    for key in ("total_mass_kg", "tether_force_n", "hover_thrust_n", "hover_thrust_fraction", "com_home_B"):
+        assert key in s
+    assert s["total_mass_kg"] == pytest.approx(24.0, abs=0.5)
+    assert s["tether_force_n"] == pytest.approx(15 * G, rel=1e-6)
+    assert s["hover_thrust_n"] == pytest.approx((DEFAULT_ROBOT.total_mass_kg - 15) * G, rel=1e-4)
+    assert s["hover_thrust_fraction"] == pytest.approx(0.27, abs=0.015)
+    com = s["com_home_B"]
+    assert isinstance(com, list) and len(com) == 3 and all(isinstance(x, float) for x in com)
+
+
+def test_model_untethered_without_rod(capsys: pytest.CaptureFixture[str]) -> None:
+    s = _run_json(capsys, "--no-rod", "--untethered")
+    assert s["rod_mass_kg"] == 0.0 and s["tether_force_n"] == 0.0
+    assert s["hover_thrust_n"] == pytest.approx(DEFAULT_ROBOT.mass_without_rod_kg * G, rel=1e-4)
+
+
+def test_model_text(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["model"]) == 0
+    out = capsys.readouterr().out
+    for needle in ("total", "CoM c", "inertia I_O'", "reach", "hover thrust", "% of"):
+        assert needle in out
+
+
+def test_console_script_runs() -> None:
+    exe = shutil.which("samavatar")
+    cmd = [exe] if exe else [sys.executable, "-m", "samavatar"]
+    out = subprocess.run([*cmd, "model", "--json"], check=True, capture_output=True, text=True).stdout
+    assert json.loads(out)["hover_thrust_fraction"] > 0.0
+
+
+def test_bad_argument_is_a_clear_error() -> None:
+    out = subprocess.run(
+        [sys.executable, "-m", "samavatar", "model", "--pose", "bogus"], capture_output=True, text=True
+    )
+    assert out.returncode == 2 and "invalid choice" in out.stderr
