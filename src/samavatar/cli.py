@@ -48,6 +48,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args))
+    except BrokenPipeError:  # the reader went away (e.g. `| head`): not an error of ours
+        sys.stderr.close()
+        return 0
     except (ValueError, OSError) as exc:
         print(f"samavatar {args.command}: error: {exc}", file=sys.stderr)
         return 2
