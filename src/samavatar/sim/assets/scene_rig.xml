@@ -1,0 +1,85 @@
+<mujoco model="sam_a_rig">
+  <include file="sam_a.xml"/>
+  <option timestep="0.001" integrator="implicitfast" cone="elliptic" impratio="3"/>
+  <compiler angle="radian" autolimits="true"/>
+  <statistic center="0 0 1.4" extent="2.5"/>
+  <visual>
+    <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
+    <global offwidth="1280" offheight="720"/>
+  </visual>
+  <default>
+    <default class="prop">
+      <geom contype="1" conaffinity="19" condim="4" friction="0.9 0.02 0.001" rgba="0.75 0.55 0.35 1"/>
+    </default>
+  </default>
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.25 0.27 0.3" rgb2="0.35 0.37 0.4" width="512" height="512"/>
+    <material name="grid" texture="grid" texrepeat="8 8" reflectance="0.1"/>
+  </asset>
+  <worldbody>
+    <light pos="0 0 6" dir="0 0 -1" directional="true"/>
+    <geom name="floor" type="plane" size="10 10 0.1" material="grid" contype="16" conaffinity="1"/>
+    <camera name="chase" pos="2.6 -2.6 2.4" xyaxes="0.707 0.707 0 -0.3 0.3 0.9" fovy="50"/>
+    <geom type="box" size="0.8 0.1 0.05" pos="0.3 0 3.7" contype="0" conaffinity="0" rgba="0.5 0.5 0.55 1"/>
+    <site name="pulley" pos="0 0 3.6" size="0.04" rgba="0.9 0.9 0.9 1"/>
+    <site name="adjuster" pos="0.8 0 3.6" size="0.05" rgba="0.9 0.5 0.1 1"/>
+    <body name="counterweight" pos="0.8 0 2.4">
+      <joint name="counterweight" type="slide" axis="0 0 1" damping="2" range="-0.8 0.8" limited="true"/>
+      <geom name="counterweight" type="cylinder" size="0.08 0.1" mass="15" contype="0" conaffinity="0" rgba="0.3 0.3 0.8 1"/>
+      <site name="generator" pos="0 0 0.1" size="0.02"/>
+    </body>
+    <geom name="ring_upper_0" type="capsule" fromto="0.0768459248 -0.0160714478 2.1 0.0768459248 0.0160714478 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_1" type="capsule" fromto="0.0771466538 0.0145595806 2.1 0.0648461002 0.0442557439 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_2" type="capsule" fromto="0.0657025042 0.0429740448 2.1 0.0429740448 0.0657025042 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_3" type="capsule" fromto="0.0442557439 0.0648461002 2.1 0.0145595806 0.0771466538 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_4" type="capsule" fromto="0.0160714478 0.0768459248 2.1 -0.0160714478 0.0768459248 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_5" type="capsule" fromto="-0.0145595806 0.0771466538 2.1 -0.0442557439 0.0648461002 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_6" type="capsule" fromto="-0.0429740448 0.0657025042 2.1 -0.0657025042 0.0429740448 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_7" type="capsule" fromto="-0.0648461002 0.0442557439 2.1 -0.0771466538 0.0145595806 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_8" type="capsule" fromto="-0.0768459248 0.0160714478 2.1 -0.0768459248 -0.0160714478 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_9" type="capsule" fromto="-0.0771466538 -0.0145595806 2.1 -0.0648461002 -0.0442557439 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_10" type="capsule" fromto="-0.0657025042 -0.0429740448 2.1 -0.0429740448 -0.0657025042 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_11" type="capsule" fromto="-0.0442557439 -0.0648461002 2.1 -0.0145595806 -0.0771466538 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_12" type="capsule" fromto="-0.0160714478 -0.0768459248 2.1 0.0160714478 -0.0768459248 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_13" type="capsule" fromto="0.0145595806 -0.0771466538 2.1 0.0442557439 -0.0648461002 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_14" type="capsule" fromto="0.0429740448 -0.0657025042 2.1 0.0657025042 -0.0429740448 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_15" type="capsule" fromto="0.0648461002 -0.0442557439 2.1 0.0771466538 -0.0145595806 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_0" type="capsule" fromto="0.229539775 -0.0480056232 1.75 0.229539775 0.0480056232 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_1" type="capsule" fromto="0.230438057 0.0434896563 1.75 0.193696144 0.132192482 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_2" type="capsule" fromto="0.196254233 0.12836403 1.75 0.12836403 0.196254233 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_3" type="capsule" fromto="0.132192482 0.193696144 1.75 0.0434896563 0.230438057 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_4" type="capsule" fromto="0.0480056232 0.229539775 1.75 -0.0480056232 0.229539775 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_5" type="capsule" fromto="-0.0434896563 0.230438057 1.75 -0.132192482 0.193696144 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_6" type="capsule" fromto="-0.12836403 0.196254233 1.75 -0.196254233 0.12836403 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_7" type="capsule" fromto="-0.193696144 0.132192482 1.75 -0.230438057 0.0434896563 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_8" type="capsule" fromto="-0.229539775 0.0480056232 1.75 -0.229539775 -0.0480056232 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_9" type="capsule" fromto="-0.230438057 -0.0434896563 1.75 -0.193696144 -0.132192482 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_10" type="capsule" fromto="-0.196254233 -0.12836403 1.75 -0.12836403 -0.196254233 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_11" type="capsule" fromto="-0.132192482 -0.193696144 1.75 -0.0434896563 -0.230438057 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_12" type="capsule" fromto="-0.0480056232 -0.229539775 1.75 0.0480056232 -0.229539775 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_13" type="capsule" fromto="0.0434896563 -0.230438057 1.75 0.132192482 -0.193696144 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_14" type="capsule" fromto="0.12836403 -0.196254233 1.75 0.196254233 -0.12836403 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_15" type="capsule" fromto="0.193696144 -0.132192482 1.75 0.230438057 -0.0434896563 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom type="capsule" fromto="0.3 0 1.75 0.3 0 3.6" size="0.012" contype="0" conaffinity="0" rgba="0.5 0.5 0.55 1"/>
+    <geom type="capsule" fromto="-0.151453831 0.25896281 1.75 -0.151453831 0.25896281 3.6" size="0.012" contype="0" conaffinity="0" rgba="0.5 0.5 0.55 1"/>
+    <geom type="capsule" fromto="-0.147078246 -0.261472732 1.75 -0.147078246 -0.261472732 3.6" size="0.012" contype="0" conaffinity="0" rgba="0.5 0.5 0.55 1"/>
+    <site name="rig_axis" pos="0 0 2.1" size="0.01"/>
+  </worldbody>
+  <tendon>
+    <spatial name="tether" limited="true" range="0 3.2" solreflimit="0.004 1" width="0.006" rgba="0.9 0.9 0.2 1">
+      <site site="tether_attach"/>
+      <site site="pulley"/>
+      <site site="adjuster"/>
+      <pulley divisor="1"/>
+      <site site="adjuster"/>
+      <site site="generator"/>
+    </spatial>
+  </tendon>
+  <sensor>
+    <tendonlimitfrc name="tether_tension" tendon="tether"/>
+    <tendonpos name="tether_length" tendon="tether"/>
+  </sensor>
+  <keyframe>
+    <key name="hover" qpos="0 0 1.5 1 0 0 0 0 0.6 -0.6 0.9 0 0 0 0 0 0 0 0 0.6 -0.6 0.9 0 0 0 0 0 0 0 0 0 0" ctrl="14.2196425 14.2196425 14.2196425 14.2196425 14.2196425 14.2196425 0 0.6 -0.6 0.9 0 0 0.6 -0.6 0.9 0 0 0 0 0" act="14.2196425 14.2196425 14.2196425 14.2196425 14.2196425 14.2196425"/>
+  </keyframe>
+</mujoco>

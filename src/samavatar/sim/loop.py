@@ -1,0 +1,251 @@
+"""The fixed-rate closed loop: sensors -> controller -> command -> physics, logged every tick.
+
+Every control period the controller gets the sensor state and returns a command; the
+simulator runs the physics (a whole number of fixed steps) with it. Every signal is kept
+in memory (a :class:`RunLog` with its own time axis) and, when a path is given, streamed
+to an MCAP file (JSON messages with a JSON schema, one channel), which Foxglove, the
+``mcap`` CLI and :func:`read_log` open. A run is deterministic for a seed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from samavatar.geometry import Array
+from samavatar.interfaces import Command, RobotState
+from samavatar.sim.simulator import Simulator
+
+Controller = Callable[[RobotState], Command]
+TickHook = Callable[[Simulator, int], None]
+
+# name -> width; every tick records one row of each
+SIGNALS: dict[str, int] = {
+    "t_s": 1,
+    "p_W": 3,
+    "euler_rad": 3,
+    "v_W": 3,
+    "w_B": 3,
+    "p_meas_W": 3,
+    "euler_meas_rad": 3,
+    "tether_tension_n": 1,
+    "tether_meas_n": 1,
+    "thrust_n": 1,
+    "rotor_thrust_n": 6,
+    "generator_pos_m": 1,
+    "generator_vel_m_s": 1,
+    "radial_m": 1,
+    "q_lb": 12,
+    "q_motors_rad": 14,
+    "hand_closure": 2,
+    "cmd_thrust_fraction": 1,
+    "cmd_roll": 1,
+    "cmd_pitch": 1,
+    "cmd_yaw_rate": 1,
+    "cmd_rate_mode": 1,
+    "autopilot_saturated": 1,
+}
+
+_SCHEMA = {
+    "title": "samavatar.sim.tick",
+    "description": "One control tick of the SAM-A simulator (SI units, radians)",
+    "type": "object",
+    "properties": {
+        name: ({"type": "number"} if width == 1 else {"type": "array", "items": {"type": "number"},
+                                                     "minItems": width, "maxItems": width})
+        for name, width in SIGNALS.items()
+    },
+    "required": list(SIGNALS),
+}
+TOPIC = "/samavatar/tick"
+
+
+@dataclass
+class RunLog:
+    """Every signal of a run at the control rate; ``t_s`` is the time axis."""
+
+    data: dict[str, Array]
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> Array:
+        return self.data[name]
+
+    @property
+    def t_s(self) -> Array:
+        return self.data["t_s"]
+
+    def window(self, t_from: float, t_to: float = math.inf) -> RunLog:
+        sel = (self.t_s >= t_from - 1e-9) & (self.t_s <= t_to + 1e-9)
+        return RunLog({k: v[sel] for k, v in self.data.items()}, dict(self.meta))
+
+
+class _McapSink:
+    def __init__(self, path: Path, meta: dict[str, Any]) -> None:
+        from mcap.writer import Writer
+
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self._file: IO[bytes] = path.open("wb")
+        self._w = Writer(self._file)
+        self._w.start(profile="", library="samavatar")
+        schema = self._w.register_schema("samavatar.sim.tick", "jsonschema", json.dumps(_SCHEMA).encode())
+        self._ch = self._w.register_channel(TOPIC, "json", schema)
+        self._w.add_metadata("run", {k: json.dumps(v) for k, v in meta.items()})
+        self._seq = 0
+
+    def write(self, row: dict[str, Any], t_s: float) -> None:
+        ns = int(round(t_s * 1e9))
+        self._w.add_message(self._ch, ns, json.dumps(row).encode(), ns, self._seq)
+        self._seq += 1
+
+    def close(self) -> None:
+        self._w.finish()
+        self._file.close()
+
+
+def read_log(path: str | Path) -> RunLog:
+    """Read an MCAP log written by :func:`run` back into a :class:`RunLog`."""
+    from mcap.reader import make_reader
+
+    rows: dict[str, list[Any]] = {k: [] for k in SIGNALS}
+    meta: dict[str, Any] = {}
+    with Path(path).open("rb") as f:
+        reader = make_reader(f)
+        for record in reader.iter_metadata():
+            if record.name == "run":
+                meta = {k: json.loads(v) for k, v in record.metadata.items()}
+        for _schema, channel, message in reader.iter_messages(topics=[TOPIC]):
+            del channel
+            row = json.loads(message.data)
+            for k in SIGNALS:
+                rows[k].append(row[k])
+    return RunLog({k: np.array(v, dtype=float) for k, v in rows.items()}, meta)
+
+
+class _Progress:
+    """A one-line progress bar on stderr (only when asked for)."""
+
+    def __init__(self, total: int, label: str, enabled: bool) -> None:
+        self.total, self.label, self.enabled = total, label, enabled
+        self._last = -1.0
+        self._t0 = time.perf_counter()
+
+    def update(self, i: int, sim_t: float) -> None:
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if now - self._last < 0.2 and i < self.total:
+            return
+        self._last = now
+        frac = i / max(self.total, 1)
+        bar = "#" * int(30 * frac)
+        rtf = sim_t / max(now - self._t0, 1e-9)
+        sys.stderr.write(f"\r{self.label} [{bar:<30}] {100 * frac:5.1f}%  t={sim_t:6.2f}s  {rtf:5.1f}x real time")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+def run(
+    sim: Simulator,
+    controller: Controller,
+    duration_s: float,
+    *,
+    log_path: str | Path | None = None,
+    progress: bool = False,
+    on_tick: TickHook | None = None,
+    label: str = "sim",
+    meta: dict[str, Any] | None = None,
+) -> tuple[RunLog, float]:
+    """Run the loop for ``duration_s`` from the simulator's current state.
+
+    ``on_tick(sim, i)`` runs before each control tick (for scripted pushes, references...).
+    Returns the log and the wall-clock seconds the loop took.
+    """
+    if not math.isfinite(duration_s) or duration_s <= 0.0:
+        raise ValueError(f"duration_s must be > 0, got {duration_s}")
+    n = int(round(duration_s / sim.control_dt))
+    buf = {k: np.zeros((n, w)) if w > 1 else np.zeros(n) for k, w in SIGNALS.items()}
+    info = {"scene": sim.scene, "control_dt_s": sim.control_dt, "physics_dt_s": sim.dt, **(meta or {})}
+    sink = _McapSink(Path(log_path), info) if log_path is not None else None
+    bar = _Progress(n, label, progress)
+    state = sim.state()
+    t0 = time.perf_counter()
+    try:
+        for i in range(n):
+            if on_tick is not None:
+                on_tick(sim, i)
+            cmd = controller(state)
+            state = sim.step(cmd)
+            tr = sim.truth()
+            ap = sim.autopilot.command
+            row: dict[str, Any] = {
+                "t_s": tr.t_s,
+                "p_W": tr.p_W,
+                "euler_rad": tr.euler_rad,
+                "v_W": tr.v_W,
+                "w_B": tr.w_B,
+                "p_meas_W": state.p_W,
+                "euler_meas_rad": state.euler_rad,
+                "tether_tension_n": tr.tether_tension_n,
+                "tether_meas_n": state.tether_tension_n,
+                "thrust_n": tr.thrust_n,
+                "rotor_thrust_n": tr.rotor_thrust_n,
+                "generator_pos_m": tr.generator_pos_m,
+                "generator_vel_m_s": tr.generator_vel_m_s,
+                "radial_m": tr.radial_m,
+                "q_lb": tr.q_lb,
+                "q_motors_rad": state.q_motors_rad,
+                "hand_closure": state.hand_closure,
+                "cmd_thrust_fraction": ap.thrust_fraction,
+                "cmd_roll": ap.roll,
+                "cmd_pitch": ap.pitch,
+                "cmd_yaw_rate": ap.yaw_rate,
+                "cmd_rate_mode": 1.0 if ap.horizontal_mode == "rate" else 0.0,
+                "autopilot_saturated": 1.0 if sim.autopilot.saturated else 0.0,
+            }
+            for k, v in row.items():
+                buf[k][i] = v
+            if sink is not None:
+                sink.write({k: (np.asarray(v).tolist() if SIGNALS[k] > 1 else float(v)) for k, v in row.items()},
+                           tr.t_s)
+            bar.update(i + 1, tr.t_s)
+    finally:
+        if sink is not None:
+            sink.close()
+        bar.close()
+    return RunLog(buf, info), time.perf_counter() - t0
+
+
+def hover_summary(log: RunLog, sim: Simulator, wall_s: float, duration_s: float) -> dict[str, Any]:
+    """The figures `samavatar sim` prints: means over the last 2 s, peaks over the run."""
+    last = log.window(log.t_s[-1] - 2.0)
+    tilt = np.degrees(np.arccos(np.clip(np.cos(log["euler_rad"][:, 0]) * np.cos(log["euler_rad"][:, 1]), -1, 1)))
+    warnings = sim.warnings()
+    return {
+        "scene": sim.scene,
+        "duration_s": duration_s,
+        "tether_tension_n": float(np.mean(last["tether_tension_n"])),
+        "thrust_n": float(np.mean(last["thrust_n"])),
+        "thrust_fraction": float(np.mean(last["thrust_n"]) / sim.robot.airframe.max_thrust_n),
+        "expected_tether_n": sim.world.tether_force_n,
+        "expected_thrust_n": sim.world.hover_thrust_n,
+        "max_tilt_deg": float(tilt.max()),
+        "max_radial_m": float(log["radial_m"].max()),
+        "z_range_m": [float(log["p_W"][:, 2].min()), float(log["p_W"][:, 2].max())],
+        "real_time_factor": duration_s / wall_s if wall_s > 0 else float("inf"),
+        "wall_seconds": wall_s,
+        "mujoco_warnings": warnings,
+        "autopilot_rejections": dict(sim.autopilot.rejections),
+        "command_rejections": dict(sim.rejections),
+    }

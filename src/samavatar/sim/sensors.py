@@ -1,0 +1,69 @@
+"""Sensor models: motion capture (rate, latency, noise), gyro, encoders, tether load cell.
+
+All randomness comes from one seeded generator, so a run is repeatable for a seed.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from samavatar.geometry import Array
+from samavatar.params import SensorParams
+
+
+class MotionCapture:
+    """Optitrack-like pose of the body: sampled at ``rate``, delivered ``latency`` later, with noise."""
+
+    def __init__(self, params: SensorParams, rng: np.random.Generator) -> None:
+        self.params = params
+        self.rng = rng
+        self.period = 1.0 / params.mocap_rate_hz
+        self.reset()
+
+    def reset(self) -> None:
+        self._buffer: deque[tuple[float, Array, Array]] = deque(maxlen=64)
+        self.next_sample_t = 0.0
+        self._delivered_t = -1.0
+        self._p = np.zeros(3)
+        self._q = np.array([1.0, 0.0, 0.0, 0.0])
+        self._v = np.zeros(3)
+        self._have = False
+
+    def sample(self, t: float, p_W: Array, quat: Array) -> None:
+        """Take a (noisy) sample of the true pose at time t."""
+        p = p_W + self.rng.normal(0.0, self.params.mocap_position_noise_m, 3)
+        dtheta = self.rng.normal(0.0, self.params.mocap_attitude_noise_rad, 3)
+        dq = np.array([1.0, *(0.5 * dtheta)])
+        w1, x1, y1, z1 = quat
+        w2, x2, y2, z2 = dq
+        q = np.array(
+            [
+                w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+                w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+                w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+            ]
+        )
+        self._buffer.append((t, p, q / np.linalg.norm(q)))
+        self.next_sample_t += self.period
+
+    def read(self, t: float) -> tuple[Array, Array, Array]:
+        """Newest sample older than the latency: (p_W, quat, v_W). v_W is low-pass filtered."""
+        ready = [s for s in self._buffer if s[0] <= t - self.params.mocap_latency_s + 1e-12]
+        if ready:
+            ts, p, q = ready[-1]
+            if ts > self._delivered_t:
+                if self._have and ts > self._delivered_t:
+                    v_raw = (p - self._p) / (ts - self._delivered_t)
+                    alpha = min(1.0, (ts - self._delivered_t) / 0.03)
+                    self._v = self._v + alpha * (v_raw - self._v)
+                self._p, self._q, self._delivered_t, self._have = p, q, ts, True
+        return self._p.copy(), self._q.copy(), self._v.copy()
+
+
+def noisy(rng: np.random.Generator, value: Array, sigma: float) -> Array:
+    if sigma <= 0.0:
+        return np.array(value, dtype=float)
+    return np.asarray(value, dtype=float) + rng.normal(0.0, sigma, np.shape(value))

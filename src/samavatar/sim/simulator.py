@@ -1,0 +1,410 @@
+"""The simulated SAM-A: reset / step(command) -> state, the same interface a real robot offers.
+
+Inside one control period the physics runs at a fixed step while, on their own clocks,
+
+- the DJI stand-in's inner loop turns the latest autopilot command into rotor thrusts,
+- the motor bus moves the arm and neck servos toward their references (rate-limited at
+  each motor's speed, first-order lag), and the elastic joints follow F q_m,
+- the hands close or open toward their commanded closure at the SoftHand's speed,
+- motion capture samples the body pose (delivered with latency and noise),
+- scheduled pushes are applied and the crane's suspension point follows its trajectory.
+
+Bad commands (wrong shape, non-finite values) are rejected, counted in
+:attr:`Simulator.rejections` and replaced by the last good ones: the run goes on.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike
+
+from samavatar.geometry import Array, euler_from_rotation, rotation_from_quat
+from samavatar.interfaces import Command, RobotState
+from samavatar.params import DEFAULT_SIM, POSES, RobotParams, SimParams
+from samavatar.sim.autopilot import DJIAutopilot
+from samavatar.sim.mjcf import GeneratorKind, SceneName, rotor_layout
+from samavatar.sim.sensors import MotionCapture, noisy
+from samavatar.sim.world import World, build_world
+from samavatar.tendons import joints_from_motors, motors_from_joints, tendon_matrix
+
+SuspensionTrajectory = Callable[[float], ArrayLike]
+"""t [s] -> (3,) world position of the suspension point (crane scene)."""
+
+
+class ServoBank:
+    """Position servos: first-order lag toward the reference, capped at each motor's speed."""
+
+    def __init__(self, max_speed_rad_s: Array, time_constant_s: Array, period_s: float) -> None:
+        self.max_step = np.asarray(max_speed_rad_s, dtype=float) * period_s
+        self.alpha = 1.0 - np.exp(-period_s / np.asarray(time_constant_s, dtype=float))
+        self.q = np.zeros(len(self.max_step))
+        self.ref = np.zeros(len(self.max_step))
+        self._dq = np.zeros(len(self.max_step))
+
+    def set(self, q: Array, index: slice = slice(None)) -> None:
+        self.q[index] = q
+        self.ref[index] = q
+
+    def update(self) -> None:
+        dq = self._dq
+        np.subtract(self.ref, self.q, out=dq)
+        dq *= self.alpha
+        np.minimum(dq, self.max_step, out=dq)
+        np.maximum(dq, -self.max_step, out=dq)
+        self.q += dq
+
+
+@dataclass
+class Push:
+    body: int
+    force_W: Array
+    point_local: Array  # point of application in the body frame
+    t_start: float
+    t_end: float
+
+
+@dataclass
+class Truth:
+    """Ground truth the onboard software does not see (for logs, tests and plots)."""
+
+    t_s: float
+    p_W: Array
+    quat_WB: Array
+    euler_rad: Array
+    v_W: Array
+    w_B: Array
+    tether_tension_n: float
+    thrust_n: float
+    rotor_thrust_n: Array
+    generator_pos_m: float
+    generator_vel_m_s: float
+    radial_m: float
+    q_lb: Array
+
+
+class Simulator:
+    def __init__(
+        self,
+        scene: SceneName = "rig",
+        *,
+        robot: RobotParams | None = None,
+        sim: SimParams = DEFAULT_SIM,
+        generator: GeneratorKind | None = None,
+        seed: int = 0,
+        suspension: SuspensionTrajectory | None = None,
+        world: World | None = None,
+        props_xml: str = "",
+    ) -> None:
+        self.world = world or build_world(scene, robot, sim, generator, props_xml)
+        self.scene = self.world.scene
+        self.robot = self.world.robot
+        self.sim = self.world.sim
+        self.model = self.world.model
+        self.data = mujoco.MjData(self.model)
+        self.ids = self.world.ids
+        self.dt = float(self.model.opt.timestep)
+        self.k_control = self.sim.steps_per(self.sim.control_rate_hz)
+        self.k_ap = self.sim.steps_per(self.sim.autopilot.inner_rate_hz)
+        self.k_bus = self.sim.steps_per(self.sim.arm.motor_bus_rate_hz)
+        self.control_dt = self.k_control * self.dt
+        self.autopilot = DJIAutopilot(self.sim.autopilot, self.robot, rotor_layout(self.robot))
+        bus_dt = self.k_bus * self.dt
+        arm_speeds = [m.max_output_speed_rad_s for m in self.robot.arm.motors]
+        hd = self.sim.head
+        # one bank for all 14 motors: left arm 0-5, right arm 6-11, neck 12-13
+        self.servos = ServoBank(
+            np.array(arm_speeds + arm_speeds + [hd.max_speed_rad_s] * 2),
+            np.array([self.sim.arm.servo_time_constant_s] * 12 + [hd.servo_time_constant_s] * 2),
+            bus_dt,
+        )
+        self.r = self.robot.arm.tendons.ratio
+        self.F = tendon_matrix(self.r)
+        self.suspension = suspension
+        self.rejections: Counter[str] = Counter()
+        self._pushes: list[Push] = []
+        self._key = int(mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "hover"))
+        self.reset(seed)
+
+    # ------------------------------------------------------------------ set-up
+
+    def reset(self, seed: int = 0) -> RobotState:
+        """Back to the ``hover`` keyframe; the seed fixes every random number of the run."""
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self._key)
+        self.rng = np.random.default_rng(seed)
+        self.mocap = MotionCapture(self.sim.sensors, self.rng)
+        self.autopilot.reset()
+        self._set_motors_for(np.array(POSES["home"]))
+        self.hand_closure = np.zeros(2)
+        self.hand_target = np.zeros(2)
+        self.rejections.clear()
+        self._pushes = []
+        self._pushing = False
+        self._step = 0
+        if self.ids.crane_mocap >= 0 and self.suspension is not None:
+            self.data.mocap_pos[self.ids.crane_mocap] = np.asarray(self.suspension(0.0), dtype=float)
+        # hover thrust as the starting command, so that a run starts in equilibrium
+        frac = self.world.hover_thrust_n / self.robot.airframe.max_thrust_n
+        from samavatar.interfaces import AutopilotCommand
+
+        self.autopilot.set_command(AutopilotCommand(thrust_fraction=frac))
+        mujoco.mj_forward(self.model, self.data)
+        self._sample_mocap()
+        return self.state()
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def set_joint_configuration(self, q_lb: ArrayLike) -> None:
+        """Place arms and head at q_lb at rest, with the motors where they must be (for tests)."""
+        q = np.asarray(q_lb, dtype=float)
+        self.data.qpos[self.ids.arm_qpos] = q[:10]
+        self.data.qpos[self.ids.head_qpos] = q[10:]
+        self.data.qvel[self.ids.arm_qvel] = 0.0
+        self.data.qvel[self.ids.head_qvel] = 0.0
+        self._set_motors_for(q)
+        self._apply_servos()
+        mujoco.mj_forward(self.model, self.data)
+
+    def _set_motors_for(self, q_lb: Array) -> None:
+        self.servos.set(motors_from_joints(q_lb[:5], self.r), slice(0, 6))
+        self.servos.set(motors_from_joints(q_lb[5:10], self.r), slice(6, 12))
+        self.servos.set(q_lb[10:], slice(12, 14))
+
+    def set_adjuster_ratio(self, ratio: float) -> None:
+        """Change the force adjuster's r_c / r_t while running, keeping the rope as long as it is."""
+        if self.ids.pulley_wrap < 0:
+            raise ValueError(f"scene {self.scene!r} has no tether to adjust")
+        if not math.isfinite(ratio) or ratio <= 0.0:
+            raise ValueError(f"adjuster ratio r_c / r_t must be finite and > 0, got {ratio}")
+        t = self.ids.tether_tendon
+        old = float(self.model.wrap_prm[self.ids.pulley_wrap])
+        mujoco.mj_forward(self.model, self.data)
+        length_now = float(self.data.ten_length[t])
+        branch2 = self._generator_branch_length()
+        branch1 = length_now - branch2 / old
+        self.model.wrap_prm[self.ids.pulley_wrap] = ratio
+        slack = self.model.tendon_range[t, 1] - length_now
+        self.model.tendon_range[t, 1] = branch1 + branch2 / ratio + slack
+        mujoco.mj_forward(self.model, self.data)
+
+    def _generator_branch_length(self) -> float:
+        m, d = self.model, self.data
+        s_adj = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "adjuster")
+        s_gen = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "generator")
+        return float(np.linalg.norm(d.site_xpos[s_gen] - d.site_xpos[s_adj]))
+
+    def push(self, force_W: ArrayLike, duration_s: float, *, body: str = "base",
+             point_local: ArrayLike = (0.0, 0.0, 0.0), start_s: float | None = None) -> None:
+        """Apply a world-frame force at a point of a body for a time, starting now (or at start_s)."""
+        b = int(mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, body))
+        if b < 0:
+            raise ValueError(f"no body named {body!r}")
+        t0 = self.time if start_s is None else start_s
+        self._pushes.append(Push(b, np.asarray(force_W, dtype=float), np.asarray(point_local, dtype=float),
+                                 t0, t0 + duration_s))
+
+    # ---------------------------------------------------------------- commands
+
+    def _vector(self, name: str, value: ArrayLike | None, n: int) -> Array | None:
+        if value is None:
+            return None
+        v = np.asarray(value, dtype=float)
+        if v.shape != (n,):
+            self.rejections[f"{name}: shape {v.shape} is not ({n},)"] += 1
+            return None
+        if not np.all(np.isfinite(v)):
+            self.rejections[f"{name}: not finite"] += 1
+            return None
+        return v
+
+    def apply_command(self, cmd: Command) -> None:
+        self.autopilot.set_command(cmd.autopilot)
+        for side, name in enumerate(("left_arm_motors_rad", "right_arm_motors_rad")):
+            v = self._vector(name, getattr(cmd, name), 6)
+            if v is not None:
+                self.servos.ref[6 * side : 6 * side + 6] = v
+        head = self._vector("head_rad", cmd.head_rad, 2)
+        if head is not None:
+            lo, hi = self.robot.head.chain.q_min_rad, self.robot.head.chain.q_max_rad
+            self.servos.ref[12:14] = np.clip(head, lo, hi)
+        hands = self._vector("hand_closure", cmd.hand_closure, 2)
+        if hands is not None:
+            if np.any(hands < 0.0) or np.any(hands > 1.0):
+                self.rejections["hand_closure: out of [0, 1]"] += 1
+            self.hand_target = np.clip(hands, 0.0, 1.0)
+
+    # ------------------------------------------------------------------ physics
+
+    def _apply_servos(self) -> None:
+        ctrl = self.data.ctrl
+        ids = self.ids
+        q = self.servos.q
+        ctrl[ids.arm_act[:5]] = self.F @ q[0:6]
+        ctrl[ids.arm_act[5:]] = self.F @ q[6:12]
+        ctrl[ids.head_act] = q[12:14]
+        ctrl[ids.hand_act] = self.hand_closure * self.sim.hand.synergy_length_closed
+
+    def _bus_tick(self) -> None:
+        self.servos.update()
+        if self.hand_closure[0] != self.hand_target[0] or self.hand_closure[1] != self.hand_target[1]:
+            step = self.k_bus * self.dt / self.robot.hand.closure_time_s
+            self.hand_closure += np.clip(self.hand_target - self.hand_closure, -step, step)
+        self._apply_servos()
+
+    def _autopilot_tick(self) -> None:
+        d, ids = self.data, self.ids
+        R = self.data.xmat[ids.base_body].reshape(3, 3)
+        w = d.sensordata[ids.gyro_adr : ids.gyro_adr + 3]
+        d.ctrl[ids.rotor_act] = self.autopilot.update(R, w)
+
+    def _sample_mocap(self) -> None:
+        d, b = self.data, self.ids.base_qpos
+        self.mocap.sample(self.time, d.qpos[b : b + 3].copy(), d.qpos[b + 3 : b + 7].copy())
+        self.mocap.next_sample_t = self.time + self.mocap.period
+
+    def _apply_pushes(self) -> None:
+        d = self.data
+        d.xfrc_applied[:] = 0.0
+        self._pushing = bool(self._pushes)
+        t = self.time
+        for p in self._pushes:
+            if p.t_start - 1e-9 <= t < p.t_end - 1e-9:
+                R = d.xmat[p.body].reshape(3, 3)
+                point = d.xpos[p.body] + R @ p.point_local
+                d.xfrc_applied[p.body, :3] += p.force_W
+                d.xfrc_applied[p.body, 3:] += np.cross(point - d.xipos[p.body], p.force_W)
+        self._pushes = [p for p in self._pushes if p.t_end > t + 1e-9]
+
+    def advance(self, n_steps: int) -> None:
+        """Run n physics steps with every on-board clock ticking where it should."""
+        m, d, ids = self.model, self.data, self.ids
+        k_bus, k_ap = self.k_bus, self.k_ap
+        b = ids.base_qpos
+        end = self._step + n_steps
+        crane = ids.crane_mocap >= 0 and self.suspension is not None
+        while self._step < end:
+            k = self._step
+            if k % k_bus == 0:
+                self._bus_tick()
+            if k % k_ap == 0:
+                self._autopilot_tick()
+            chunk = min(k_bus - k % k_bus, k_ap - k % k_ap, end - k)
+            if self._pushes or self._pushing:
+                self._apply_pushes()
+                chunk = 1
+            if crane:
+                assert self.suspension is not None
+                d.mocap_pos[ids.crane_mocap] = np.asarray(self.suspension(self.time), dtype=float)
+            t0 = self.time
+            p0 = d.qpos[b : b + 3].copy() if self.mocap.next_sample_t < t0 + (chunk + 0.5) * self.dt else None
+            q0 = d.qpos[b + 3 : b + 7].copy() if p0 is not None else None
+            mujoco.mj_step(m, d, nstep=chunk)
+            self._step += chunk
+            if p0 is not None and q0 is not None:
+                self._sample_mocap_between(t0, p0, q0)
+
+    def _sample_mocap_between(self, t0: float, p0: Array, q0: Array) -> None:
+        """Motion-capture samples due in (t0, now], interpolated between the two physics states."""
+        d, b = self.data, self.ids.base_qpos
+        t1 = self.time
+        p1, q1 = d.qpos[b : b + 3], d.qpos[b + 3 : b + 7]
+        while self.mocap.next_sample_t <= t1 + 1e-9:
+            ts = max(self.mocap.next_sample_t, t0)
+            a = (ts - t0) / (t1 - t0) if t1 > t0 else 1.0
+            q = (1.0 - a) * q0 + a * (q1 if float(q0 @ q1) >= 0.0 else -q1)
+            self.mocap.sample(ts, (1.0 - a) * p0 + a * p1, q / np.linalg.norm(q))
+
+    def step(self, command: Command | None = None) -> RobotState:
+        """Apply a command and run one control period; returns what the sensors then say."""
+        if command is not None:
+            self.apply_command(command)
+        self.advance(self.k_control)
+        return self.state()
+
+    # -------------------------------------------------------------------- output
+
+    def state(self) -> RobotState:
+        d, ids, s = self.data, self.ids, self.sim.sensors
+        p, q, v = self.mocap.read(self.time)
+        w = noisy(self.rng, d.sensordata[ids.gyro_adr : ids.gyro_adr + 3], s.gyro_noise_rad_s)
+        q_lb = np.concatenate([d.qpos[ids.arm_qpos], d.qpos[ids.head_qpos]])
+        dq_lb = np.concatenate([d.qvel[ids.arm_qvel], d.qvel[ids.head_qvel]])
+        motors = self.servos.q.copy()
+        tension = self.tether_tension()
+        return RobotState(
+            t_s=self.time,
+            p_W=p,
+            v_W=v,
+            quat_WB=q,
+            euler_rad=euler_from_rotation(rotation_from_quat(q)),
+            w_B=w,
+            q_lb=noisy(self.rng, q_lb, s.joint_encoder_noise_rad),
+            dq_lb=dq_lb,
+            q_motors_rad=motors,
+            hand_closure=self.hand_closure.copy(),
+            tether_tension_n=float(tension + self.rng.normal(0.0, s.tether_load_cell_noise_n)) if tension else 0.0,
+        )
+
+    def tether_tension(self) -> float:
+        """Rope tension at the robot [N] (zero when slack or untethered)."""
+        if self.ids.tether_tension_adr < 0:
+            return 0.0
+        return abs(float(self.data.sensordata[self.ids.tether_tension_adr]))
+
+    def radial_m(self) -> float:
+        """Distance from the rig axis of the rod where it passes the upper ring (rig), else of O'."""
+        d, ids = self.data, self.ids
+        if ids.ring_point_site >= 0 and self.world.layout.upper_ring_W is not None:
+            p = d.site_xpos[ids.ring_point_site]
+            c = self.world.layout.upper_ring_W
+        else:
+            p = d.xpos[ids.base_body]
+            c = self.world.layout.pulley_W if self.world.layout.pulley_W is not None else self.world.layout.body_origin_W
+        return float(math.hypot(p[0] - c[0], p[1] - c[1]))
+
+    def truth(self) -> Truth:
+        d, ids = self.data, self.ids
+        b = ids.base_qpos
+        quat = d.qpos[b + 3 : b + 7].copy()
+        R = rotation_from_quat(quat)
+        rotor = d.actuator_force[ids.rotor_act].copy()
+        gpos = float(d.qpos[ids.generator_qpos]) if ids.generator_qpos >= 0 else 0.0
+        gvel = float(d.qvel[ids.generator_qvel]) if ids.generator_qvel >= 0 else 0.0
+        return Truth(
+            t_s=self.time,
+            p_W=d.qpos[b : b + 3].copy(),
+            quat_WB=quat,
+            euler_rad=euler_from_rotation(R),
+            v_W=d.qvel[ids.base_qvel : ids.base_qvel + 3].copy(),
+            w_B=d.qvel[ids.base_qvel + 3 : ids.base_qvel + 6].copy(),
+            tether_tension_n=self.tether_tension(),
+            thrust_n=float(rotor.sum()),
+            rotor_thrust_n=rotor,
+            generator_pos_m=gpos,
+            generator_vel_m_s=gvel,
+            radial_m=self.radial_m(),
+            q_lb=np.concatenate([d.qpos[ids.arm_qpos], d.qpos[ids.head_qpos]]),
+        )
+
+    def palm_positions_W(self) -> Array:
+        """(2, 3) world positions of the left and right palm sites."""
+        return self.data.site_xpos[self.ids.palm_sites].copy()
+
+    def warnings(self) -> dict[str, int]:
+        """MuJoCo warnings raised so far (name -> count); empty when all is well."""
+        out = {}
+        for i, w in enumerate(self.data.warning):
+            if w.number > 0:
+                out[mujoco.mjtWarning(i).name] = int(w.number)
+        return out
+
+    def arm_joints_for_motors(self, side: int) -> Array:
+        """Where the joints would sit with no load: F q_m of the current motor positions."""
+        return joints_from_motors(self.servos.q[6 * side : 6 * side + 6], self.r)
