@@ -729,9 +729,9 @@ class RigGeometry:
 
     upper_ring_rod_height_m: float = 0.60  # rod height that sits in the upper ring at the nominal pose
     lower_ring_rod_height_m: float = 0.25
-    # Lower ring clearance: the rod may swing (0.60 - 0.25) tan 30 deg ~ 0.20 m there, so
-    # the two rings together hold roll and pitch near +-30 deg.
-    lower_ring_clearance_m: float = 0.20
+    # Lower ring clearance: with the rod pressed across both rings (4.7 cm at the upper one)
+    # the tilt stops at atan((0.047 + 0.155) / 0.35) = 30 deg [paper].
+    lower_ring_clearance_m: float = 0.155
     ring_tube_m: float = 0.01
     ring_segments: int = 16
     # Vertical stops: balls (so that tilting does not shorten the travel) that touch the

@@ -44,25 +44,25 @@
     <geom name="ring_upper_13" type="capsule" fromto="0.0145595806 -0.0771466538 2.1 0.0442557439 -0.0648461002 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
     <geom name="ring_upper_14" type="capsule" fromto="0.0429740448 -0.0657025042 2.1 0.0657025042 -0.0429740448 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
     <geom name="ring_upper_15" type="capsule" fromto="0.0648461002 -0.0442557439 2.1 0.0771466538 -0.0145595806 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
-    <geom name="ring_lower_0" type="capsule" fromto="0.229539775 -0.0480056232 1.75 0.229539775 0.0480056232 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
-    <geom name="ring_lower_1" type="capsule" fromto="0.230438057 0.0434896563 1.75 0.193696144 0.132192482 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
-    <geom name="ring_lower_2" type="capsule" fromto="0.196254233 0.12836403 1.75 0.12836403 0.196254233 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
-    <geom name="ring_lower_3" type="capsule" fromto="0.132192482 0.193696144 1.75 0.0434896563 0.230438057 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
-    <geom name="ring_lower_4" type="capsule" fromto="0.0480056232 0.229539775 1.75 -0.0480056232 0.229539775 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
-    <geom name="ring_lower_5" type="capsule" fromto="-0.0434896563 0.230438057 1.75 -0.132192482 0.193696144 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
-    <geom name="ring_lower_6" type="capsule" fromto="-0.12836403 0.196254233 1.75 -0.196254233 0.12836403 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
-    <geom name="ring_lower_7" type="capsule" fromto="-0.193696144 0.132192482 1.75 -0.230438057 0.0434896563 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
-    <geom name="ring_lower_8" type="capsule" fromto="-0.229539775 0.0480056232 1.75 -0.229539775 -0.0480056232 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
-    <geom name="ring_lower_9" type="capsule" fromto="-0.230438057 -0.0434896563 1.75 -0.193696144 -0.132192482 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
-    <geom name="ring_lower_10" type="capsule" fromto="-0.196254233 -0.12836403 1.75 -0.12836403 -0.196254233 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
-    <geom name="ring_lower_11" type="capsule" fromto="-0.132192482 -0.193696144 1.75 -0.0434896563 -0.230438057 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
-    <geom name="ring_lower_12" type="capsule" fromto="-0.0480056232 -0.229539775 1.75 0.0480056232 -0.229539775 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
-    <geom name="ring_lower_13" type="capsule" fromto="0.0434896563 -0.230438057 1.75 0.132192482 -0.193696144 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
-    <geom name="ring_lower_14" type="capsule" fromto="0.12836403 -0.196254233 1.75 0.196254233 -0.12836403 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
-    <geom name="ring_lower_15" type="capsule" fromto="0.193696144 -0.132192482 1.75 0.230438057 -0.0434896563 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
-    <geom type="capsule" fromto="0.3 0 1.75 0.3 0 3.6" size="0.012" contype="0" conaffinity="0" rgba="0.5 0.5 0.55 1"/>
-    <geom type="capsule" fromto="-0.151453831 0.25896281 1.75 -0.151453831 0.25896281 3.6" size="0.012" contype="0" conaffinity="0" rgba="0.5 0.5 0.55 1"/>
-    <geom type="capsule" fromto="-0.147078246 -0.261472732 1.75 -0.147078246 -0.261472732 3.6" size="0.012" contype="0" conaffinity="0" rgba="0.5 0.5 0.55 1"/>
+    <geom name="ring_lower_0" type="capsule" fromto="0.184629819 -0.0386132187 1.75 0.184629819 0.0386132187 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_1" type="capsule" fromto="0.18535235 0.0349808105 1.75 0.155799072 0.106328735 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_2" type="capsule" fromto="0.157856666 0.103249328 1.75 0.103249328 0.157856666 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_3" type="capsule" fromto="0.106328735 0.155799072 1.75 0.0349808105 0.18535235 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_4" type="capsule" fromto="0.0386132187 0.184629819 1.75 -0.0386132187 0.184629819 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_5" type="capsule" fromto="-0.0349808105 0.18535235 1.75 -0.106328735 0.155799072 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_6" type="capsule" fromto="-0.103249328 0.157856666 1.75 -0.157856666 0.103249328 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_7" type="capsule" fromto="-0.155799072 0.106328735 1.75 -0.18535235 0.0349808105 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_8" type="capsule" fromto="-0.184629819 0.0386132187 1.75 -0.184629819 -0.0386132187 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_9" type="capsule" fromto="-0.18535235 -0.0349808105 1.75 -0.155799072 -0.106328735 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_10" type="capsule" fromto="-0.157856666 -0.103249328 1.75 -0.103249328 -0.157856666 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_11" type="capsule" fromto="-0.106328735 -0.155799072 1.75 -0.0349808105 -0.18535235 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_12" type="capsule" fromto="-0.0386132187 -0.184629819 1.75 0.0386132187 -0.184629819 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_13" type="capsule" fromto="0.0349808105 -0.18535235 1.75 0.106328735 -0.155799072 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_14" type="capsule" fromto="0.103249328 -0.157856666 1.75 0.157856666 -0.103249328 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_lower_15" type="capsule" fromto="0.155799072 -0.106328735 1.75 0.18535235 -0.0349808105 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom type="capsule" fromto="0.255 0 1.75 0.255 0 3.6" size="0.012" contype="0" conaffinity="0" rgba="0.5 0.5 0.55 1"/>
+    <geom type="capsule" fromto="-0.128735757 0.220118388 1.75 -0.128735757 0.220118388 3.6" size="0.012" contype="0" conaffinity="0" rgba="0.5 0.5 0.55 1"/>
+    <geom type="capsule" fromto="-0.125016509 -0.222251822 1.75 -0.125016509 -0.222251822 3.6" size="0.012" contype="0" conaffinity="0" rgba="0.5 0.5 0.55 1"/>
     <site name="rig_axis" pos="0 0 2.1" size="0.01"/>
   </worldbody>
   <tendon>

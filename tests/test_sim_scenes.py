@@ -1,0 +1,122 @@
+"""Every scene runs under random commands without a MuJoCo warning; runs repeat for a seed."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from samavatar.interfaces import AutopilotCommand, Command
+from samavatar.params import DEFAULT_ROBOT
+from samavatar.sim.loop import read_log, run
+from samavatar.sim.simulator import Simulator
+from samavatar.tendons import motors_from_joints
+
+from .conftest import random_q_lb
+from .simtools import hold, run_for
+
+
+def _random_commands(sim: Simulator, seconds: float, rng: np.random.Generator) -> None:
+    hover = sim.world.hover_thrust_n / DEFAULT_ROBOT.airframe.max_thrust_n
+    cmd = Command()
+    for i in range(int(seconds / sim.control_dt)):
+        if i % 10 == 0:
+            q = random_q_lb(rng)
+            mode = "angle" if rng.random() < 0.5 else "rate"
+            cmd = Command(
+                AutopilotCommand(
+                    thrust_fraction=hover + rng.uniform(-0.08, 0.08),
+                    roll=rng.uniform(-0.15, 0.15),
+                    pitch=rng.uniform(-0.15, 0.15),
+                    yaw_rate=rng.uniform(-0.5, 0.5),
+                    horizontal_mode=mode,
+                ),
+                left_arm_motors_rad=motors_from_joints(q[:5]),
+                right_arm_motors_rad=motors_from_joints(q[5:10]),
+                head_rad=q[10:],
+                hand_closure=rng.uniform(0, 1, 2),
+            )
+        sim.step(cmd)
+
+
+@pytest.mark.parametrize(
+    ("scene", "generator"), [("rig", "counterweight"), ("rig", "springs"), ("crane", None), ("free", None)]
+)
+def test_scene_steps_under_random_commands_without_warnings(scene: str, generator: str | None) -> None:
+    rng = np.random.default_rng(7)
+    sim = Simulator(scene, generator=generator, seed=3)  # type: ignore[arg-type]
+    if scene == "crane":
+        sim.suspension = lambda t: sim.world.layout.pulley_W + [0.2 * np.sin(t), 0.1 * t, 0.0]
+    _random_commands(sim, 2.0, rng)
+    assert sim.warnings() == {}
+    assert np.all(np.isfinite(sim.data.qpos)) and np.all(np.isfinite(sim.data.qvel))
+    assert sim.time == pytest.approx(2.0)
+
+
+def test_runs_are_deterministic_for_a_seed() -> None:
+    a = run_for(Simulator("rig", seed=5), hold(Simulator("rig")), 1.0)
+    b = run_for(Simulator("rig", seed=5), hold(Simulator("rig")), 1.0)
+    c = run_for(Simulator("rig", seed=6), hold(Simulator("rig")), 1.0)
+    for k in ("p_W", "p_meas_W", "tether_meas_n", "q_lb"):
+        np.testing.assert_array_equal(a[k], b[k])
+    assert not np.array_equal(a["p_meas_W"], c["p_meas_W"])  # the seed drives the sensor noise
+
+
+def test_log_round_trips_through_mcap(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    sim = Simulator("rig", seed=1)
+    path = tmp_path / "run.mcap"
+    log, _ = run(sim, hold(sim), 0.5, log_path=path, meta={"seed": 1})
+    back = read_log(path)
+    assert back.meta["scene"] == "rig" and back.meta["seed"] == 1
+    assert len(back.t_s) == 50
+    for k in log.data:
+        np.testing.assert_allclose(back[k], log[k], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(np.diff(back.t_s), 0.01)  # logged at the control rate
+
+
+def test_control_period_is_a_whole_number_of_steps() -> None:
+    sim = Simulator("rig")
+    assert sim.k_control * sim.dt == pytest.approx(sim.control_dt)
+    assert sim.k_control == 10 and sim.k_ap == 4 and sim.k_bus == 5
+
+
+def test_bad_commands_are_rejected_and_the_run_goes_on() -> None:
+    sim = Simulator("rig")
+    c = hold(sim)
+    cmd = c(sim.state())
+    cmd.left_arm_motors_rad = np.array([np.nan] * 6)
+    cmd.right_arm_motors_rad = np.zeros(4)
+    cmd.hand_closure = np.array([2.0, -1.0])
+    cmd.autopilot.thrust_fraction = float("nan")
+    before = sim.servos.ref.copy()
+    sim.step(cmd)
+    assert "left_arm_motors_rad: not finite" in sim.rejections
+    assert any(k.startswith("right_arm_motors_rad: shape") for k in sim.rejections)
+    assert "hand_closure: out of [0, 1]" in sim.rejections
+    assert "thrust_fraction: not finite" in sim.autopilot.rejections
+    np.testing.assert_array_equal(sim.servos.ref[:12], before[:12])  # nothing reached the motors
+    np.testing.assert_array_equal(sim.hand_target, [1.0, 0.0])
+    assert np.isfinite(sim.autopilot.command.thrust_fraction)
+    run_for(sim, c, 0.5)
+    assert sim.warnings() == {}
+
+
+def test_cli_sim_json(capsys) -> None:  # type: ignore[no-untyped-def]
+    from samavatar.cli import main
+
+    assert main(["sim", "--scene", "rig", "--duration", "3", "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    for key in ("tether_tension_n", "thrust_n", "max_tilt_deg", "max_radial_m", "real_time_factor"):
+        assert isinstance(s[key], float)
+    assert s["tether_tension_n"] == pytest.approx(15 * 9.80665, rel=0.02)
+    assert s["mujoco_warnings"] == {}
+
+
+def test_cli_view_without_display(monkeypatch, capsys) -> None:  # type: ignore[no-untyped-def]
+    from samavatar.cli import main
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["view", "--scene", "rig"]) == 3
+    assert "no display" in capsys.readouterr().err
