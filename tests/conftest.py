@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import os
+
+# offscreen rendering without a GPU (Debian: libosmesa6); must be set before mujoco loads
+os.environ.setdefault("MUJOCO_GL", "osmesa")
+
 import numpy as np
 import pytest
 
@@ -12,9 +17,7 @@ def random_q_lb(rng: np.random.Generator, robot: RobotParams = DEFAULT_ROBOT) ->
     """A random 12-joint configuration inside the joint limits."""
     arm_lo, arm_hi = np.array(robot.arm.chain.q_min_rad), np.array(robot.arm.chain.q_max_rad)
     head_lo, head_hi = np.array(robot.head.chain.q_min_rad), np.array(robot.head.chain.q_max_rad)
-    return np.concatenate(
-        [rng.uniform(arm_lo, arm_hi), rng.uniform(arm_lo, arm_hi), rng.uniform(head_lo, head_hi)]
-    )
+    return np.concatenate([rng.uniform(arm_lo, arm_hi), rng.uniform(arm_lo, arm_hi), rng.uniform(head_lo, head_hi)])
 
 
 def random_rotation(rng: np.random.Generator) -> np.ndarray:

@@ -38,9 +38,7 @@ def test_arm_straight_pose_by_hand() -> None:
 def test_arm_shoulder_joints_by_hand() -> None:
     # q2 = pi/2 swings the straight arm about x0 onto -y0; q1 = pi/2 then turns it onto +x0
     np.testing.assert_allclose(ARM_DH.forward([0, np.pi / 2, 0, 0, 0])[:3, 3], [0, -0.47, 0], atol=1e-12)
-    np.testing.assert_allclose(
-        ARM_DH.forward([np.pi / 2, np.pi / 2, 0, 0, 0])[:3, 3], [0.47, 0, 0], atol=1e-12
-    )
+    np.testing.assert_allclose(ARM_DH.forward([np.pi / 2, np.pi / 2, 0, 0, 0])[:3, 3], [0.47, 0, 0], atol=1e-12)
 
 
 @pytest.mark.parametrize("q", [(0.3, -0.2, 0.5), (1.2, -1.0, 0.1), (0.0, -1.5, 1.5)])

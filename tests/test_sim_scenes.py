@@ -120,3 +120,15 @@ def test_cli_view_without_display(monkeypatch, capsys) -> None:  # type: ignore[
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     assert main(["view", "--scene", "rig"]) == 3
     assert "no display" in capsys.readouterr().err
+
+
+def test_stereo_pair_renders_two_views() -> None:
+    sim = Simulator("rig")
+    try:
+        left, right = sim.render_eyes(160, 120)
+    finally:
+        sim.close()
+    assert left.shape == right.shape == (120, 160, 3) and left.dtype == np.uint8
+    assert left.std() > 5.0  # a scene, not a blank frame
+    diff = np.abs(left.astype(int) - right.astype(int)).mean()
+    assert diff > 1.0  # 63 mm apart: the two eyes see different images

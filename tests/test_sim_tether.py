@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from samavatar.interfaces import AutopilotCommand, Command
-from samavatar.params import DEFAULT_ROBOT, G, CompensationParams
+from samavatar.params import DEFAULT_ROBOT, CompensationParams, G
 from samavatar.sim.simulator import Simulator
 
 from .simtools import hold, run_for

@@ -6,8 +6,13 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from samavatar import __version__
+
+if TYPE_CHECKING:
+    from samavatar.control.hold import HoldController
+    from samavatar.sim.simulator import Simulator
 
 
 def _cmd_model(args: argparse.Namespace) -> int:
@@ -23,26 +28,25 @@ def _cmd_model(args: argparse.Namespace) -> int:
     return 0
 
 
-def hold_controller_for(sim: object) -> object:
+def hold_controller_for(sim: Simulator) -> HoldController:
     """The simple hold controller with the simulator's nominal model (mass, tether force)."""
     from samavatar.control.hold import HoldController
-    from samavatar.sim.simulator import Simulator
 
-    assert isinstance(sim, Simulator)
     return HoldController(
         mass_kg=sim.robot.total_mass_kg,
         tether_force_n=sim.world.tether_force_n,
         max_thrust_n=sim.robot.airframe.max_thrust_n,
         z_ref_m=float(sim.world.layout.body_origin_W[2]),
-        hold_xy_W=None if sim.scene == "rig" else (float(sim.world.layout.body_origin_W[0]),
-                                                    float(sim.world.layout.body_origin_W[1])),
+        hold_xy_W=None
+        if sim.scene == "rig"
+        else (float(sim.world.layout.body_origin_W[0]), float(sim.world.layout.body_origin_W[1])),
     )
 
 
 def _cmd_sim(args: argparse.Namespace) -> int:
     from samavatar.sim.loop import hover_summary, run
-    from samavatar.sim.world import write_assets
     from samavatar.sim.simulator import Simulator
+    from samavatar.sim.world import write_assets
 
     if args.export:
         for path in write_assets(args.export):
@@ -52,19 +56,32 @@ def _cmd_sim(args: argparse.Namespace) -> int:
         raise ValueError(f"--duration must be > 0 s, got {args.duration}")
     sim = Simulator(args.scene, generator=args.generator, seed=args.seed)
     controller = hold_controller_for(sim)
-    log, wall = run(sim, controller, args.duration, log_path=args.log, progress=not args.json and not args.quiet,
-                    label=f"sim {args.scene}", meta={"seed": args.seed, "controller": "hold"})
+    log, wall = run(
+        sim,
+        controller,
+        args.duration,
+        log_path=args.log,
+        progress=not args.json and not args.quiet,
+        label=f"sim {args.scene}",
+        meta={"seed": args.seed, "controller": "hold"},
+    )
     summary = hover_summary(log, sim, wall, args.duration)
     if args.log:
         summary["log"] = str(args.log)
     if args.json:
         print(json.dumps(summary))
     else:
-        print(f"scene {summary['scene']}: {args.duration:.1f} s simulated in {wall:.2f} s "
-              f"({summary['real_time_factor']:.1f}x real time)")
-        print(f"  tether tension   {summary['tether_tension_n']:8.2f} N   (expected {summary['expected_tether_n']:.2f})")
-        print(f"  rotor thrust     {summary['thrust_n']:8.2f} N   (expected {summary['expected_thrust_n']:.2f}, "
-              f"{100 * summary['thrust_fraction']:.1f} % of max)")
+        print(
+            f"scene {summary['scene']}: {args.duration:.1f} s simulated in {wall:.2f} s "
+            f"({summary['real_time_factor']:.1f}x real time)"
+        )
+        print(
+            f"  tether tension   {summary['tether_tension_n']:8.2f} N   (expected {summary['expected_tether_n']:.2f})"
+        )
+        print(
+            f"  rotor thrust     {summary['thrust_n']:8.2f} N   (expected {summary['expected_thrust_n']:.2f}, "
+            f"{100 * summary['thrust_fraction']:.1f} % of max)"
+        )
         print(f"  max tilt         {summary['max_tilt_deg']:8.2f} deg")
         print(f"  max radial       {summary['max_radial_m']:8.4f} m")
         print(f"  MuJoCo warnings  {summary['mujoco_warnings'] or 'none'}")
@@ -77,9 +94,12 @@ def _cmd_view(args: argparse.Namespace) -> int:
     import os
 
     if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
-        print("samavatar view: no display here (DISPLAY is not set). Run it on a desktop, or use "
-              "`samavatar sim` for a headless run and `samavatar sim --export DIR` to get the MJCF files "
-              "for another viewer.", file=sys.stderr)
+        print(
+            "samavatar view: no display here (DISPLAY is not set). Run it on a desktop, or use "
+            "`samavatar sim` for a headless run and `samavatar sim --export DIR` to get the MJCF files "
+            "for another viewer.",
+            file=sys.stderr,
+        )
         return 3
     import mujoco.viewer
 
@@ -93,7 +113,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
         state = sim.state()
         while viewer.is_running():
             t0 = _time.perf_counter()
-            state = sim.step(controller(state))  # type: ignore[operator]
+            state = sim.step(controller(state))
             viewer.sync()
             _time.sleep(max(0.0, sim.control_dt - (_time.perf_counter() - t0)))
     return 0
@@ -110,9 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("model", help="print the robot at a glance (masses, CoM, inertia, hover thrust)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
-    p.add_argument(
-        "--pose", choices=sorted(POSES), default="home", help="joint configuration (default: home)"
-    )
+    p.add_argument("--pose", choices=sorted(POSES), default="home", help="joint configuration (default: home)")
     p.add_argument("--no-rod", action="store_true", help="the robot without the test rig's rod")
     p.add_argument("--untethered", action="store_true", help="no tether: the drone lifts everything")
     p.set_defaults(func=_cmd_model)
@@ -122,8 +140,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scene", choices=scenes, default="rig")
     p.add_argument("--duration", type=float, default=10.0, help="simulated seconds (default 10)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--generator", choices=["counterweight", "springs"], default=None,
-                   help="force generator of the tether (default: the robot's, a counterweight)")
+    p.add_argument(
+        "--generator",
+        choices=["counterweight", "springs"],
+        default=None,
+        help="force generator of the tether (default: the robot's, a counterweight)",
+    )
     p.add_argument("--log", default=None, help="write every signal to this MCAP file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -53,9 +53,7 @@ def adjuster_force(f_c_n: float, r_c_m: float, r_t_m: float) -> float:
     return f * _check("adjuster radius r_c_m", r_c_m) / _check("adjuster radius r_t_m", r_t_m)
 
 
-def counterweight_tether_force(
-    m_c_kg: float, ratio: float, a_attach_z_m_s2: float = 0.0, g: float = G
-) -> float:
+def counterweight_tether_force(m_c_kg: float, ratio: float, a_attach_z_m_s2: float = 0.0, g: float = G) -> float:
     """Tether tension at the robot when its attachment point accelerates up by a_z.
 
     The counterweight then accelerates at a_c = -ratio * a_z, so

@@ -17,9 +17,7 @@ def _r(x: Any, nd: int = 6) -> Any:
     return np.round(np.asarray(x, dtype=float), nd).tolist()
 
 
-def model_summary(
-    robot: RobotParams = DEFAULT_ROBOT, pose: str = "home", tethered: bool = True
-) -> dict[str, Any]:
+def model_summary(robot: RobotParams = DEFAULT_ROBOT, pose: str = "home", tethered: bool = True) -> dict[str, Any]:
     """Masses, CoM and inertia at ``pose``, reach, tether force and hover thrust."""
     if pose not in POSES:
         raise ValueError(f"pose must be one of {sorted(POSES)}, got {pose!r}")
@@ -82,9 +80,7 @@ def format_summary(s: dict[str, Any]) -> str:
         f"  CoM c                      {vec(s['com_home_B'], 'm')}",
         f"  CoM c without rod          {vec(s['com_without_rod_B'], 'm')}",
         "  inertia I_O' [kg m^2]      "
-        + "\n                             ".join(
-            "[" + "  ".join(f"{x:+.4f}" for x in row) + "]" for row in inertia
-        ),
+        + "\n                             ".join("[" + "  ".join(f"{x:+.4f}" for x in row) + "]" for row in inertia),
         "",
         "Arms",
         f"  reach (straight arm)       {s['arm_reach_m']:.3f} m",
@@ -94,8 +90,7 @@ def format_summary(s: dict[str, Any]) -> str:
         "Tether and hover",
         f"  compensation               {comp['kind']}, "
         f"{comp['counterweight_kg']:.1f} kg, adjuster {comp['adjuster_ratio']:.2f}:1",
-        f"  tether force F_t           {s['tether_force_n']:8.2f} N "
-        f"at l = {s['tether_attach_height_m']:.2f} m",
+        f"  tether force F_t           {s['tether_force_n']:8.2f} N at l = {s['tether_attach_height_m']:.2f} m",
         f"  hover thrust T_s           {s['hover_thrust_n']:8.2f} N "
         f"({100 * s['hover_thrust_fraction']:.1f} % of {s['max_thrust_n']:.1f} N max)",
         f"  hover moment M             {vec(s['hover_moment_B_nm'], 'N m')}",

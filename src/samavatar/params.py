@@ -235,13 +235,9 @@ ARM_INERTIALS = (
     # shoulder bracket turning with q1, centred on the joint axis
     Inertial("arm.link1", _ARM_LINK_MASSES[0], (0.0, 0.0, 0.0), box_inertia(0.08, 0.06, 0.06, 0.06)),
     # upper elbow segment, 0.11 m along -x2 back to joint 2: hollow printed frame ~ cylinder r 3 cm
-    Inertial(
-        "arm.link2", _ARM_LINK_MASSES[1], (-0.055, 0.0, 0.0), _axis_x(cylinder_inertia(0.12, 0.110, 0.03))
-    ),
+    Inertial("arm.link2", _ARM_LINK_MASSES[1], (-0.055, 0.0, 0.0), _axis_x(cylinder_inertia(0.12, 0.110, 0.03))),
     # lower elbow segment, 0.14 m along -x3
-    Inertial(
-        "arm.link3", _ARM_LINK_MASSES[2], (-0.070, 0.0, 0.0), _axis_x(cylinder_inertia(0.14, 0.140, 0.03))
-    ),
+    Inertial("arm.link3", _ARM_LINK_MASSES[2], (-0.070, 0.0, 0.0), _axis_x(cylinder_inertia(0.14, 0.140, 0.03))),
     # forearm to the wrist (0.16 m along z4) carrying the DCX16S wrist motor near its far end
     Inertial("arm.link4", _ARM_LINK_MASSES[3], (0.0, 0.0, 0.10), cylinder_inertia(0.16, 0.16, 0.025)),
     # SoftHand: CoM at the palm, which is the end-effector point (frame 5 origin)
@@ -372,9 +368,7 @@ class HeadParams:
         )
     )
     base: Inertial = field(
-        default_factory=lambda: Inertial(
-            "head.base", 0.6, (0.0, 0.0, 0.03), box_inertia(0.6, 0.08, 0.08, 0.10)
-        )
+        default_factory=lambda: Inertial("head.base", 0.6, (0.0, 0.0, 0.03), box_inertia(0.6, 0.08, 0.08, 0.10))
     )
     camera: CameraParams = field(default_factory=CameraParams)
 
@@ -547,9 +541,7 @@ class RobotParams:
     )
     # Neck base between the shoulders, 8 cm forward and 20 cm down, on the landing
     # gear's four-bar linkage ([paper] Sec. III-A, head design).
-    head_mount: Mount = field(
-        default_factory=lambda: Mount("head_mount", (0.08, 0.0, -0.20), _mount_rotation_head())
-    )
+    head_mount: Mount = field(default_factory=lambda: Mount("head_mount", (0.08, 0.0, -0.20), _mount_rotation_head()))
     rod: RodParams | None = field(default_factory=RodParams)
     compensation: CompensationParams = field(default_factory=CompensationParams)
     rig: RigParams = field(default_factory=RigParams)
@@ -640,7 +632,12 @@ class ArmCompliance:
     def __post_init__(self) -> None:
         _tuple_len("arm_compliance.joint_stiffness_nm_rad", self.joint_stiffness_nm_rad, 5, positive=True)
         _tuple_len("arm_compliance.band_damping_per_joint", self.band_damping_per_joint, 5)
-        for name in ("elbow_stiffness_nm_rad", "max_joint_torque_nm", "servo_time_constant_s", "motor_bus_rate_hz"):
+        for name in (
+            "elbow_stiffness_nm_rad",
+            "max_joint_torque_nm",
+            "servo_time_constant_s",
+            "motor_bus_rate_hz",
+        ):
             _positive(f"arm_compliance.{name}", getattr(self, name))
         for name in ("band_damping", "joint_damping", "armature", "mechanical_margin_rad"):
             _non_negative(f"arm_compliance.{name}", getattr(self, name))
@@ -672,7 +669,7 @@ class HandModel:
     """
 
     palm_half_size_m: Vec3 = (0.045, 0.04, 0.03)
-    finger_base_x_m: float = 0.035  # thumb at -x5, finger groups at +x5
+    finger_base_x_m: float = 0.045  # thumb at -x5, finger groups at +x5: a 5 cm brick fits open
     finger_spread_m: float = 0.022  # y5 offset of the two finger groups
     phalanx_length_m: float = 0.045
     phalanx_radius_m: float = 0.011
@@ -684,9 +681,10 @@ class HandModel:
     synergy_length_closed: float = 8.4  # tendon length (sum of the six joint angles) at closure 1
     synergy_kp: float = 2.0  # motor position loop on the tendon [N m per rad of tendon]
     synergy_kv: float = 0.02
-    # Tendon force limit: with friction 1.2 on three fingers it gives a holding force near
-    # the paper's 20 N (checked by a pull test).
-    synergy_max_force: float = 0.45
+    # Tendon torque limit [N m]: a connector-sized cylinder held by the three fingers slips
+    # under a 12 N pull loaded at 10 N/s (30 N when loaded faster); the paper gives ~20 N.
+    # Higher limits squeeze small objects out of this three-finger model.
+    synergy_max_force: float = 0.25
     grasp_point_z_m: float = 0.05  # where a grasped object sits, along z5
 
     def __post_init__(self) -> None:
@@ -739,8 +737,13 @@ class RigGeometry:
     stop_radius_m: float = 0.08
 
     def __post_init__(self) -> None:
-        for name in ("upper_ring_rod_height_m", "lower_ring_rod_height_m", "lower_ring_clearance_m",
-                     "ring_tube_m", "stop_radius_m"):
+        for name in (
+            "upper_ring_rod_height_m",
+            "lower_ring_rod_height_m",
+            "lower_ring_clearance_m",
+            "ring_tube_m",
+            "stop_radius_m",
+        ):
             _positive(f"rig_geometry.{name}", getattr(self, name))
         if self.ring_segments < 8:
             raise ParameterError(f"rig_geometry.ring_segments must be >= 8, got {self.ring_segments}")
@@ -805,8 +808,11 @@ class SimParams:
     def __post_init__(self) -> None:
         dt = _positive("sim.physics_dt_s", self.physics_dt_s)
         rate = _positive("sim.control_rate_hz", self.control_rate_hz)
-        for name, hz in (("sim.control_rate_hz", rate), ("autopilot.inner_rate_hz", self.autopilot.inner_rate_hz),
-                         ("arm_compliance.motor_bus_rate_hz", self.arm.motor_bus_rate_hz)):
+        for name, hz in (
+            ("sim.control_rate_hz", rate),
+            ("autopilot.inner_rate_hz", self.autopilot.inner_rate_hz),
+            ("arm_compliance.motor_bus_rate_hz", self.arm.motor_bus_rate_hz),
+        ):
             ratio = 1.0 / (hz * dt)
             if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
                 raise ParameterError(
@@ -814,7 +820,7 @@ class SimParams:
                 )
 
     def steps_per(self, rate_hz: float) -> int:
-        return int(round(1.0 / (rate_hz * self.physics_dt_s)))
+        return round(1.0 / (rate_hz * self.physics_dt_s))
 
 
 DEFAULT_SIM = SimParams()

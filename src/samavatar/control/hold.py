@@ -79,5 +79,12 @@ class HoldController:
     def __call__(self, state: RobotState) -> Command:
         frac = self.thrust_n(state) / self.max_thrust_n
         roll, pitch = self.tilt_refs(state)
-        return Command(AutopilotCommand(thrust_fraction=min(max(frac, 0.0), 1.0), roll=roll, pitch=pitch,
-                                        yaw_rate=self.yaw_rate(state), horizontal_mode="angle"))
+        return Command(
+            AutopilotCommand(
+                thrust_fraction=min(max(frac, 0.0), 1.0),
+                roll=roll,
+                pitch=pitch,
+                yaw_rate=self.yaw_rate(state),
+                horizontal_mode="angle",
+            )
+        )

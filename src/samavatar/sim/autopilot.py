@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
+
 import numpy as np
 
 from samavatar.geometry import Array
@@ -82,12 +83,14 @@ class DJIAutopilot:
         last_roll = last.roll if mode == last.horizontal_mode else 0.0
         last_pitch = last.pitch if mode == last.horizontal_mode else 0.0
         flown = AutopilotCommand(
-            thrust_fraction=self._clamp("thrust_fraction", cmd.thrust_fraction, 0.0, p.max_thrust_fraction,
-                                        last.thrust_fraction),
+            thrust_fraction=self._clamp(
+                "thrust_fraction", cmd.thrust_fraction, 0.0, p.max_thrust_fraction, last.thrust_fraction
+            ),
             roll=self._clamp("roll", cmd.roll, -limit, limit, last_roll),
             pitch=self._clamp("pitch", cmd.pitch, -limit, limit, last_pitch),
-            yaw_rate=self._clamp("yaw_rate", cmd.yaw_rate, -p.max_yaw_rate_cmd_rad_s, p.max_yaw_rate_cmd_rad_s,
-                                 last.yaw_rate),
+            yaw_rate=self._clamp(
+                "yaw_rate", cmd.yaw_rate, -p.max_yaw_rate_cmd_rad_s, p.max_yaw_rate_cmd_rad_s, last.yaw_rate
+            ),
             horizontal_mode=mode,
         )
         self.command = flown

@@ -59,8 +59,11 @@ _SCHEMA = {
     "description": "One control tick of the SAM-A simulator (SI units, radians)",
     "type": "object",
     "properties": {
-        name: ({"type": "number"} if width == 1 else {"type": "array", "items": {"type": "number"},
-                                                     "minItems": width, "maxItems": width})
+        name: (
+            {"type": "number"}
+            if width == 1
+            else {"type": "array", "items": {"type": "number"}, "minItems": width, "maxItems": width}
+        )
         for name, width in SIGNALS.items()
     },
     "required": list(SIGNALS),
@@ -101,12 +104,12 @@ class _McapSink:
         self._seq = 0
 
     def write(self, row: dict[str, Any], t_s: float) -> None:
-        ns = int(round(t_s * 1e9))
+        ns = round(t_s * 1e9)
         self._w.add_message(self._ch, ns, json.dumps(row).encode(), ns, self._seq)
         self._seq += 1
 
     def close(self) -> None:
-        self._w.finish()
+        self._w.finish()  # type: ignore[no-untyped-call]
         self._file.close()
 
 
@@ -174,7 +177,7 @@ def run(
     """
     if not math.isfinite(duration_s) or duration_s <= 0.0:
         raise ValueError(f"duration_s must be > 0, got {duration_s}")
-    n = int(round(duration_s / sim.control_dt))
+    n = round(duration_s / sim.control_dt)
     buf = {k: np.zeros((n, w)) if w > 1 else np.zeros(n) for k, w in SIGNALS.items()}
     info = {"scene": sim.scene, "control_dt_s": sim.control_dt, "physics_dt_s": sim.dt, **(meta or {})}
     sink = _McapSink(Path(log_path), info) if log_path is not None else None
@@ -217,8 +220,10 @@ def run(
             for k, v in row.items():
                 buf[k][i] = v
             if sink is not None:
-                sink.write({k: (np.asarray(v).tolist() if SIGNALS[k] > 1 else float(v)) for k, v in row.items()},
-                           tr.t_s)
+                sink.write(
+                    {k: (np.asarray(v).tolist() if SIGNALS[k] > 1 else float(v)) for k, v in row.items()},
+                    tr.t_s,
+                )
             bar.update(i + 1, tr.t_s)
     finally:
         if sink is not None:

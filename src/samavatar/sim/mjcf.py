@@ -54,9 +54,7 @@ def _quat(R: Array) -> str:
 
 
 def _inertial(b: Inertial) -> str:
-    return (
-        f'<inertial pos="{_v(b.com_m)}" mass="{_f(b.mass_kg)}" diaginertia="{_v(b.inertia_kgm2)}"/>'
-    )
+    return f'<inertial pos="{_v(b.com_m)}" mass="{_f(b.mass_kg)}" diaginertia="{_v(b.inertia_kgm2)}"/>'
 
 
 @dataclass
@@ -112,13 +110,17 @@ def _hand(x: _Xml, side: str, robot: RobotParams, sim: SimParams) -> None:
         # hinge axis along y5: positive angle curls the finger toward the palm centre line
         axis = f"0 {_f(sign)} 0"
         x.open(f'<body name="{side}_{finger}_1" pos="{_f(bx)} {_f(by)} 0">')
-        x.add(f'<inertial pos="0 0 {_f(h.phalanx_length_m / 2)}" mass="{_f(h.phalanx_mass_kg)}" '
-              f'diaginertia="{_v((2e-6, 2e-6, 5e-7))}"/>')
+        x.add(
+            f'<inertial pos="0 0 {_f(h.phalanx_length_m / 2)}" mass="{_f(h.phalanx_mass_kg)}" '
+            f'diaginertia="{_v((2e-6, 2e-6, 5e-7))}"/>'
+        )
         x.add(f'<joint name="{side}_{finger}_1" class="finger" axis="{axis}"/>')
         x.add(f'<geom class="fingertip" fromto="0 0 0 0 0 {_f(h.phalanx_length_m)}"/>')
         x.open(f'<body name="{side}_{finger}_2" pos="0 0 {_f(h.phalanx_length_m)}">')
-        x.add(f'<inertial pos="0 0 {_f(h.phalanx_length_m / 2)}" mass="{_f(h.phalanx_mass_kg)}" '
-              f'diaginertia="{_v((2e-6, 2e-6, 5e-7))}"/>')
+        x.add(
+            f'<inertial pos="0 0 {_f(h.phalanx_length_m / 2)}" mass="{_f(h.phalanx_mass_kg)}" '
+            f'diaginertia="{_v((2e-6, 2e-6, 5e-7))}"/>'
+        )
         x.add(f'<joint name="{side}_{finger}_2" class="finger" axis="{axis}"/>')
         x.add(f'<geom class="fingertip" fromto="0 0 0 0 0 {_f(h.phalanx_length_m)}"/>')
         x.close("body")
@@ -180,9 +182,7 @@ def _head(x: _Xml, robot: RobotParams, sim: SimParams) -> None:
             fovy = math.degrees(cam.vertical_fov_rad)
             # camera looks along +x2; image right is -z2 (body right), image up is -y2
             for eye, z in (("left", cam.baseline_m / 2.0), ("right", -cam.baseline_m / 2.0)):
-                x.add(
-                    f'<camera name="{eye}_eye" pos="0.012 0 {_f(z)}" xyaxes="0 0 -1 0 -1 0" fovy="{_f(fovy)}"/>'
-                )
+                x.add(f'<camera name="{eye}_eye" pos="0.012 0 {_f(z)}" xyaxes="0 0 -1 0 -1 0" fovy="{_f(fovy)}"/>')
             x.add('<site name="head_camera" pos="0.012 0 0" size="0.01" rgba="0 0 1 1"/>')
     for _ in chain.links:
         x.close("body")
@@ -197,17 +197,25 @@ def _airframe(x: _Xml, robot: RobotParams, sim: SimParams) -> None:
     for k, (angle, spin) in enumerate(rotor_layout(robot)):
         c, s = math.cos(angle), math.sin(angle)
         r = af.rotor_radius_m
-        x.add(f'<geom class="visual" type="capsule" fromto="0 0 0 {_f(r * c)} {_f(r * s)} 0" size="0.02" '
-              'rgba="0.2 0.2 0.2 1"/>')
-        x.add(f'<geom class="visual" type="cylinder" size="0.27 0.004" pos="{_f(r * c)} {_f(r * s)} 0.05" '
-              f'rgba="{"0.8 0.3 0.3 0.25" if k < 2 else "0.6 0.6 0.6 0.25"}"/>')
-        x.add(f'<site name="rotor{k}" pos="{_f(r * c)} {_f(r * s)} 0" size="0.02" '
-              f'rgba="{"1 0 0 1" if spin > 0 else "0 0 1 1"}"/>')
+        x.add(
+            f'<geom class="visual" type="capsule" fromto="0 0 0 {_f(r * c)} {_f(r * s)} 0" size="0.02" '
+            'rgba="0.2 0.2 0.2 1"/>'
+        )
+        x.add(
+            f'<geom class="visual" type="cylinder" size="0.27 0.004" pos="{_f(r * c)} {_f(r * s)} 0.05" '
+            f'rgba="{"0.8 0.3 0.3 0.25" if k < 2 else "0.6 0.6 0.6 0.25"}"/>'
+        )
+        x.add(
+            f'<site name="rotor{k}" pos="{_f(r * c)} {_f(r * s)} 0" size="0.02" '
+            f'rgba="{"1 0 0 1" if spin > 0 else "0 0 1 1"}"/>'
+        )
     # landing gear legs
     for sy in (1.0, -1.0):
         for sx in (1.0, -1.0):
-            x.add(f'<geom class="gear" type="capsule" fromto="{_f(0.15 * sx)} {_f(0.2 * sy)} -0.08 '
-                  f'{_f(0.2 * sx)} {_f(0.3 * sy)} -0.45" size="0.012" rgba="0.4 0.4 0.4 1"/>')
+            x.add(
+                f'<geom class="gear" type="capsule" fromto="{_f(0.15 * sx)} {_f(0.2 * sy)} -0.08 '
+                f'{_f(0.2 * sx)} {_f(0.3 * sy)} -0.45" size="0.012" rgba="0.4 0.4 0.4 1"/>'
+            )
     x.add('<site name="imu" pos="0 0 0" size="0.01"/>')
     x.add('<site name="body_origin" pos="0 0 0" size="0.005"/>')
 
@@ -250,27 +258,35 @@ def robot_xml(robot: RobotParams = DEFAULT_ROBOT, sim: SimParams = DEFAULT_SIM) 
     x.close("default")
     x.open('<default class="arm">')
     x.add(f'<joint type="hinge" limited="true" damping="{_f(a.joint_damping)}" armature="{_f(a.armature)}"/>')
-    x.add(f'<position kp="{_f(a.elbow_stiffness_nm_rad)}" kv="{_f(a.band_damping)}" '
-          f'forcelimited="true" forcerange="{_f(-a.max_joint_torque_nm)} {_f(a.max_joint_torque_nm)}"/>')
+    x.add(
+        f'<position kp="{_f(a.elbow_stiffness_nm_rad)}" kv="{_f(a.band_damping)}" '
+        f'forcelimited="true" forcerange="{_f(-a.max_joint_torque_nm)} {_f(a.max_joint_torque_nm)}"/>'
+    )
     x.close("default")
     x.open('<default class="head">')
     x.add(f'<joint type="hinge" limited="true" damping="{_f(hd.joint_damping)}" armature="{_f(hd.armature)}"/>')
-    x.add(f'<position kp="{_f(hd.stiffness_nm_rad)}" kv="{_f(hd.damping)}" '
-          f'forcelimited="true" forcerange="{_f(-hd.max_torque_nm)} {_f(hd.max_torque_nm)}"/>')
+    x.add(
+        f'<position kp="{_f(hd.stiffness_nm_rad)}" kv="{_f(hd.damping)}" '
+        f'forcelimited="true" forcerange="{_f(-hd.max_torque_nm)} {_f(hd.max_torque_nm)}"/>'
+    )
     x.close("default")
     x.open('<default class="finger">')
-    x.add(f'<joint type="hinge" limited="true" range="-0.1 {_f(h.joint_range_rad)}" stiffness="{_f(h.joint_stiffness)}" '
-          f'springref="0" damping="{_f(h.joint_damping)}" armature="0.0001"/>')
+    x.add(
+        f'<joint type="hinge" limited="true" range="-0.1 {_f(h.joint_range_rad)}" stiffness="{_f(h.joint_stiffness)}" '
+        f'springref="0" damping="{_f(h.joint_damping)}" armature="0.0001"/>'
+    )
     x.close("default")
     x.open('<default class="rotor">')
     af = robot.airframe
-    x.add(f'<general dyntype="filter" dynprm="{_f(af.rotor_time_constant_s)}" gaintype="fixed" gainprm="1" '
-          f'biastype="none" ctrllimited="true" ctrlrange="0 {_f(af.rotor_max_thrust_n)}"/>')
+    x.add(
+        f'<general dyntype="filter" dynprm="{_f(af.rotor_time_constant_s)}" gaintype="fixed" gainprm="1" '
+        f'biastype="none" ctrllimited="true" ctrlrange="0 {_f(af.rotor_max_thrust_n)}"/>'
+    )
     x.close("default")
     x.close("default")
     x.close("default")
 
-    x.open('<worldbody>')
+    x.open("<worldbody>")
     x.open('<body name="base" childclass="sam_a" pos="0 0 1">')
     x.add('<freejoint name="base"/>')
     _airframe(x, robot, sim)
@@ -278,13 +294,17 @@ def robot_xml(robot: RobotParams = DEFAULT_ROBOT, sim: SimParams = DEFAULT_SIM) 
         rod = robot.rod
         x.open('<body name="rod" pos="0 0 0">')
         x.add(_inertial(rod.inertial))
-        x.add(f'<geom name="rod" type="capsule" fromto="0 0 0.08 0 0 {_f(rod.length_m)}" size="{_f(rod.radius_m)}" '
-              f'contype="{ROD}" conaffinity="{RING}" group="2" mass="0" rgba="0.7 0.6 0.3 1"/>')
+        x.add(
+            f'<geom name="rod" type="capsule" fromto="0 0 0.08 0 0 {_f(rod.length_m)}" size="{_f(rod.radius_m)}" '
+            f'contype="{ROD}" conaffinity="{RING}" group="2" mass="0" rgba="0.7 0.6 0.3 1"/>'
+        )
         off = sim.rig.stop_offset_m(robot.rig, rod.radius_m)
         h0 = sim.rig.upper_ring_rod_height_m
         for name, hgt in (("rod_stop_low", h0 - off), ("rod_stop_high", h0 + off)):
-            x.add(f'<geom name="{name}" type="sphere" size="{_f(sim.rig.stop_radius_m)}" pos="0 0 {_f(hgt)}" '
-                  f'contype="{ROD}" conaffinity="{RING}" group="2" mass="0" rgba="0.7 0.6 0.3 0.6"/>')
+            x.add(
+                f'<geom name="{name}" type="sphere" size="{_f(sim.rig.stop_radius_m)}" pos="0 0 {_f(hgt)}" '
+                f'contype="{ROD}" conaffinity="{RING}" group="2" mass="0" rgba="0.7 0.6 0.3 0.6"/>'
+            )
         x.add(f'<site name="tether_attach" pos="0 0 {_f(robot.tether_attach_height_m)}" size="0.015"/>')
         x.add(f'<site name="rod_ring_point" pos="0 0 {_f(sim.rig.upper_ring_rod_height_m)}" size="0.005"/>')
         x.close("body")
@@ -310,15 +330,19 @@ def robot_xml(robot: RobotParams = DEFAULT_ROBOT, sim: SimParams = DEFAULT_SIM) 
         for n in range(1, 6):
             kp = a.joint_stiffness_nm_rad[n - 1]
             lo, hi = robot.arm.chain.q_min_rad[n - 1], robot.arm.chain.q_max_rad[n - 1]
-            x.add(f'<position name="{side}_q{n}" class="arm" joint="{side}_q{n}" kp="{_f(kp)}" '
-                  f'kv="{_f(a.band_damping_per_joint[n - 1])}" ctrlrange="{_f(lo - 0.2)} {_f(hi + 0.2)}"/>')
+            x.add(
+                f'<position name="{side}_q{n}" class="arm" joint="{side}_q{n}" kp="{_f(kp)}" '
+                f'kv="{_f(a.band_damping_per_joint[n - 1])}" ctrlrange="{_f(lo - 0.2)} {_f(hi + 0.2)}"/>'
+            )
     for n in (1, 2):
         lo, hi = robot.head.chain.q_min_rad[n - 1], robot.head.chain.q_max_rad[n - 1]
         x.add(f'<position name="head_q{n}" class="head" joint="head_q{n}" ctrlrange="{_f(lo)} {_f(hi)}"/>')
     for side in ARM_SIDES:
-        x.add(f'<position name="{side}_hand" tendon="{side}_synergy" kp="{_f(h.synergy_kp)}" '
-              f'kv="{_f(h.synergy_kv)}" ctrlrange="0 {_f(h.synergy_length_closed)}" forcelimited="true" '
-              f'forcerange="{_f(-h.synergy_max_force)} {_f(h.synergy_max_force)}"/>')
+        x.add(
+            f'<position name="{side}_hand" tendon="{side}_synergy" kp="{_f(h.synergy_kp)}" '
+            f'kv="{_f(h.synergy_kv)}" ctrlrange="0 {_f(h.synergy_length_closed)}" forcelimited="true" '
+            f'forcerange="{_f(-h.synergy_max_force)} {_f(h.synergy_max_force)}"/>'
+        )
     x.close("actuator")
 
     x.open("<sensor>")
@@ -368,8 +392,10 @@ def _ring(x: _Xml, name: str, center: Array, clearance: float, tube: float, n: i
         a0, a1 = 2 * k * half - half * 1.05, 2 * k * half + half * 1.05
         p0 = center + R * np.array([math.cos(a0), math.sin(a0), 0.0]) / math.cos(half)
         p1 = center + R * np.array([math.cos(a1), math.sin(a1), 0.0]) / math.cos(half)
-        x.add(f'<geom name="{name}_{k}" type="capsule" fromto="{_v(p0)} {_v(p1)}" size="{_f(tube)}" '
-              f'contype="{RING}" conaffinity="{ROD}" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>')
+        x.add(
+            f'<geom name="{name}_{k}" type="capsule" fromto="{_v(p0)} {_v(p1)}" size="{_f(tube)}" '
+            f'contype="{RING}" conaffinity="{ROD}" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>'
+        )
 
 
 def scene_xml(
@@ -396,8 +422,7 @@ def scene_xml(
     x = _Xml()
     x.open(f'<mujoco model="sam_a_{scene}">')
     x.add(f'<include file="{robot_file}"/>')
-    x.add(f'<option timestep="{_f(sim.physics_dt_s)}" integrator="implicitfast" cone="elliptic" '
-          'impratio="3"/>')
+    x.add(f'<option timestep="{_f(sim.physics_dt_s)}" integrator="implicitfast" cone="elliptic" impratio="3"/>')
     x.add('<compiler angle="radian" autolimits="true"/>')
     x.add('<statistic center="0 0 1.4" extent="2.5"/>')
     x.open("<visual>")
@@ -406,19 +431,22 @@ def scene_xml(
     x.close("visual")
     x.open("<default>")
     x.open('<default class="prop">')
-    x.add(f'<geom contype="{ENV}" conaffinity="{ENV | ROBOT | FLOOR}" condim="4" friction="0.9 0.02 0.001" '
-          'rgba="0.75 0.55 0.35 1"/>')
+    x.add(
+        f'<geom contype="{ENV}" conaffinity="{ENV | ROBOT | FLOOR}" condim="4" friction="0.9 0.02 0.001" '
+        'rgba="0.75 0.55 0.35 1"/>'
+    )
     x.close("default")
     x.close("default")
     x.open("<asset>")
-    x.add('<texture name="grid" type="2d" builtin="checker" rgb1="0.25 0.27 0.3" rgb2="0.35 0.37 0.4" '
-          'width="512" height="512"/>')
+    x.add(
+        '<texture name="grid" type="2d" builtin="checker" rgb1="0.25 0.27 0.3" rgb2="0.35 0.37 0.4" '
+        'width="512" height="512"/>'
+    )
     x.add('<material name="grid" texture="grid" texrepeat="8 8" reflectance="0.1"/>')
     x.close("asset")
     x.open("<worldbody>")
     x.add('<light pos="0 0 6" dir="0 0 -1" directional="true"/>')
-    x.add(f'<geom name="floor" type="plane" size="10 10 0.1" material="grid" contype="{FLOOR}" '
-          f'conaffinity="{ENV}"/>')
+    x.add(f'<geom name="floor" type="plane" size="10 10 0.1" material="grid" contype="{FLOOR}" conaffinity="{ENV}"/>')
     x.add('<camera name="chase" pos="2.6 -2.6 2.4" xyaxes="0.707 0.707 0 -0.3 0.3 0.9" fovy="50"/>')
     if scene != "free":
         assert lay.pulley_W is not None and lay.adjuster_W is not None and lay.generator_W is not None
@@ -427,30 +455,44 @@ def scene_xml(
             x.open(f'<body name="crane" mocap="true" pos="{_v(lay.pulley_W)}">')
             parent_open = True
             origin = lay.pulley_W
-            x.add('<geom type="box" size="0.6 0.12 0.06" pos="0.3 0 0.1" contype="0" conaffinity="0" '
-                  'rgba="0.9 0.7 0.1 1"/>')
+            x.add(
+                '<geom type="box" size="0.6 0.12 0.06" pos="0.3 0 0.1" contype="0" conaffinity="0" '
+                'rgba="0.9 0.7 0.1 1"/>'
+            )
         else:
             origin = np.zeros(3)
-            x.add(f'<geom type="box" size="0.8 0.1 0.05" pos="{_v(lay.pulley_W + [0.3, 0, 0.1])}" '
-                  'contype="0" conaffinity="0" rgba="0.5 0.5 0.55 1"/>')
+            x.add(
+                f'<geom type="box" size="0.8 0.1 0.05" pos="{_v(lay.pulley_W + [0.3, 0, 0.1])}" '
+                'contype="0" conaffinity="0" rgba="0.5 0.5 0.55 1"/>'
+            )
         x.add(f'<site name="pulley" pos="{_v(lay.pulley_W - origin)}" size="0.04" rgba="0.9 0.9 0.9 1"/>')
         x.add(f'<site name="adjuster" pos="{_v(lay.adjuster_W - origin)}" size="0.05" rgba="0.9 0.5 0.1 1"/>')
         if gen == "counterweight":
             m_c = robot.compensation.counterweight_kg
             x.open(f'<body name="counterweight" pos="{_v(lay.generator_W - origin)}">')
-            x.add(f'<joint name="counterweight" type="slide" axis="0 0 1" damping="{_f(sim.world.guide_damping)}" '
-                  f'range="{_f(-sim.world.generator_travel_m)} {_f(sim.world.generator_travel_m)}" limited="true"/>')
-            x.add(f'<geom name="counterweight" type="cylinder" size="0.08 0.1" mass="{_f(m_c)}" contype="0" '
-                  'conaffinity="0" rgba="0.3 0.3 0.8 1"/>')
+            x.add(
+                f'<joint name="counterweight" type="slide" axis="0 0 1" damping="{_f(sim.world.guide_damping)}" '
+                f'range="{_f(-sim.world.generator_travel_m)} {_f(sim.world.generator_travel_m)}" limited="true"/>'
+            )
+            x.add(
+                f'<geom name="counterweight" type="cylinder" size="0.08 0.1" mass="{_f(m_c)}" contype="0" '
+                'conaffinity="0" rgba="0.3 0.3 0.8 1"/>'
+            )
             x.add('<site name="generator" pos="0 0 0.1" size="0.02"/>')
             x.close("body")
         else:
             # constant-force springs pull a light cart along a horizontal guide, away from the adjuster
-            x.open(f'<body name="spring_cart" pos="{_v(lay.adjuster_W - origin + [sim.world.generator_drop_m, 0, 0])}">')
-            x.add(f'<joint name="spring_cart" type="slide" axis="1 0 0" damping="{_f(sim.world.guide_damping)}" '
-                  f'range="{_f(-sim.world.generator_travel_m)} {_f(sim.world.generator_travel_m)}" limited="true"/>')
-            x.add(f'<geom name="spring_cart" type="box" size="0.05 0.04 0.03" mass="{_f(sim.world.spring_cart_kg)}" '
-                  'contype="0" conaffinity="0" rgba="0.3 0.7 0.3 1"/>')
+            x.open(
+                f'<body name="spring_cart" pos="{_v(lay.adjuster_W - origin + [sim.world.generator_drop_m, 0, 0])}">'
+            )
+            x.add(
+                f'<joint name="spring_cart" type="slide" axis="1 0 0" damping="{_f(sim.world.guide_damping)}" '
+                f'range="{_f(-sim.world.generator_travel_m)} {_f(sim.world.generator_travel_m)}" limited="true"/>'
+            )
+            x.add(
+                f'<geom name="spring_cart" type="box" size="0.05 0.04 0.03" mass="{_f(sim.world.spring_cart_kg)}" '
+                'contype="0" conaffinity="0" rgba="0.3 0.7 0.3 1"/>'
+            )
             x.add('<site name="generator" pos="-0.05 0 0" size="0.02"/>')
             x.close("body")
         if parent_open:
@@ -468,16 +510,24 @@ def scene_xml(
             r = rig.lower_ring_clearance_m + 0.1
             top = np.array([r * c, r * s, sim.world.pulley_height_m])
             bot = np.array([r * c, r * s, lower[2]])
-            x.add(f'<geom type="capsule" fromto="{_v(bot)} {_v(top)}" size="0.012" contype="0" conaffinity="0" '
-                  'rgba="0.5 0.5 0.55 1"/>')
+            x.add(
+                f'<geom type="capsule" fromto="{_v(bot)} {_v(top)}" size="0.012" contype="0" conaffinity="0" '
+                'rgba="0.5 0.5 0.55 1"/>'
+            )
         x.add(f'<site name="rig_axis" pos="{_v(lay.upper_ring_W)}" size="0.01"/>')
     for line in props_xml.strip().splitlines():
         x.add(line.strip())
     x.close("worldbody")
+    x.open("<equality>")
+    # a bench clamp holding the airframe where it is (off unless a test or bench turns it on)
+    x.add('<weld name="base_clamp" body1="world" body2="base" active="false" solref="0.005 1"/>')
+    x.close("equality")
     if scene != "free":
         x.open("<tendon>")
-        x.open(f'<spatial name="tether" limited="true" range="0 {_f(tether_rest_length(lay, robot, gen, sim))}" '
-               f'solreflimit="{_v(sim.world.tether_solref)}" width="0.006" rgba="0.9 0.9 0.2 1">')
+        x.open(
+            f'<spatial name="tether" limited="true" range="0 {_f(tether_rest_length(lay, robot, gen, sim))}" '
+            f'solreflimit="{_v(sim.world.tether_solref)}" width="0.006" rgba="0.9 0.9 0.2 1">'
+        )
         x.add('<site site="tether_attach"/>')
         x.add('<site site="pulley"/>')
         x.add('<site site="adjuster"/>')
@@ -493,7 +543,9 @@ def scene_xml(
         if gen == "springs":
             x.open("<actuator>")
             f_c = robot.compensation.n_springs * robot.compensation.spring_force_n
-            x.add(f'<motor name="springs" joint="spring_cart" gear="1" ctrllimited="true" ctrlrange="0 {_f(2 * f_c)}"/>')
+            x.add(
+                f'<motor name="springs" joint="spring_cart" gear="1" ctrllimited="true" ctrlrange="0 {_f(2 * f_c)}"/>'
+            )
             x.close("actuator")
     x.close("mujoco")
     return x.text()

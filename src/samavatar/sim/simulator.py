@@ -129,6 +129,8 @@ class Simulator:
         self.rejections: Counter[str] = Counter()
         self._pushes: list[Push] = []
         self._key = int(mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "hover"))
+        self._renderer: mujoco.Renderer | None = None
+        self._renderer_size = (0, 0)
         self.reset(seed)
 
     # ------------------------------------------------------------------ set-up
@@ -177,6 +179,17 @@ class Simulator:
         self.servos.set(motors_from_joints(q_lb[5:10], self.r), slice(6, 12))
         self.servos.set(q_lb[10:], slice(12, 14))
 
+    def clamp_base(self, on: bool = True) -> None:
+        """Hold the airframe fixed where it is now (a bench clamp), or release it."""
+        eq = self.model.equality("base_clamp").id
+        if on:
+            b = self.ids.base_qpos
+            # weld data: anchor (3), pose of body2 in body1 (3 + 4), torque scale
+            self.model.eq_data[eq, 3:6] = self.data.qpos[b : b + 3]
+            self.model.eq_data[eq, 6:10] = self.data.qpos[b + 3 : b + 7]
+            self.model.eq_data[eq, 10] = 1.0
+        self.data.eq_active[eq] = 1 if on else 0
+
     def set_adjuster_ratio(self, ratio: float) -> None:
         """Change the force adjuster's r_c / r_t while running, keeping the rope as long as it is."""
         if self.ids.pulley_wrap < 0:
@@ -200,15 +213,23 @@ class Simulator:
         s_gen = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "generator")
         return float(np.linalg.norm(d.site_xpos[s_gen] - d.site_xpos[s_adj]))
 
-    def push(self, force_W: ArrayLike, duration_s: float, *, body: str = "base",
-             point_local: ArrayLike = (0.0, 0.0, 0.0), start_s: float | None = None) -> None:
+    def push(
+        self,
+        force_W: ArrayLike,
+        duration_s: float,
+        *,
+        body: str = "base",
+        point_local: ArrayLike = (0.0, 0.0, 0.0),
+        start_s: float | None = None,
+    ) -> None:
         """Apply a world-frame force at a point of a body for a time, starting now (or at start_s)."""
         b = int(mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, body))
         if b < 0:
             raise ValueError(f"no body named {body!r}")
         t0 = self.time if start_s is None else start_s
-        self._pushes.append(Push(b, np.asarray(force_W, dtype=float), np.asarray(point_local, dtype=float),
-                                 t0, t0 + duration_s))
+        self._pushes.append(
+            Push(b, np.asarray(force_W, dtype=float), np.asarray(point_local, dtype=float), t0, t0 + duration_s)
+        )
 
     # ---------------------------------------------------------------- commands
 
@@ -352,6 +373,11 @@ class Simulator:
             tether_tension_n=float(tension + self.rng.normal(0.0, s.tether_load_cell_noise_n)) if tension else 0.0,
         )
 
+    def _load_cell(self, tension: float) -> float:
+        if tension <= 0.0:
+            return 0.0
+        return float(tension + self.rng.normal(0.0, self.sim.sensors.tether_load_cell_noise_n))
+
     def tether_tension(self) -> float:
         """Rope tension at the robot [N] (zero when slack or untethered)."""
         if self.ids.tether_tension_adr < 0:
@@ -366,7 +392,11 @@ class Simulator:
             c = self.world.layout.upper_ring_W
         else:
             p = d.xpos[ids.base_body]
-            c = self.world.layout.pulley_W if self.world.layout.pulley_W is not None else self.world.layout.body_origin_W
+            c = (
+                self.world.layout.pulley_W
+                if self.world.layout.pulley_W is not None
+                else self.world.layout.body_origin_W
+            )
         return float(math.hypot(p[0] - c[0], p[1] - c[1]))
 
     def truth(self) -> Truth:
@@ -395,7 +425,33 @@ class Simulator:
 
     def palm_positions_W(self) -> Array:
         """(2, 3) world positions of the left and right palm sites."""
-        return self.data.site_xpos[self.ids.palm_sites].copy()
+        return np.array(self.data.site_xpos[self.ids.palm_sites], dtype=float)
+
+    def render_eyes(self, width: int = 320, height: int = 240) -> tuple[Array, Array]:
+        """Left and right images (height, width, 3) uint8 from the head's stereo pair.
+
+        Needs an OpenGL backend: set MUJOCO_GL=egl where a GPU exists, MUJOCO_GL=osmesa on a
+        CPU-only machine (Debian package libosmesa6), before the first import of mujoco.
+        """
+        if width < 1 or height < 1:
+            raise ValueError(f"image size must be positive, got {width} x {height}")
+        key = (width, height)
+        if self._renderer is None or self._renderer_size != key:
+            if self._renderer is not None:
+                self._renderer.close()
+            self._renderer = mujoco.Renderer(self.model, height, width)
+            self._renderer_size = key
+        images = []
+        for cam in self.ids.eye_cameras:
+            self._renderer.update_scene(self.data, camera=int(cam))
+            images.append(self._renderer.render().copy())
+        return images[0], images[1]
+
+    def close(self) -> None:
+        """Free the renderer (if any)."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
 
     def warnings(self) -> dict[str, int]:
         """MuJoCo warnings raised so far (name -> count); empty when all is well."""

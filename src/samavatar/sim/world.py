@@ -148,8 +148,14 @@ def _compile(scene_text: str, robot_text: str, robot_file: str) -> mujoco.MjMode
     return mujoco.MjModel.from_xml_string(scene_text, assets={robot_file: robot_text.encode()})
 
 
-def _hover_key(model: mujoco.MjModel, ids: Indices, lay: SceneLayout, robot: RobotParams,
-               thrust_n: float, spring_force_n: float) -> str:
+def _hover_key(
+    model: mujoco.MjModel,
+    ids: Indices,
+    lay: SceneLayout,
+    robot: RobotParams,
+    thrust_n: float,
+    spring_force_n: float,
+) -> str:
     qpos = model.qpos0.copy()
     b = ids.base_qpos
     qpos[b : b + 3] = lay.body_origin_W
@@ -173,8 +179,7 @@ def _hover_key(model: mujoco.MjModel, ids: Indices, lay: SceneLayout, robot: Rob
         return " ".join(f"{x:.9g}" for x in v)
 
     return (
-        f'  <keyframe>\n    <key name="hover" qpos="{fmt(qpos)}" ctrl="{fmt(ctrl)}" act="{fmt(act)}"/>\n'
-        "  </keyframe>\n"
+        f'  <keyframe>\n    <key name="hover" qpos="{fmt(qpos)}" ctrl="{fmt(ctrl)}" act="{fmt(act)}"/>\n  </keyframe>\n'
     )
 
 

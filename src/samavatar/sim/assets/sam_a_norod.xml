@@ -89,7 +89,7 @@
                   <geom name="left_palm" class="robot" type="box" size="0.045 0.04 0.03" pos="0 0 -0.03" rgba="0.2 0.2 0.2 1"/>
                   <site name="left_palm_site" pos="0 0 0" size="0.01" rgba="1 0 0 1"/>
                   <site name="left_grasp_site" pos="0 0 0.05" size="0.008" rgba="0 1 0 0.5"/>
-                  <body name="left_thumb_1" pos="-0.035 0 0">
+                  <body name="left_thumb_1" pos="-0.045 0 0">
                     <inertial pos="0 0 0.0225" mass="0.001" diaginertia="2e-06 2e-06 5e-07"/>
                     <joint name="left_thumb_1" class="finger" axis="0 1 0"/>
                     <geom class="fingertip" fromto="0 0 0 0 0 0.045"/>
@@ -99,7 +99,7 @@
                       <geom class="fingertip" fromto="0 0 0 0 0 0.045"/>
                     </body>
                   </body>
-                  <body name="left_index_1" pos="0.035 0.022 0">
+                  <body name="left_index_1" pos="0.045 0.022 0">
                     <inertial pos="0 0 0.0225" mass="0.001" diaginertia="2e-06 2e-06 5e-07"/>
                     <joint name="left_index_1" class="finger" axis="0 -1 0"/>
                     <geom class="fingertip" fromto="0 0 0 0 0 0.045"/>
@@ -109,7 +109,7 @@
                       <geom class="fingertip" fromto="0 0 0 0 0 0.045"/>
                     </body>
                   </body>
-                  <body name="left_ring_1" pos="0.035 -0.022 0">
+                  <body name="left_ring_1" pos="0.045 -0.022 0">
                     <inertial pos="0 0 0.0225" mass="0.001" diaginertia="2e-06 2e-06 5e-07"/>
                     <joint name="left_ring_1" class="finger" axis="0 -1 0"/>
                     <geom class="fingertip" fromto="0 0 0 0 0 0.045"/>
@@ -150,7 +150,7 @@
                   <geom name="right_palm" class="robot" type="box" size="0.045 0.04 0.03" pos="0 0 -0.03" rgba="0.2 0.2 0.2 1"/>
                   <site name="right_palm_site" pos="0 0 0" size="0.01" rgba="1 0 0 1"/>
                   <site name="right_grasp_site" pos="0 0 0.05" size="0.008" rgba="0 1 0 0.5"/>
-                  <body name="right_thumb_1" pos="-0.035 0 0">
+                  <body name="right_thumb_1" pos="-0.045 0 0">
                     <inertial pos="0 0 0.0225" mass="0.001" diaginertia="2e-06 2e-06 5e-07"/>
                     <joint name="right_thumb_1" class="finger" axis="0 1 0"/>
                     <geom class="fingertip" fromto="0 0 0 0 0 0.045"/>
@@ -160,7 +160,7 @@
                       <geom class="fingertip" fromto="0 0 0 0 0 0.045"/>
                     </body>
                   </body>
-                  <body name="right_index_1" pos="0.035 0.022 0">
+                  <body name="right_index_1" pos="0.045 0.022 0">
                     <inertial pos="0 0 0.0225" mass="0.001" diaginertia="2e-06 2e-06 5e-07"/>
                     <joint name="right_index_1" class="finger" axis="0 -1 0"/>
                     <geom class="fingertip" fromto="0 0 0 0 0 0.045"/>
@@ -170,7 +170,7 @@
                       <geom class="fingertip" fromto="0 0 0 0 0 0.045"/>
                     </body>
                   </body>
-                  <body name="right_ring_1" pos="0.035 -0.022 0">
+                  <body name="right_ring_1" pos="0.045 -0.022 0">
                     <inertial pos="0 0 0.0225" mass="0.001" diaginertia="2e-06 2e-06 5e-07"/>
                     <joint name="right_ring_1" class="finger" axis="0 -1 0"/>
                     <geom class="fingertip" fromto="0 0 0 0 0 0.045"/>
@@ -227,8 +227,8 @@
     <position name="right_q5" class="arm" joint="right_q5" kp="20" kv="0.05" ctrlrange="-3.34159265 3.34159265"/>
     <position name="head_q1" class="head" joint="head_q1" ctrlrange="-1.57 1.57"/>
     <position name="head_q2" class="head" joint="head_q2" ctrlrange="-1.57 1.57"/>
-    <position name="left_hand" tendon="left_synergy" kp="2" kv="0.02" ctrlrange="0 8.4" forcelimited="true" forcerange="-0.45 0.45"/>
-    <position name="right_hand" tendon="right_synergy" kp="2" kv="0.02" ctrlrange="0 8.4" forcelimited="true" forcerange="-0.45 0.45"/>
+    <position name="left_hand" tendon="left_synergy" kp="2" kv="0.02" ctrlrange="0 8.4" forcelimited="true" forcerange="-0.25 0.25"/>
+    <position name="right_hand" tendon="right_synergy" kp="2" kv="0.02" ctrlrange="0 8.4" forcelimited="true" forcerange="-0.25 0.25"/>
   </actuator>
   <sensor>
     <gyro name="gyro" site="imu"/>

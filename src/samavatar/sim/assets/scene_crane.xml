@@ -31,6 +31,9 @@
       </body>
     </body>
   </worldbody>
+  <equality>
+    <weld name="base_clamp" body1="world" body2="base" active="false" solref="0.005 1"/>
+  </equality>
   <tendon>
     <spatial name="tether" limited="true" range="0 3.9" solreflimit="0.004 1" width="0.006" rgba="0.9 0.9 0.2 1">
       <site site="tether_attach"/>

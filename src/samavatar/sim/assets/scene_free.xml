@@ -21,6 +21,9 @@
     <geom name="floor" type="plane" size="10 10 0.1" material="grid" contype="16" conaffinity="1"/>
     <camera name="chase" pos="2.6 -2.6 2.4" xyaxes="0.707 0.707 0 -0.3 0.3 0.9" fovy="50"/>
   </worldbody>
+  <equality>
+    <weld name="base_clamp" body1="world" body2="base" active="false" solref="0.005 1"/>
+  </equality>
   <keyframe>
     <key name="hover" qpos="0 0 1.5 1 0 0 0 0 0.6 -0.6 0.9 0 0 0 0 0 0 0 0 0.6 -0.6 0.9 0 0 0 0 0 0 0 0 0" ctrl="27.2951758 27.2951758 27.2951758 27.2951758 27.2951758 27.2951758 0 0.6 -0.6 0.9 0 0 0.6 -0.6 0.9 0 0 0 0 0" act="27.2951758 27.2951758 27.2951758 27.2951758 27.2951758 27.2951758"/>
   </keyframe>

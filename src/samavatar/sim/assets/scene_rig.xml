@@ -65,6 +65,9 @@
     <geom type="capsule" fromto="-0.125016509 -0.222251822 1.75 -0.125016509 -0.222251822 3.6" size="0.012" contype="0" conaffinity="0" rgba="0.5 0.5 0.55 1"/>
     <site name="rig_axis" pos="0 0 2.1" size="0.01"/>
   </worldbody>
+  <equality>
+    <weld name="base_clamp" body1="world" body2="base" active="false" solref="0.005 1"/>
+  </equality>
   <tendon>
     <spatial name="tether" limited="true" range="0 3.2" solreflimit="0.004 1" width="0.006" rgba="0.9 0.9 0.2 1">
       <site site="tether_attach"/>
