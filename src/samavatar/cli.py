@@ -119,6 +119,43 @@ def _cmd_view(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from samavatar.experiments.validation import sweep, table, validate
+
+    if args.sweep:
+        result = sweep(fast=args.fast, seed=args.seed, error=args.error, progress=not args.json)
+        if args.json:
+            print(json.dumps(result))
+        else:
+            print(f"model-error sweep: controller's mass, CoM and b_Phi each off by +-{100 * args.error:.0f} %")
+            print(f"  DJI-only pitch RMS {result['dji']['theta_deg']:.4f} deg")
+            for c in result["cases"]:
+                print(f"  mass x{c['mass_scale']:.2f}  CoM x{c['com_scale']:.2f}  b_Phi x{c['rate_gain_scale']:.2f}  "
+                      f"pitch RMS {c['theta_deg']:.4f} deg  ratio {c['pitch_ratio']:.3f}  "
+                      f"{'beats' if c['beats_baseline'] else 'DOES NOT beat'} the baseline")
+            print(f"  all cases beat the baseline: {result['all_beat_baseline']}  "
+                  f"(worst pitch ratio {result['worst_pitch_ratio']:.3f})")
+        return 0
+    out = None if args.no_output else Path(args.out)
+    summary = validate(fast=args.fast, seed=args.seed, out_dir=out, progress=not args.json)
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    print("Control validation (paper Sec. VI-B, Table IV) in the simulated test rig"
+          f"{' (fast mode)' if args.fast else ''}: {summary['sim_seconds']:.0f} s simulated in "
+          f"{summary['wall_seconds']:.1f} s ({summary['real_time_factor']:.1f}x real time)")
+    print(table({k: summary[k] for k in ("dji", "proposed", "ratio")}))
+    paper = summary["paper_real_robot"]
+    print(f"paper (real robot): theta RMS {paper['dji']['theta_deg']:.4f} deg (DJI) vs "
+          f"{paper['proposed']['theta_deg']:.4f} deg (proposed), ratio "
+          f"{paper['proposed']['theta_deg'] / paper['dji']['theta_deg']:.3f}")
+    if out is not None:
+        print(f"figure {summary['figure']}, summary {out / 'validation.json'}, logs {', '.join(summary['logs'])}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from samavatar.params import POSES
 
@@ -151,6 +188,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--export", metavar="DIR", default=None, help="write the MJCF files to DIR and exit")
     p.set_defaults(func=_cmd_sim)
+
+    p = sub.add_parser("validate", help="the paper's control-validation experiment: DJI only vs proposed")
+    p.add_argument("--fast", action="store_true", help="a 4x faster, shorter sequence (for tests)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default="runs/validation", help="where the figure, JSON and logs go")
+    p.add_argument("--no-output", action="store_true", help="write no files")
+    p.add_argument("--sweep", action="store_true", help="model-error study: mass, CoM, b_Phi off by +-error")
+    p.add_argument("--error", type=float, default=0.2, help="relative model error of the sweep (default 0.2)")
+    p.set_defaults(func=_cmd_validate)
 
     p = sub.add_parser("view", help="open MuJoCo's interactive viewer on a scene (needs a display)")
     p.add_argument("--scene", choices=scenes, default="rig")

@@ -11,6 +11,7 @@ link frame of the whole torso in {B} for a 12-joint configuration q_lb.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,9 +23,9 @@ from samavatar.params import DEFAULT_ROBOT, ChainParams, DHLink, Mount, RobotPar
 
 def dh_transform(link: DHLink, q: float) -> Array:
     """T_{i-1,i} = Rz(theta) Tz(d) Tx(a) Rx(alpha), theta = theta_offset + q."""
-    theta = link.theta_offset_rad + q
-    ct, st = np.cos(theta), np.sin(theta)
-    ca, sa = np.cos(link.alpha_rad), np.sin(link.alpha_rad)
+    theta = link.theta_offset_rad + float(q)
+    ct, st = math.cos(theta), math.sin(theta)
+    ca, sa = math.cos(link.alpha_rad), math.sin(link.alpha_rad)
     return np.array(
         [
             [ct, -st * ca, st * sa, link.a_m * ct],
@@ -33,6 +34,15 @@ def dh_transform(link: DHLink, q: float) -> Array:
             [0.0, 0.0, 0.0, 1.0],
         ]
     )
+
+
+def cross_rows(a: Array, b: Array) -> Array:
+    """Row-wise cross product of (n, 3) arrays (np.cross is slow on small arrays)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
 
 
 @dataclass(frozen=True)
@@ -72,13 +82,14 @@ class DHChain:
 
         Column i: [z_{i} x (p_n - p_{i}); z_{i}] with z_i, p_i of frame i (joint i+1's axis).
         """
-        T = self.frames(q)
-        p_end = T[-1, :3, 3]
+        return self.jacobian_from_frames(self.frames(q))
+
+    def jacobian_from_frames(self, T: Array) -> Array:
+        """The geometric Jacobian from ``frames(q)`` already computed (saves a second pass)."""
+        z = T[:-1, :3, 2]
         J = np.empty((6, self.dof))
-        for i in range(self.dof):
-            z = T[i, :3, 2]
-            J[:3, i] = np.cross(z, p_end - T[i, :3, 3])
-            J[3:, i] = z
+        J[:3] = cross_rows(z, T[-1, :3, 3] - T[:-1, :3, 3]).T
+        J[3:] = z.T
         return J
 
     def position_jacobian_at(self, q: ArrayLike, frame: int, point: ArrayLike) -> Array:
@@ -91,8 +102,8 @@ class DHChain:
             raise ValueError(f"frame must be in [0, {self.dof}], got {frame}")
         p = T[frame, :3, :3] @ as_vector("point", point, 3) + T[frame, :3, 3]
         J = np.zeros((3, self.dof))
-        for i in range(frame):
-            J[:, i] = np.cross(T[i, :3, 2], p - T[i, :3, 3])
+        if frame:
+            J[:, :frame] = cross_rows(T[:frame, :3, 2], p - T[:frame, :3, 3]).T
         return J
 
 
@@ -141,8 +152,10 @@ class TorsoFrames:
 
 def frames_B(q_lb: ArrayLike, robot: RobotParams = DEFAULT_ROBOT) -> TorsoFrames:
     q_left, q_right, q_head = split_q_lb(q_lb, robot)
-    arm = DHChain.from_params(robot.arm.chain)
-    head = DHChain.from_params(robot.head.chain)
+    if robot is DEFAULT_ROBOT:
+        arm, head = ARM_DH, HEAD_DH
+    else:
+        arm, head = DHChain.from_params(robot.arm.chain), DHChain.from_params(robot.head.chain)
     return TorsoFrames(
         left_arm=mount_transform(robot.left_arm_mount) @ arm.frames(q_left),
         right_arm=mount_transform(robot.right_arm_mount) @ arm.frames(q_right),

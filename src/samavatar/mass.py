@@ -53,18 +53,17 @@ class MassModel:
         self._com_local = np.array([b.com_m for _, _, b in attached])
         self.central_inertias_local = np.array([np.diag(b.inertia_kgm2) for _, _, b in attached])
         self.mass_kg = float(self.masses.sum())
+        n_arm = robot.arm.chain.dof + 1
+        offsets = {_FIXED: 0, "left_arm": 1, "right_arm": 1 + n_arm, "head": 1 + 2 * n_arm}
+        self._frame_index = np.array([offsets[chain] + idx for chain, idx in self._where])
 
     def body_poses_B(self, q_lb: ArrayLike) -> tuple[Array, Array]:
         """(n_bodies, 3, 3) rotations and (n_bodies, 3) CoM positions of every body in {B}."""
-        frames: TorsoFrames = frames_B(q_lb, self.robot)
-        lookup = {"left_arm": frames.left_arm, "right_arm": frames.right_arm, "head": frames.head}
-        n = len(self._where)
-        R = np.empty((n, 3, 3))
-        p = np.empty((n, 3))
-        for k, (chain, idx) in enumerate(self._where):
-            T = np.eye(4) if chain == _FIXED else lookup[chain][idx]
-            R[k] = T[:3, :3]
-            p[k] = T[:3, :3] @ self._com_local[k] + T[:3, 3]
+        f: TorsoFrames = frames_B(q_lb, self.robot)
+        allf = np.concatenate([np.eye(4)[None], f.left_arm, f.right_arm, f.head])
+        T = allf[self._frame_index]
+        R = T[:, :3, :3]
+        p = np.einsum("kij,kj->ki", R, self._com_local) + T[:, :3, 3]
         return R, p
 
     def evaluate(self, q_lb: ArrayLike) -> MassProperties:

@@ -784,6 +784,9 @@ class SensorParams:
     mocap_position_noise_m: float = 0.0003
     mocap_attitude_noise_rad: float = math.radians(0.05)
     gyro_noise_rad_s: float = 0.003
+    # the autopilot's own IMU and attitude estimate (A3): white noise on what its loop sees
+    ahrs_gyro_noise_rad_s: float = 0.003
+    ahrs_attitude_noise_rad: float = math.radians(0.03)
     joint_encoder_noise_rad: float = 0.0
     tether_load_cell_noise_n: float = 0.2
 
@@ -824,3 +827,101 @@ class SimParams:
 
 
 DEFAULT_SIM = SimParams()
+
+
+# =============================================================================== control
+# Gains and limits of the onboard software (samavatar.control). Its model of the robot
+# (mass, CoM, inertia, b_Phi) is its own copy: start from the figures above, perturb them
+# for model-error studies.
+
+
+@dataclass(frozen=True)
+class BaseControlParams:
+    """Outer loop of [paper] eq. (DJI_control)."""
+
+    k1: float = 4.0  # altitude stiffness [1/s^2]
+    b1: float = 3.5  # altitude damping [1/s] (zeta ~ 0.9)
+    # Attitude: K2, B2 of dw + B2 dPhi + K2 (Phi - Phi_d) = 0, per axis roll, pitch (yaw is
+    # a separate rate loop). wn = 6 rad/s, zeta = 0.75: with I_O' ~ 2.2 kg m^2 this is the
+    # stiffness (I K2 ~ 80 N m/rad) and damping (I B2 ~ 20 N m s/rad) of the DJI angle loop,
+    # so the two controllers differ only by the model terms, as in the paper's comparison.
+    K2: tuple[float, float] = (36.0, 36.0)
+    B2: tuple[float, float] = (9.0, 9.0)
+    k_yaw: float = 1.5  # yaw rate per rad of heading error [1/s]
+    # The controller's copy of the autopilot's rate gain b_Phi (roll, pitch) [N m s/rad].
+    rate_gain_nms_rad: tuple[float, float] = (20.0, 20.0)
+    max_tilt_rate_cmd_rad_s: float = 2.0
+    # Use R^T e3 for the gravity direction in the feedforward (exact); False is the paper's e3.
+    exact_gravity_direction: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("k1", "b1", "k_yaw", "max_tilt_rate_cmd_rad_s"):
+            _positive(f"base_control.{name}", getattr(self, name))
+        for name in ("K2", "B2", "rate_gain_nms_rad"):
+            _tuple_len(f"base_control.{name}", getattr(self, name), 2, positive=True)
+
+
+@dataclass(frozen=True)
+class ClikParams:
+    """Weighted-pseudo-inverse CLIK of the arms ([paper] Sec. V-A-2)."""
+
+    k_position: float = 4.5  # [onboard] K on the position error [1/s]
+    k_orientation: float = 5.5  # [onboard] K on the orientation error (pose task) [1/s]
+    # W = diag(w1, 1, 1, 1, 1) in J_w^+ = W^-1 J^T (J W^-1 J^T)^-1: a larger w1 moves the
+    # shoulder twist q1 less. Away from the straight arm w1 = 1; as the smallest singular
+    # value of J falls below sigma_blend, w1 rises to w1_singular. Reason: near the straight
+    # (hanging) arm only q1 can move the palm sideways, with a lever that tends to zero, so
+    # an unweighted solution spins q1 fast; the weight hands that motion to the elbow.
+    w1_far: float = 1.0
+    w1_singular: float = 25.0
+    sigma_blend: float = 0.04  # [m] smallest singular value of the position Jacobian (home: 0.068)
+    # Damped least squares under sigma_damp ([onboard]: up to 0.1 under 0.1)
+    sigma_damp: float = 0.02
+    damping_max: float = 0.05
+    max_joint_speed_rad_s: float = 2.0  # below the elbow motors' ~1.8 rad/s joint speed x margin
+    limit_margin_rad: float = 0.02
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            _positive(f"clik.{f.name}", getattr(self, f.name))
+        if self.w1_singular < self.w1_far:
+            raise ParameterError("clik.w1_singular must be >= clik.w1_far")
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """Limits on what operator intent becomes as references."""
+
+    max_climb_rate_m_s: float = 0.10
+    max_yaw_rate_rad_s: float = 0.5
+    max_hand_speed_m_s: float = 0.25
+    max_head_rate_rad_s: float = 2.0
+    max_closure_rate_1_s: float = 1.0
+    hand_reach_margin_m: float = 0.02  # targets stay this far inside the arm's reach
+    # altitude band around the starting height (the rig allows +-8.5 cm)
+    altitude_band_m: float = 0.07
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            _positive(f"planner.{f.name}", getattr(self, f.name))
+
+
+@dataclass(frozen=True)
+class SupervisorParams:
+    watchdog_timeout_s: float = 0.5  # no fresh reference for this long: hold
+    control_rate_hz: float = 100.0
+
+    def __post_init__(self) -> None:
+        _positive("supervisor.watchdog_timeout_s", self.watchdog_timeout_s)
+        _positive("supervisor.control_rate_hz", self.control_rate_hz)
+
+
+@dataclass(frozen=True)
+class ControlParams:
+    base: BaseControlParams = field(default_factory=BaseControlParams)
+    clik: ClikParams = field(default_factory=ClikParams)
+    planner: PlannerParams = field(default_factory=PlannerParams)
+    supervisor: SupervisorParams = field(default_factory=SupervisorParams)
+
+
+DEFAULT_CONTROL = ControlParams()

@@ -31,6 +31,21 @@ class MotionCapture:
         self._v = np.zeros(3)
         self._have = False
 
+    def prime(self, t: float, p_W: Array, quat: Array) -> None:
+        """Fill the pipeline as if the body had rested at this pose before t (used at reset)."""
+        lag = self.params.mocap_latency_s
+        k = int(lag / self.period) + 2
+        for i in range(k, 0, -1):
+            self._buffer.append((t - i * self.period, np.array(p_W, dtype=float), np.array(quat, dtype=float)))
+        self.read(t)
+        self._v = np.zeros(3)
+        self.next_sample_t = t
+
+    @property
+    def valid(self) -> bool:
+        """Whether at least one sample has been delivered."""
+        return self._have
+
     def sample(self, t: float, p_W: Array, quat: Array) -> None:
         """Take a (noisy) sample of the true pose at time t."""
         p = p_W + self.rng.normal(0.0, self.params.mocap_position_noise_m, 3)

@@ -156,7 +156,8 @@ class Simulator:
 
         self.autopilot.set_command(AutopilotCommand(thrust_fraction=frac))
         mujoco.mj_forward(self.model, self.data)
-        self._sample_mocap()
+        b = self.ids.base_qpos
+        self.mocap.prime(self.time, self.data.qpos[b : b + 3].copy(), self.data.qpos[b + 3 : b + 7].copy())
         return self.state()
 
     @property
@@ -280,9 +281,15 @@ class Simulator:
         self._apply_servos()
 
     def _autopilot_tick(self) -> None:
-        d, ids = self.data, self.ids
+        d, ids, s = self.data, self.ids, self.sim.sensors
         R = self.data.xmat[ids.base_body].reshape(3, 3)
         w = d.sensordata[ids.gyro_adr : ids.gyro_adr + 3]
+        if s.ahrs_attitude_noise_rad > 0.0 or s.ahrs_gyro_noise_rad_s > 0.0:
+            n = self.rng.normal(0.0, 1.0, 6)
+            a = n[:3] * s.ahrs_attitude_noise_rad
+            # small-angle perturbation of the estimate: R (I + S(a))
+            R = R + R @ np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+            w = w + n[3:] * s.ahrs_gyro_noise_rad_s
         d.ctrl[ids.rotor_act] = self.autopilot.update(R, w)
 
     def _sample_mocap(self) -> None:

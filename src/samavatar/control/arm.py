@@ -1,0 +1,156 @@
+"""Arm control ([paper] Sec. V-A-2): weighted-pseudo-inverse CLIK, then the tendon map.
+
+    dq_ad = J_w^+ K (x_d - x_e),   J_w^+ = W^-1 J^T (J W^-1 J^T + lambda^2 I)^-1
+    q_ad(t_k+1) = q_ad(t_k) + dq_ad(t_k) dt,   q_md = F^+ q_ad
+
+x is the palm position in the arm's base frame (the paper's task; ``task="pose"`` adds the
+orientation error as in the authors' code). lambda = 0 gives the paper's formula exactly;
+it grows (damped least squares) only when the smallest singular value of J falls under
+``sigma_damp``, so that the solution stays bounded at and near singularities.
+
+W = diag(w1, 1, 1, 1, 1) changes with the configuration: w1 = ``w1_far`` away from the
+straight-arm singularity and rises to ``w1_singular`` as the smallest singular value of
+the position Jacobian falls below ``sigma_blend``. Near the straight (hanging) arm only the
+shoulder twist q1 can move the palm sideways, through a lever that vanishes; without the
+weight the solution spins q1; with it the elbow takes the motion.
+
+Joint limits hold: a joint at a limit whose velocity would push it further is taken out of
+the solve (its column removed) and the others solve the task; then joint speeds are
+capped and the integrated q is clipped to the limits.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from samavatar.geometry import Array, as_vector
+from samavatar.kinematics import DHChain, cross_rows
+from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT, ClikParams, RobotParams
+from samavatar.tendons import tendon_pinv
+
+ArmTask = Literal["position", "pose"]
+
+
+def orientation_error(R: Array, R_d: Array) -> Array:
+    """(3,) rotation vector-like error taking R to R_d (in the base frame), 0.5 sum r_i x r_di."""
+    out: Array = 0.5 * cross_rows(R.T, R_d.T).sum(axis=0)
+    return out
+
+
+def weighted_pinv(J: Array, W_inv_diag: Array, damping: float = 0.0) -> Array:
+    """J_w^+ = W^-1 J^T (J W^-1 J^T + damping^2 I)^-1 for a diagonal W, computed by SVD.
+
+    With W^-1/2 J^T's SVD the same matrix is W^-1/2 V diag(s / (s^2 + damping^2)) U^T, which
+    also covers a task with more rows than the arm has joints (the 6-D pose of a 5-DoF arm),
+    where J W^-1 J^T is singular: directions with s ~ 0 are dropped.
+    """
+    w_half = np.sqrt(W_inv_diag)
+    U, sv, Vt = np.linalg.svd(J * w_half, full_matrices=False)
+    keep = sv > 1e-9
+    gain = np.zeros_like(sv)
+    gain[keep] = sv[keep] / (sv[keep] ** 2 + damping**2)
+    pinv: Array = (w_half[:, None] * Vt.T) @ (gain[:, None] * U.T)
+    return pinv
+
+
+class ArmClik:
+    """CLIK of one arm. Holds the joint reference q_ad it integrates."""
+
+    def __init__(
+        self,
+        robot: RobotParams = DEFAULT_ROBOT,
+        params: ClikParams = DEFAULT_CONTROL.clik,
+        dt_s: float = 0.01,
+        task: ArmTask = "position",
+    ) -> None:
+        if task not in ("position", "pose"):
+            raise ValueError(f"arm task must be 'position' or 'pose', got {task!r}")
+        if not dt_s > 0.0:
+            raise ValueError(f"dt_s must be > 0, got {dt_s}")
+        self.chain = DHChain.from_params(robot.arm.chain)
+        self.p = params
+        self.dt = dt_s
+        self.task: ArmTask = task
+        self.q_min = np.array(robot.arm.chain.q_min_rad)
+        self.q_max = np.array(robot.arm.chain.q_max_rad)
+        self.F_pinv = tendon_pinv(robot.arm.tendons.ratio)
+        self.q = np.zeros(5)
+        self.last_sigma_min = 0.0
+        self.last_w1 = params.w1_far
+        self.last_damping = 0.0
+
+    def reset(self, q: ArrayLike) -> None:
+        self.q = np.clip(as_vector("q_arm", q, 5), self.q_min, self.q_max)
+
+    def weight_w1(self, sigma_min: float) -> float:
+        """w1 as a function of the position Jacobian's smallest singular value."""
+        p = self.p
+        if sigma_min >= p.sigma_blend:
+            return p.w1_far
+        s = max(sigma_min, 0.0) / p.sigma_blend
+        return p.w1_singular + (p.w1_far - p.w1_singular) * s
+
+    def damping(self, sigma_min: float) -> float:
+        p = self.p
+        if sigma_min >= p.sigma_damp:
+            return 0.0
+        return p.damping_max * float(np.sqrt(1.0 - (sigma_min / p.sigma_damp) ** 2))
+
+    def velocity(self, x_d: ArrayLike, R_d: ArrayLike | None = None) -> Array:
+        """dq_ad for the current q toward x_d (and R_d for the pose task), limits respected."""
+        xd = as_vector("x_d", x_d, 3)
+        frames = self.chain.frames(self.q)
+        T = frames[-1]
+        J_full = self.chain.jacobian_from_frames(frames)
+        e_pos = self.p.k_position * (xd - T[:3, 3])
+        sigma = float(np.linalg.svd(J_full[:3], compute_uv=False)[-1])
+        if self.task == "pose":
+            if R_d is None:
+                raise ValueError("the pose task needs R_d")
+            e = np.concatenate([e_pos, self.p.k_orientation * orientation_error(T[:3, :3], np.asarray(R_d))])
+            J = J_full
+            sigma_task = float(np.linalg.svd(J, compute_uv=False)[-1])
+        else:
+            e, J = e_pos, J_full[:3]
+            sigma_task = sigma
+        w1 = self.weight_w1(sigma)
+        lam = self.damping(sigma_task)
+        self.last_sigma_min, self.last_w1, self.last_damping = sigma, w1, lam
+        w_inv = np.ones(5)
+        w_inv[0] = 1.0 / w1
+        active = np.ones(5, dtype=bool)
+        dq = np.zeros(5)
+        for _ in range(5):  # take joints off that would leave their range, then solve again
+            dq = np.zeros(5)
+            dq[active] = weighted_pinv(J[:, active], w_inv[active], lam) @ e
+            m = self.p.limit_margin_rad
+            blocked = active & (((self.q <= self.q_min + m) & (dq < 0)) | ((self.q >= self.q_max - m) & (dq > 0)))
+            if not blocked.any():
+                break
+            active &= ~blocked
+            if not active.any():
+                return np.zeros(5)
+        top = float(np.abs(dq).max())
+        if top > self.p.max_joint_speed_rad_s:
+            dq *= self.p.max_joint_speed_rad_s / top  # keep the direction
+        return dq
+
+    def step(self, x_d: ArrayLike, R_d: ArrayLike | None = None) -> Array:
+        """One control period: integrate dq_ad and return the new q_ad (5,)."""
+        dq = self.velocity(x_d, R_d)
+        self.q = np.clip(self.q + dq * self.dt, self.q_min, self.q_max)
+        return self.q.copy()
+
+    def motors(self, q_ad: ArrayLike | None = None) -> Array:
+        """q_md = F^+ q_ad (6,)."""
+        q = self.q if q_ad is None else as_vector("q_ad", q_ad, 5)
+        out: Array = self.F_pinv @ q
+        return out
+
+    def palm(self, q: ArrayLike | None = None) -> Array:
+        """Palm position in the arm base frame at q (default: the current reference)."""
+        T = self.chain.forward(self.q if q is None else q)
+        return np.array(T[:3, 3])

@@ -1,0 +1,140 @@
+"""Aerial-base outer loop ([paper] Sec. V-A-1), on top of the DJI attitude controller.
+
+Altitude (both modes), eq. (F_M a):
+
+    T_sd = m g - F_t + m (-b1 dz - k1 (z - z_d))
+
+Attitude, ``proposed`` mode, eq. (F_M b) turned into rate commands by eq. (DJI_control b):
+
+    M_d       = S(c) m g e3 + I_O' (-B2 dPhi - K2 (Phi - Phi_d))
+    dPhi_d    = M_d / b_Phi + dPhi                      (roll and pitch, per axis)
+
+so that the autopilot's rate loop M = b_Phi (dPhi_d - dPhi) produces M_d. c = c(q_lb) and
+I_O' = I_O'(q_lb) come from the controller's own mass model at the measured joints.
+With ``exact_gravity_direction`` the feedforward uses S(c) m g R^T e3, the gravity torque
+at the current attitude; the paper's e3 is its small-angle form.
+
+``dji`` mode is the paper's baseline: the built-in controller in angle mode with zero
+roll and pitch reference, the same altitude and yaw control.
+
+Yaw is handled first and on its own (the paper's priority): a yaw-rate command
+-k_yaw wrap(psi - psi_d) + dpsi_ff.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Literal
+
+import numpy as np
+
+from samavatar.geometry import Array
+from samavatar.interfaces import AutopilotCommand, RobotState
+from samavatar.kinematics import cross_rows
+from samavatar.mass import MassModel
+from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT, BaseControlParams, ParameterError, RobotParams
+
+BaseMode = Literal["proposed", "dji"]
+
+
+@dataclass(frozen=True)
+class BaseReferences:
+    z_m: float
+    psi_rad: float = 0.0
+    roll_rad: float = 0.0
+    pitch_rad: float = 0.0
+    yaw_rate_ff_rad_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class ControllerModel:
+    """The controller's own figures of the robot; they may differ from the simulator's."""
+
+    robot: RobotParams
+    tether_force_n: float
+    max_thrust_n: float
+    mass_scale: float = 1.0  # model error: the controller believes m (and I) is this times the truth
+    com_scale: float = 1.0  # model error: its c(q) is this times the true one
+    com_offset_B: tuple[float, float, float] = (0.0, 0.0, 0.0)  # model error on c [m]
+
+    @classmethod
+    def nominal(cls, robot: RobotParams = DEFAULT_ROBOT, tether_force_n: float | None = None) -> ControllerModel:
+        from samavatar.compensation import nominal_tether_force
+
+        f_t = nominal_tether_force(robot.compensation, robot.g) if tether_force_n is None else tether_force_n
+        return cls(robot, f_t, robot.airframe.max_thrust_n)
+
+    def with_error(
+        self, mass_scale: float = 1.0, com_scale: float = 1.0, com_offset_B: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    ) -> ControllerModel:
+        return replace(self, mass_scale=mass_scale, com_scale=com_scale, com_offset_B=com_offset_B)
+
+
+class BaseController:
+    """Outer loop: state + references -> the autopilot command (thrust, roll/pitch, yaw rate)."""
+
+    def __init__(
+        self,
+        model: ControllerModel,
+        mode: BaseMode = "proposed",
+        params: BaseControlParams = DEFAULT_CONTROL.base,
+    ) -> None:
+        if mode not in ("proposed", "dji"):
+            raise ParameterError(f"base controller mode must be 'proposed' or 'dji', got {mode!r}")
+        if not model.mass_scale > 0.0:
+            raise ParameterError(f"mass_scale must be > 0, got {model.mass_scale}")
+        self.model = model
+        self.mode: BaseMode = mode
+        self.p = params
+        self._mass = MassModel(model.robot)
+        self.mass_kg = self._mass.mass_kg * model.mass_scale
+        self._com_offset = np.array(model.com_offset_B, dtype=float)
+        self._b = np.array(params.rate_gain_nms_rad)
+        self._K2 = np.array(params.K2)
+        self._B2 = np.array(params.B2)
+        self.last_feedforward_B = np.zeros(3)
+        self.last_com_B = np.zeros(3)
+
+    # -------------------------------------------------------------- altitude / yaw
+
+    def thrust_n(self, state: RobotState, ref: BaseReferences) -> float:
+        m, p = self.mass_kg, self.p
+        z, dz = float(state.p_W[2]), float(state.v_W[2])
+        return m * self.model.robot.g - self.model.tether_force_n + m * (-p.b1 * dz - p.k1 * (z - ref.z_m))
+
+    def yaw_rate(self, state: RobotState, ref: BaseReferences) -> float:
+        err = math.remainder(float(state.euler_rad[2]) - ref.psi_rad, 2.0 * math.pi)
+        return -self.p.k_yaw * err + ref.yaw_rate_ff_rad_s
+
+    # -------------------------------------------------------------------- attitude
+
+    def com_and_inertia(self, q_lb: Array) -> tuple[Array, Array]:
+        mp = self._mass.evaluate(q_lb)
+        return mp.com_B * self.model.com_scale + self._com_offset, mp.inertia_O_B * self.model.mass_scale
+
+    def attitude_rates(self, state: RobotState, ref: BaseReferences) -> tuple[float, float]:
+        """(roll rate, pitch rate) commands of eq. (DJI_control b)."""
+        c, I = self.com_and_inertia(state.q_lb)
+        R = state.R_WB
+        e3_B = R.T[:, 2] if self.p.exact_gravity_direction else np.array([0.0, 0.0, 1.0])
+        ff = cross_rows(c, self.mass_kg * self.model.robot.g * e3_B)  # S(c) m g e3
+        phi, theta = float(state.euler_rad[0]), float(state.euler_rad[1])
+        w = state.w_B
+        err = np.array([phi - ref.roll_rad, theta - ref.pitch_rad, 0.0])
+        pd = np.zeros(3)
+        pd[:2] = -self._B2 * w[:2] - self._K2 * err[:2]
+        M_d = ff + I @ pd
+        rates = M_d[:2] / self._b + w[:2]
+        lim = self.p.max_tilt_rate_cmd_rad_s
+        self.last_feedforward_B = ff
+        self.last_com_B = c
+        return (min(max(float(rates[0]), -lim), lim), min(max(float(rates[1]), -lim), lim))
+
+    def __call__(self, state: RobotState, ref: BaseReferences) -> AutopilotCommand:
+        yaw_rate = self.yaw_rate(state, ref)  # yaw first
+        frac = min(max(self.thrust_n(state, ref) / self.model.max_thrust_n, 0.0), 1.0)
+        if self.mode == "dji":
+            return AutopilotCommand(frac, ref.roll_rad, ref.pitch_rad, yaw_rate, "angle")
+        roll_rate, pitch_rate = self.attitude_rates(state, ref)
+        return AutopilotCommand(frac, roll_rate, pitch_rate, yaw_rate, "rate")

@@ -1,0 +1,1 @@
+"""Experiments: thin compositions of the simulator and the onboard stack that report."""
