@@ -39,8 +39,7 @@ def main() -> None:
     for i in range(args.ticks):
         targets = np.array([shoulder + [0.2, 0.0, -0.3], shoulder * [1, -1, 1] + [0.2, 0.0, -0.3]])
         targets += rng.normal(0.0, 0.02, (2, 3))
-        intent = OperatorIntent(state.t_s + i * 0.01, 0.01, 0.05, targets, np.array([0.1, 0.2]),
-                                np.array([0.3, 0.5]))
+        intent = OperatorIntent(state.t_s + i * 0.01, 0.01, 0.05, targets, np.array([0.1, 0.2]), np.array([0.3, 0.5]))
         state.t_s += 0.01
         t0 = time.perf_counter()
         stack.tick(state, intent)

@@ -19,9 +19,19 @@ from .conftest import random_q_lb
 
 def _state(q_lb: np.ndarray, euler=(0.0, 0.0, 0.0), w=(0.0, 0.0, 0.0), z=1.5, vz=0.0) -> RobotState:  # type: ignore[no-untyped-def]
     R = rotation_from_euler(*euler)
-    return RobotState(0.0, np.array([0, 0, z]), np.array([0, 0, vz]), quat_from_rotation(R), np.array(euler),
-                      np.array(w, dtype=float), np.asarray(q_lb, dtype=float), np.zeros(12), np.zeros(14), np.zeros(2),
-                      147.0)
+    return RobotState(
+        0.0,
+        np.array([0, 0, z]),
+        np.array([0, 0, vz]),
+        quat_from_rotation(R),
+        np.array(euler),
+        np.array(w, dtype=float),
+        np.asarray(q_lb, dtype=float),
+        np.zeros(12),
+        np.zeros(14),
+        np.zeros(2),
+        147.0,
+    )
 
 
 @pytest.fixture
@@ -103,8 +113,9 @@ def _simulate_rigid_body(mode: str, seconds: float = 6.0) -> float:
         M = b[1] * (rate_d - w)
         R = rotation_from_euler(0.0, theta, 0.0)
         # translation held (the rig): only the rotation about y is integrated
-        _, w_dot = forward_dynamics(body, R, np.array([0.0, w, 0.0]), (body.mass_kg - 15) * G,
-                                    np.array([0.0, M, 0.0]), 15 * G * E3)
+        _, w_dot = forward_dynamics(
+            body, R, np.array([0.0, w, 0.0]), (body.mass_kg - 15) * G, np.array([0.0, M, 0.0]), 15 * G * E3
+        )
         w += w_dot[1] * dt
         theta += w * dt
     del ap

@@ -59,7 +59,9 @@ def test_position_stays_at_the_centimetre_scale(fast_run: dict) -> None:  # type
 def test_figure_json_and_logs_are_written(fast_run: dict) -> None:  # type: ignore[type-arg]
     out = fast_run["_out"]
     assert (out / "validation.png").stat().st_size > 10_000
-    assert json.loads((out / "validation.json").read_text())["proposed"]["theta_deg"] == fast_run["proposed"]["theta_deg"]
+    assert (
+        json.loads((out / "validation.json").read_text())["proposed"]["theta_deg"] == fast_run["proposed"]["theta_deg"]
+    )
     for name in ("dji.mcap", "proposed.mcap"):
         assert (out / name).stat().st_size > 1000
 
@@ -87,11 +89,12 @@ def test_watchdog_holds_within_half_a_second_in_simulation() -> None:
     stack.start(state)
     shoulder = np.array(DEFAULT_ROBOT.left_arm_mount.p_B)
     last_intent = 0.0
-    for i in range(150):  # 1.5 s of operator input: hands moving, hands closing, climbing
+    for _ in range(150):  # 1.5 s of operator input: hands moving, hands closing, climbing
         t = state.t_s
         targets = np.array([shoulder + [0.2, 0.0, -0.35], shoulder * [1, -1, 1] + [0.2, 0.0, -0.35]])
-        intent = OperatorIntent(t, climb_rate_m_s=0.02, yaw_rate_rad_s=0.1, hand_targets_B=targets,
-                                hand_closure=np.array([0.6, 0.6]))
+        intent = OperatorIntent(
+            t, climb_rate_m_s=0.02, yaw_rate_rad_s=0.1, hand_targets_B=targets, hand_closure=np.array([0.6, 0.6])
+        )
         state = sim.step(stack.tick(state, intent))
         last_intent = t
     held_at = None

@@ -132,25 +132,33 @@ def _cmd_validate(args: argparse.Namespace) -> int:
             print(f"model-error sweep: controller's mass, CoM and b_Phi each off by +-{100 * args.error:.0f} %")
             print(f"  DJI-only pitch RMS {result['dji']['theta_deg']:.4f} deg")
             for c in result["cases"]:
-                print(f"  mass x{c['mass_scale']:.2f}  CoM x{c['com_scale']:.2f}  b_Phi x{c['rate_gain_scale']:.2f}  "
-                      f"pitch RMS {c['theta_deg']:.4f} deg  ratio {c['pitch_ratio']:.3f}  "
-                      f"{'beats' if c['beats_baseline'] else 'DOES NOT beat'} the baseline")
-            print(f"  all cases beat the baseline: {result['all_beat_baseline']}  "
-                  f"(worst pitch ratio {result['worst_pitch_ratio']:.3f})")
+                print(
+                    f"  mass x{c['mass_scale']:.2f}  CoM x{c['com_scale']:.2f}  b_Phi x{c['rate_gain_scale']:.2f}  "
+                    f"pitch RMS {c['theta_deg']:.4f} deg  ratio {c['pitch_ratio']:.3f}  "
+                    f"{'beats' if c['beats_baseline'] else 'DOES NOT beat'} the baseline"
+                )
+            print(
+                f"  all cases beat the baseline: {result['all_beat_baseline']}  "
+                f"(worst pitch ratio {result['worst_pitch_ratio']:.3f})"
+            )
         return 0
     out = None if args.no_output else Path(args.out)
     summary = validate(fast=args.fast, seed=args.seed, out_dir=out, progress=not args.json)
     if args.json:
         print(json.dumps(summary))
         return 0
-    print("Control validation (paper Sec. VI-B, Table IV) in the simulated test rig"
-          f"{' (fast mode)' if args.fast else ''}: {summary['sim_seconds']:.0f} s simulated in "
-          f"{summary['wall_seconds']:.1f} s ({summary['real_time_factor']:.1f}x real time)")
+    print(
+        "Control validation (paper Sec. VI-B, Table IV) in the simulated test rig"
+        f"{' (fast mode)' if args.fast else ''}: {summary['sim_seconds']:.0f} s simulated in "
+        f"{summary['wall_seconds']:.1f} s ({summary['real_time_factor']:.1f}x real time)"
+    )
     print(table({k: summary[k] for k in ("dji", "proposed", "ratio")}))
     paper = summary["paper_real_robot"]
-    print(f"paper (real robot): theta RMS {paper['dji']['theta_deg']:.4f} deg (DJI) vs "
-          f"{paper['proposed']['theta_deg']:.4f} deg (proposed), ratio "
-          f"{paper['proposed']['theta_deg'] / paper['dji']['theta_deg']:.3f}")
+    print(
+        f"paper (real robot): theta RMS {paper['dji']['theta_deg']:.4f} deg (DJI) vs "
+        f"{paper['proposed']['theta_deg']:.4f} deg (proposed), ratio "
+        f"{paper['proposed']['theta_deg'] / paper['dji']['theta_deg']:.3f}"
+    )
     if out is not None:
         print(f"figure {summary['figure']}, summary {out / 'validation.json'}, logs {', '.join(summary['logs'])}")
     return 0

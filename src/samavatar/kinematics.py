@@ -12,7 +12,7 @@ link frame of the whole torso in {B} for a 12-joint configuration q_lb.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -51,6 +51,19 @@ class DHChain:
 
     name: str
     links: tuple[DHLink, ...]
+    _theta0: Array = field(init=False, repr=False, compare=False)
+    _ca: Array = field(init=False, repr=False, compare=False)
+    _sa: Array = field(init=False, repr=False, compare=False)
+    _a: Array = field(init=False, repr=False, compare=False)
+    _d: Array = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        # per-link constants, vectorised once (the chain is frozen)
+        object.__setattr__(self, "_theta0", np.array([lk.theta_offset_rad for lk in self.links]))
+        object.__setattr__(self, "_ca", np.cos([lk.alpha_rad for lk in self.links]))
+        object.__setattr__(self, "_sa", np.sin([lk.alpha_rad for lk in self.links]))
+        object.__setattr__(self, "_a", np.array([lk.a_m for lk in self.links]))
+        object.__setattr__(self, "_d", np.array([lk.d_m for lk in self.links]))
 
     @classmethod
     def from_params(cls, chain: ChainParams) -> DHChain:
@@ -66,10 +79,19 @@ class DHChain:
     def frames(self, q: ArrayLike) -> Array:
         """(n+1, 4, 4): T_00 = I, T_01, ..., T_0n, every frame in the base frame."""
         qv = self._q(q)
+        theta = self._theta0 + qv
+        ct, st = np.cos(theta), np.sin(theta)
+        A = np.zeros((self.dof, 4, 4))  # all T_{i-1,i} at once
+        A[:, 0, 0], A[:, 1, 0] = ct, st
+        A[:, 0, 1], A[:, 1, 1] = -st * self._ca, ct * self._ca
+        A[:, 0, 2], A[:, 1, 2] = st * self._sa, -ct * self._sa
+        A[:, 2, 1], A[:, 2, 2] = self._sa, self._ca
+        A[:, 0, 3], A[:, 1, 3], A[:, 2, 3] = self._a * ct, self._a * st, self._d
+        A[:, 3, 3] = 1.0
         out = np.empty((self.dof + 1, 4, 4))
         out[0] = np.eye(4)
-        for i, link in enumerate(self.links):
-            out[i + 1] = out[i] @ dh_transform(link, qv[i])
+        for i in range(self.dof):
+            out[i + 1] = out[i] @ A[i]
         return out
 
     def forward(self, q: ArrayLike) -> Array:

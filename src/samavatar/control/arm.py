@@ -47,6 +47,15 @@ def weighted_pinv(J: Array, W_inv_diag: Array, damping: float = 0.0) -> Array:
     also covers a task with more rows than the arm has joints (the 6-D pose of a 5-DoF arm),
     where J W^-1 J^T is singular: directions with s ~ 0 are dropped.
     """
+    if (J.shape[0] <= J.shape[1] and damping > 0.0) or J.shape[0] < J.shape[1]:
+        JW = J * W_inv_diag  # J W^-1: the closed form when the task is no larger than the arm
+        A = JW @ J.T + (damping**2) * np.eye(J.shape[0])
+        try:
+            closed = np.asarray(np.linalg.solve(A, JW).T, dtype=np.float64)
+            if np.all(np.isfinite(closed)):
+                return closed
+        except np.linalg.LinAlgError:
+            pass
     w_half = np.sqrt(W_inv_diag)
     U, sv, Vt = np.linalg.svd(J * w_half, full_matrices=False)
     keep = sv > 1e-9

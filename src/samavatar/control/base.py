@@ -66,7 +66,10 @@ class ControllerModel:
         return cls(robot, f_t, robot.airframe.max_thrust_n)
 
     def with_error(
-        self, mass_scale: float = 1.0, com_scale: float = 1.0, com_offset_B: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        self,
+        mass_scale: float = 1.0,
+        com_scale: float = 1.0,
+        com_offset_B: tuple[float, float, float] = (0.0, 0.0, 0.0),
     ) -> ControllerModel:
         return replace(self, mass_scale=mass_scale, com_scale=com_scale, com_offset_B=com_offset_B)
 

@@ -26,7 +26,8 @@ class HeadIK:
 
     def joints(self, yaw_rad: float, pitch_rad: float) -> Array:
         q = np.array([-float(yaw_rad), float(pitch_rad) - self.tilt_offset])
-        return np.clip(q, self.q_min, self.q_max)
+        out: Array = np.clip(q, self.q_min, self.q_max)
+        return out
 
     def view(self, q: Array) -> tuple[float, float]:
         """(yaw, pitch) of the camera's view direction for neck joints q (the inverse map)."""

@@ -57,8 +57,15 @@ class Planner:
 
     def reset(self, z_m: float, psi_rad: float, hand_targets_B: Array, head_yaw_pitch: Array | None = None) -> None:
         self.z0 = z_m
-        self.ref = References(z_m, psi_rad, 0.0, np.array(hand_targets_B, dtype=float), None,
-                              np.zeros(2) if head_yaw_pitch is None else np.array(head_yaw_pitch, dtype=float), None)
+        self.ref = References(
+            z_m,
+            psi_rad,
+            0.0,
+            np.array(hand_targets_B, dtype=float),
+            None,
+            np.zeros(2) if head_yaw_pitch is None else np.array(head_yaw_pitch, dtype=float),
+            None,
+        )
 
     def clip_to_workspace(self, side: int, target_B: Array) -> Array:
         """Keep a palm target inside the arm's reach (a sphere about its shoulder)."""

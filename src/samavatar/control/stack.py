@@ -49,8 +49,7 @@ class OnboardStack:
         for side in range(2):
             self.arms[side].reset(q[5 * side : 5 * side + 5])
         palms = np.array([self._palm_B(side) for side in range(2)])
-        self.planner.reset(float(state.p_W[2]), float(state.euler_rad[2]), palms,
-                           np.array(self.head.view(q[10:12])))
+        self.planner.reset(float(state.p_W[2]), float(state.euler_rad[2]), palms, np.array(self.head.view(q[10:12])))
         if fly:
             self.supervisor.arm(state.t_s)
 
@@ -64,8 +63,13 @@ class OnboardStack:
             sup.intent_received(intent.t_s)
         mode = sup.update(state.t_s)
         if mode in ("idle", "estop"):
-            return Command(AutopilotCommand(0.0, 0.0, 0.0, 0.0, "angle"),
-                           self.arms[0].motors(), self.arms[1].motors(), None, self.hands.closure.copy())
+            return Command(
+                AutopilotCommand(0.0, 0.0, 0.0, 0.0, "angle"),
+                self.arms[0].motors(),
+                self.arms[1].motors(),
+                None,
+                self.hands.closure.copy(),
+            )
         if mode == "hold" or intent is None:
             held = OperatorIntent(state.t_s)  # rates zero, targets kept
             ref = self.planner.update(held, self.dt)

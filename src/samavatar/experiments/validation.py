@@ -87,7 +87,10 @@ def rms_metrics(log: RunLog) -> dict[str, float]:
     """RMS of the attitude [deg] and of the position about the first sample [m]."""
     eul = np.degrees(log["euler_rad"])
     p = log["p_W"] - log["p_W"][0]
-    rms = lambda x: float(np.sqrt(np.mean(np.square(x))))  # noqa: E731
+
+    def rms(x: Array) -> float:
+        return float(np.sqrt(np.mean(np.square(x))))
+
     return {
         "theta_deg": rms(eul[:, 1]),
         "phi_deg": rms(eul[:, 0]),
@@ -125,8 +128,15 @@ def run_controller(
 
     run(sim, controller(1e9), SETTLE_S)  # settle at home (the sequence holds home before t0)
     t0 = sim.time
-    log, wall = run(sim, controller(t0), sequence.duration_s, log_path=log_path, progress=progress,
-                    label=f"validate {mode:8s}", meta={"seed": seed, "controller": mode})
+    log, wall = run(
+        sim,
+        controller(t0),
+        sequence.duration_s,
+        log_path=log_path,
+        progress=progress,
+        label=f"validate {mode:8s}",
+        meta={"seed": seed, "controller": mode},
+    )
     log.data["t_s"] = log.t_s - t0
     return log, wall
 
@@ -154,8 +164,9 @@ def plot(logs: dict[str, RunLog], path: Path) -> None:
         for i, (lbl, series) in enumerate(zip(("c_x", "c_y", "c_z"), c.T, strict=True)):
             ax[i, 0].plot(t, series, color=colors[name], label=labels[name])
             ax[i, 0].set_ylabel(f"{lbl} [mm]")
-        for i, (lbl, series) in enumerate(zip(("pitch", "roll", "yaw"), (eul[:, 1], eul[:, 0],
-                                                                          eul[:, 2] - eul[0, 2]), strict=True)):
+        for i, (lbl, series) in enumerate(
+            zip(("pitch", "roll", "yaw"), (eul[:, 1], eul[:, 0], eul[:, 2] - eul[0, 2]), strict=True)
+        ):
             ax[i, 1].plot(t, series, color=colors[name], label=labels[name])
             ax[i, 1].set_ylabel(f"{lbl} [deg]")
         for i, lbl in enumerate(("p_x", "p_y", "p_z")):
@@ -177,12 +188,17 @@ def plot(logs: dict[str, RunLog], path: Path) -> None:
 
 
 def table(results: dict[str, dict[str, float]]) -> str:
-    head = f"{'RMS errors':12s} {'theta[deg]':>11s} {'phi[deg]':>9s} {'psi[deg]':>9s} {'p_x[m]':>8s} {'p_y[m]':>8s} {'p_z[m]':>8s}"
+    names = ("theta[deg]", "phi[deg]", "psi[deg]", "p_x[m]", "p_y[m]", "p_z[m]")
+    widths = (11, 9, 9, 8, 8, 8)
+    head = f"{'RMS errors':12s} " + " ".join(f"{n:>{w}s}" for n, w in zip(names, widths, strict=True))
     rows = [head, "-" * len(head)]
     for name in ("dji", "proposed", "ratio"):
         r = results[name]
-        fmt = "{:11.4f} {:9.4f} {:9.4f} {:8.4f} {:8.4f} {:8.4f}" if name != "ratio" else (
-            "{:11.3f} {:9.3f} {:9.3f} {:8.3f} {:8.3f} {:8.3f}")
+        fmt = (
+            "{:11.4f} {:9.4f} {:9.4f} {:8.4f} {:8.4f} {:8.4f}"
+            if name != "ratio"
+            else ("{:11.3f} {:9.3f} {:9.3f} {:8.3f} {:8.3f} {:8.3f}")
+        )
         rows.append(f"{name:12s} " + fmt.format(*(r[k] for k in METRICS)))
     return "\n".join(rows)
 
@@ -197,10 +213,12 @@ def validate(
     """Run both controllers, write the figure, JSON and logs under ``out_dir``; return the summary."""
     seq = Sequence(0.25 if fast else 1.0)
     t0 = time.perf_counter()
-    logs, results = {}, {}
-    for mode in ("dji", "proposed"):
+    logs: dict[str, RunLog] = {}
+    results: dict[str, dict[str, float]] = {}
+    modes: tuple[BaseMode, ...] = ("dji", "proposed")
+    for mode in modes:
         path = out_dir / f"{mode}.mcap" if out_dir is not None else None
-        log, _ = run_controller(mode, seq, seed=seed, log_path=path, progress=progress)  # type: ignore[arg-type]
+        log, _ = run_controller(mode, seq, seed=seed, log_path=path, progress=progress)
         logs[mode] = log
         results[mode] = rms_metrics(log)
     wall = time.perf_counter() - t0
@@ -214,10 +232,24 @@ def validate(
         "real_time_factor": 2 * (seq.duration_s + SETTLE_S) / wall,
         "fast": fast,
         "seed": seed,
-        "paper_real_robot": {"dji": {"theta_deg": 2.0367, "phi_deg": 0.6338, "psi_deg": 1.2343, "px_m": 0.0190,
-                                     "py_m": 0.0082, "pz_m": 0.0800},
-                             "proposed": {"theta_deg": 1.3218, "phi_deg": 0.4986, "psi_deg": 1.1114,
-                                          "px_m": 0.0130, "py_m": 0.0074, "pz_m": 0.0799}},
+        "paper_real_robot": {
+            "dji": {
+                "theta_deg": 2.0367,
+                "phi_deg": 0.6338,
+                "psi_deg": 1.2343,
+                "px_m": 0.0190,
+                "py_m": 0.0082,
+                "pz_m": 0.0800,
+            },
+            "proposed": {
+                "theta_deg": 1.3218,
+                "phi_deg": 0.4986,
+                "psi_deg": 1.1114,
+                "px_m": 0.0130,
+                "py_m": 0.0074,
+                "pz_m": 0.0799,
+            },
+        },
     }
     if out_dir is not None:
         plot(logs, out_dir / "validation.png")
@@ -238,12 +270,25 @@ def sweep(*, fast: bool = True, seed: int = 0, error: float = 0.2, progress: boo
     for m, c, b in grid:
         sim_model = ControllerModel.nominal(DEFAULT_ROBOT).with_error(mass_scale=m, com_scale=c)
         base = DEFAULT_CONTROL.base
-        control = replace(DEFAULT_CONTROL, base=replace(base, rate_gain_nms_rad=tuple(
-            g * b for g in base.rate_gain_nms_rad)))  # type: ignore[arg-type]
+        gains = (base.rate_gain_nms_rad[0] * b, base.rate_gain_nms_rad[1] * b)
+        control = replace(DEFAULT_CONTROL, base=replace(base, rate_gain_nms_rad=gains))
         log, _ = run_controller("proposed", seq, seed=seed, model=sim_model, control=control, progress=progress)
         r = rms_metrics(log)
-        cases.append({"mass_scale": m, "com_scale": c, "rate_gain_scale": b, **r,
-                      "pitch_ratio": r["theta_deg"] / dji["theta_deg"], "beats_baseline": r["theta_deg"] < dji["theta_deg"]})
-    return {"error": error, "fast": fast, "dji": dji, "cases": cases,
-            "all_beat_baseline": all(c["beats_baseline"] for c in cases),
-            "worst_pitch_ratio": max(c["pitch_ratio"] for c in cases)}
+        cases.append(
+            {
+                "mass_scale": m,
+                "com_scale": c,
+                "rate_gain_scale": b,
+                **r,
+                "pitch_ratio": r["theta_deg"] / dji["theta_deg"],
+                "beats_baseline": r["theta_deg"] < dji["theta_deg"],
+            }
+        )
+    return {
+        "error": error,
+        "fast": fast,
+        "dji": dji,
+        "cases": cases,
+        "all_beat_baseline": all(c["beats_baseline"] for c in cases),
+        "worst_pitch_ratio": max(c["pitch_ratio"] for c in cases),
+    }
