@@ -782,7 +782,7 @@ class SensorParams:
     mocap_rate_hz: float = 120.0  # Optitrack
     mocap_latency_s: float = 0.005
     mocap_position_noise_m: float = 0.0003
-    mocap_attitude_noise_rad: float = math.radians(0.05)
+    mocap_attitude_noise_rad: float = math.radians(0.02)  # a 1 m marker spread at 0.3 mm: ~0.02 deg
     gyro_noise_rad_s: float = 0.003
     # the autopilot's own IMU and attitude estimate (A3): white noise on what its loop sees
     ahrs_gyro_noise_rad_s: float = 0.003

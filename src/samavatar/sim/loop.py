@@ -139,17 +139,21 @@ class _Progress:
         self.total, self.label, self.enabled = total, label, enabled
         self._last = -1.0
         self._t0 = time.perf_counter()
+        self._sim_t0: float | None = None
 
     def update(self, i: int, sim_t: float) -> None:
         if not self.enabled:
             return
+        if self._sim_t0 is None:
+            self._sim_t0 = sim_t
+            self._t0 = time.perf_counter()
         now = time.perf_counter()
         if now - self._last < 0.2 and i < self.total:
             return
         self._last = now
         frac = i / max(self.total, 1)
         bar = "#" * int(30 * frac)
-        rtf = sim_t / max(now - self._t0, 1e-9)
+        rtf = (sim_t - self._sim_t0) / max(now - self._t0, 1e-9)
         sys.stderr.write(f"\r{self.label} [{bar:<30}] {100 * frac:5.1f}%  t={sim_t:6.2f}s  {rtf:5.1f}x real time")
         sys.stderr.flush()
 
