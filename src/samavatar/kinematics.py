@@ -52,18 +52,23 @@ class DHChain:
     name: str
     links: tuple[DHLink, ...]
     _theta0: Array = field(init=False, repr=False, compare=False)
-    _ca: Array = field(init=False, repr=False, compare=False)
-    _sa: Array = field(init=False, repr=False, compare=False)
-    _a: Array = field(init=False, repr=False, compare=False)
-    _d: Array = field(init=False, repr=False, compare=False)
+    _K0: Array = field(init=False, repr=False, compare=False)
+    _Kc: Array = field(init=False, repr=False, compare=False)
+    _Ks: Array = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        # per-link constants, vectorised once (the chain is frozen)
+        # T(theta) = K0 + cos(theta) Kc + sin(theta) Ks per link, built once (the chain is frozen)
+        n = len(self.links)
+        K0, Kc, Ks = np.zeros((n, 4, 4)), np.zeros((n, 4, 4)), np.zeros((n, 4, 4))
+        for i, lk in enumerate(self.links):
+            ca, sa = math.cos(lk.alpha_rad), math.sin(lk.alpha_rad)
+            Kc[i, 0, 0], Kc[i, 1, 1], Kc[i, 1, 2], Kc[i, 0, 3] = 1.0, ca, -sa, lk.a_m
+            Ks[i, 1, 0], Ks[i, 0, 1], Ks[i, 0, 2], Ks[i, 1, 3] = 1.0, -ca, sa, lk.a_m
+            K0[i, 2, 1], K0[i, 2, 2], K0[i, 2, 3], K0[i, 3, 3] = sa, ca, lk.d_m, 1.0
         object.__setattr__(self, "_theta0", np.array([lk.theta_offset_rad for lk in self.links]))
-        object.__setattr__(self, "_ca", np.cos([lk.alpha_rad for lk in self.links]))
-        object.__setattr__(self, "_sa", np.sin([lk.alpha_rad for lk in self.links]))
-        object.__setattr__(self, "_a", np.array([lk.a_m for lk in self.links]))
-        object.__setattr__(self, "_d", np.array([lk.d_m for lk in self.links]))
+        object.__setattr__(self, "_K0", K0)
+        object.__setattr__(self, "_Kc", Kc)
+        object.__setattr__(self, "_Ks", Ks)
 
     @classmethod
     def from_params(cls, chain: ChainParams) -> DHChain:
@@ -78,20 +83,13 @@ class DHChain:
 
     def frames(self, q: ArrayLike) -> Array:
         """(n+1, 4, 4): T_00 = I, T_01, ..., T_0n, every frame in the base frame."""
-        qv = self._q(q)
-        theta = self._theta0 + qv
-        ct, st = np.cos(theta), np.sin(theta)
-        A = np.zeros((self.dof, 4, 4))  # all T_{i-1,i} at once
-        A[:, 0, 0], A[:, 1, 0] = ct, st
-        A[:, 0, 1], A[:, 1, 1] = -st * self._ca, ct * self._ca
-        A[:, 0, 2], A[:, 1, 2] = st * self._sa, -ct * self._sa
-        A[:, 2, 1], A[:, 2, 2] = self._sa, self._ca
-        A[:, 0, 3], A[:, 1, 3], A[:, 2, 3] = self._a * ct, self._a * st, self._d
-        A[:, 3, 3] = 1.0
+        theta = self._theta0 + self._q(q)
+        # every entry of a DH transform is a constant or a constant times cos/sin theta
+        A = self._K0 + np.cos(theta)[:, None, None] * self._Kc + np.sin(theta)[:, None, None] * self._Ks
         out = np.empty((self.dof + 1, 4, 4))
         out[0] = np.eye(4)
         for i in range(self.dof):
-            out[i + 1] = out[i] @ A[i]
+            np.matmul(out[i], A[i], out=out[i + 1])
         return out
 
     def forward(self, q: ArrayLike) -> Array:
