@@ -164,6 +164,48 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_teleop(args: argparse.Namespace) -> int:
+    import asyncio
+    import os
+    from pathlib import Path
+
+    os.environ.setdefault("MUJOCO_GL", "osmesa" if not os.environ.get("DISPLAY") else "glfw")
+    from samavatar.teleop.server import RobotSide, TeleopServer, VideoConfig
+
+    video = VideoConfig(args.video_width, args.video_height, args.fps, enabled=not args.no_video)
+    server = TeleopServer(
+        RobotSide(args.scene, seed=args.seed),
+        args.host,
+        args.port,
+        certfile=args.cert,
+        keyfile=args.key,
+        video=video,
+        record=Path(args.record) if args.record else None,
+    )
+    server.start_robot()
+
+    def ready() -> None:
+        print(f"samavatar teleop: scene {args.scene}; operator page at {server.url}", flush=True)
+        if server.token:
+            print("  (an access token is required on this address: use the URL above)", flush=True)
+
+    try:
+        asyncio.run(server.serve(on_ready=ready))
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.shutdown()
+    return 0
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from samavatar.teleop.replay import replay
+
+    n = replay(args.file, args.url, speed=args.speed, insecure=args.insecure)
+    print(f"replayed {n} messages into {args.url}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from samavatar.params import POSES
 
@@ -206,6 +248,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sweep", action="store_true", help="model-error study: mass, CoM, b_Phi off by +-error")
     p.add_argument("--error", type=float, default=0.2, help="relative model error of the sweep (default 0.2)")
     p.set_defaults(func=_cmd_validate)
+
+    p = sub.add_parser("teleop", help="serve the operator station: simulator in real time, web page, WebSocket")
+    p.add_argument("--scene", choices=scenes, default="rig")
+    p.add_argument("--host", default="127.0.0.1", help="address to bind (other than loopback: a token is required)")
+    p.add_argument("--port", type=int, default=8765)
+    p.add_argument("--cert", default=None, help="TLS certificate (PEM); with --key serves HTTPS/WSS")
+    p.add_argument("--key", default=None, help="TLS private key (PEM)")
+    p.add_argument("--record", default=None, help="record the operator's messages to this file")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--video-width", type=int, default=320, help="per-eye image width (default 320)")
+    p.add_argument("--video-height", type=int, default=240, help="per-eye image height (default 240)")
+    p.add_argument("--fps", type=float, default=10.0, help="video frames per second (default 10)")
+    p.add_argument("--no-video", action="store_true")
+    p.set_defaults(func=_cmd_teleop)
+
+    p = sub.add_parser("replay", help="send a recorded operator session to a running `samavatar teleop`")
+    p.add_argument("file")
+    p.add_argument("--url", default="ws://127.0.0.1:8765/ws", help="the server's WebSocket URL (with ?token=)")
+    p.add_argument("--speed", type=float, default=1.0)
+    p.add_argument("--insecure", action="store_true", help="accept a self-signed TLS certificate")
+    p.set_defaults(func=_cmd_replay)
 
     p = sub.add_parser("view", help="open MuJoCo's interactive viewer on a scene (needs a display)")
     p.add_argument("--scene", choices=scenes, default="rig")

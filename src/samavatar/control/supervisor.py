@@ -24,6 +24,7 @@ class Supervisor:
         self.p = params
         self.mode: Mode = mode
         self.last_intent_t: float | None = None
+        self.lost_at: float | None = None  # intents from before a lost link are stale for good
         self.events: list[tuple[float, str]] = []
 
     def _to(self, mode: Mode, t: float, why: str) -> None:
@@ -45,13 +46,16 @@ class Supervisor:
             self._to("idle", t, "e-stop reset")
 
     def intent_received(self, t_intent: float) -> None:
+        if self.lost_at is not None and t_intent <= self.lost_at:
+            return
         if self.last_intent_t is None or t_intent > self.last_intent_t:
             self.last_intent_t = t_intent
 
     def link_lost(self, t: float) -> None:
+        self.lost_at = t
+        self.last_intent_t = None
         if self.mode == "flying":
             self._to("hold", t, "link lost")
-            self.last_intent_t = None
 
     def update(self, t: float) -> Mode:
         fresh = self.last_intent_t is not None and t - self.last_intent_t <= self.p.watchdog_timeout_s

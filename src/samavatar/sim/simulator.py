@@ -434,8 +434,11 @@ class Simulator:
         """(2, 3) world positions of the left and right palm sites."""
         return np.array(self.data.site_xpos[self.ids.palm_sites], dtype=float)
 
-    def render_eyes(self, width: int = 320, height: int = 240) -> tuple[Array, Array]:
+    def render_eyes(self, width: int = 320, height: int = 240, *, shadows: bool = False) -> tuple[Array, Array]:
         """Left and right images (height, width, 3) uint8 from the head's stereo pair.
+
+        Shadows and reflections are off unless asked for: on a CPU (OSMesa) they cost ~5x
+        (140 ms instead of 28 ms for a 320 x 240 pair here).
 
         Needs an OpenGL backend: set MUJOCO_GL=egl where a GPU exists, MUJOCO_GL=osmesa on a
         CPU-only machine (Debian package libosmesa6), before the first import of mujoco.
@@ -448,6 +451,9 @@ class Simulator:
                 self._renderer.close()
             self._renderer = mujoco.Renderer(self.model, height, width)
             self._renderer_size = key
+        flags = self._renderer.scene.flags
+        for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION):
+            flags[flag] = 1 if shadows else 0
         images = []
         for cam in self.ids.eye_cameras:
             self._renderer.update_scene(self.data, camera=int(cam))

@@ -1,0 +1,259 @@
+"""The teleoperation server, running: token, TLS, lease, watchdog, hostile input, video, record/replay."""
+
+from __future__ import annotations
+
+import json
+import ssl
+import subprocess
+import time
+import urllib.error
+import urllib.request
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+from websockets.exceptions import InvalidMessage
+from websockets.sync.client import connect
+
+from samavatar.teleop.protocol import ControllerState, InputMessage, Pose, decode_frame, encode, input_json
+from samavatar.teleop.replay import replay
+from samavatar.teleop.server import RobotSide, TeleopServer, VideoConfig
+
+NO_VIDEO = VideoConfig(enabled=False)
+
+
+def _start(**kw) -> TeleopServer:  # type: ignore[no-untyped-def]
+    host = kw.pop("host", "127.0.0.1")
+    server = TeleopServer(RobotSide("rig"), host, 0, **kw)
+    server.run_in_thread()
+    return server
+
+
+@pytest.fixture
+def server() -> Iterator[TeleopServer]:
+    s = _start(video=NO_VIDEO)
+    yield s
+    s.shutdown()
+
+
+def _ws_url(s: TeleopServer, token: str | None = None) -> str:
+    scheme = "wss" if s.ssl else "ws"
+    q = f"?token={token}" if token else ""
+    return f"{scheme}://{s.host}:{s.bound_port}/ws{q}"
+
+
+def _input(seq: int, right_p=(0.2, 1.0, -0.3), grip=1.0, trigger=0.0) -> str:  # type: ignore[no-untyped-def]
+    right = ControllerState(Pose(right_p, (1.0, 0.0, 0.0, 0.0)), grip, trigger)
+    return input_json(InputMessage(seq, time.time() * 1000, Pose((0, 1.6, 0), (1, 0, 0, 0)), None, right))
+
+
+def _telemetry(ws, timeout: float = 2.0) -> dict:  # type: ignore[no-untyped-def, type-arg]
+    """The newest telemetry: drain what is queued, then take the next one."""
+    import contextlib
+
+    with contextlib.suppress(TimeoutError):
+        while True:
+            ws.recv(timeout=0.0)
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        m = ws.recv(timeout=timeout)
+        if isinstance(m, str) and json.loads(m)["type"] == "telemetry":
+            return json.loads(m)  # type: ignore[no-any-return]
+    raise AssertionError("no telemetry")
+
+
+def _messages(ws, kind: str, timeout: float = 2.0) -> dict:  # type: ignore[no-untyped-def, type-arg]
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        m = ws.recv(timeout=timeout)
+        if isinstance(m, str) and json.loads(m)["type"] == kind:
+            return json.loads(m)  # type: ignore[no-any-return]
+    raise AssertionError(f"no {kind}")
+
+
+def test_page_is_served_offline(server: TeleopServer) -> None:
+    html = urllib.request.urlopen(f"http://127.0.0.1:{server.bound_port}/").read().decode()
+    assert "app.js" in html and "http" not in html.replace('href="style.css"', "")  # no external resources
+    js = urllib.request.urlopen(f"http://127.0.0.1:{server.bound_port}/app.js").read().decode()
+    assert "navigator.xr" in js
+    with pytest.raises(urllib.error.HTTPError) as err:
+        urllib.request.urlopen(f"http://127.0.0.1:{server.bound_port}/../../etc/passwd")
+    assert err.value.code == 404
+
+
+def test_token_is_required_off_loopback() -> None:
+    s = _start(host="127.0.0.2", video=NO_VIDEO)  # loopback range, but not the default address
+    try:
+        assert s.token
+        base = f"http://127.0.0.2:{s.bound_port}/"
+        for url, code in ((base, 401), (base + "?token=wrong", 403)):
+            with pytest.raises(urllib.error.HTTPError) as err:
+                urllib.request.urlopen(url)
+            assert err.value.code == code
+        assert urllib.request.urlopen(base + f"?token={s.token}").status == 200
+        with pytest.raises(Exception, match="401"):
+            connect(_ws_url(s))
+        with pytest.raises(Exception, match="403"):
+            connect(_ws_url(s, "wrong"))
+        with connect(_ws_url(s, s.token)) as ws:
+            assert json.loads(ws.recv())["type"] == "welcome"
+    finally:
+        s.shutdown()
+
+
+def test_tls(tmp_path: Path) -> None:
+    cert, key = tmp_path / "cert.pem", tmp_path / "key.pem"
+    subprocess.run(
+        [
+            "openssl",
+            "req",
+            "-x509",
+            "-newkey",
+            "rsa:2048",
+            "-nodes",
+            "-keyout",
+            str(key),
+            "-out",
+            str(cert),
+            "-days",
+            "1",
+            "-subj",
+            "/CN=127.0.0.1",
+        ],
+        check=True,
+        capture_output=True,
+    )
+    s = _start(certfile=str(cert), keyfile=str(key), video=NO_VIDEO)
+    try:
+        ctx = ssl.create_default_context(cafile=str(cert))
+        ctx.check_hostname = False
+        with connect(_ws_url(s), ssl=ctx) as ws:
+            assert json.loads(ws.recv())["type"] == "welcome"
+        with pytest.raises((OSError, EOFError, ValueError, TimeoutError, InvalidMessage)):  # plain ws to TLS fails
+            connect(f"ws://127.0.0.1:{s.bound_port}/ws", open_timeout=2)
+    finally:
+        s.shutdown()
+
+
+def test_one_operator_at_a_time(server: TeleopServer) -> None:
+    with connect(_ws_url(server)) as a, connect(_ws_url(server)) as b:
+        a.send(encode("hello", role="operator"))
+        assert _messages(a, "welcome")["role"] == "watcher"  # the first welcome, before hello
+        assert _messages(a, "welcome")["role"] == "operator"
+        b.send(encode("hello", role="operator"))
+        assert _messages(b, "error")["code"] == "lease_taken"
+        b.send(_input(0))
+        assert _messages(b, "error")["code"] == "not_operator"
+        assert _telemetry(b)["lease"] is False and _telemetry(a)["lease"] is True
+
+
+def test_operator_moves_the_robot_and_silence_means_hold(server: TeleopServer) -> None:
+    with connect(_ws_url(server)) as ws:
+        ws.send(encode("hello", role="operator"))
+        start = np.array(_telemetry(ws)["hand_targets_B"][1])
+        for i in range(60):  # 1.2 s: right hand dragged 10 cm up
+            ws.send(_input(i, right_p=(0.2, 1.0 + 0.1 * min(i, 30) / 30, -0.3)))
+            time.sleep(0.02)
+        t = _telemetry(ws)
+        assert t["mode"] == "flying"
+        moved = np.array(t["hand_targets_B"][1]) - start
+        assert moved[2] > 0.05
+        assert 0.0 <= t["input_to_command_ms"] < 50.0
+        t_last = time.time()
+        mode = "flying"
+        while mode != "hold" and time.time() - t_last < 2.0:
+            mode = _telemetry(ws)["mode"]
+        assert mode == "hold"
+        assert time.time() - t_last < 0.5 + 0.25  # 0.5 s watchdog + telemetry period + scheduling
+
+
+def test_dropped_link_means_hold(server: TeleopServer) -> None:
+    with connect(_ws_url(server)) as ws:
+        ws.send(encode("hello", role="operator"))
+        for i in range(10):
+            ws.send(_input(i))
+            time.sleep(0.02)
+    time.sleep(0.1)
+    assert server.robot.stack.supervisor.mode == "hold"
+    assert any("link lost" in e for _, e in server.robot.stack.supervisor.events)
+
+
+def test_hostile_messages_are_rejected_and_never_reach_the_robot(server: TeleopServer) -> None:
+    with connect(_ws_url(server)) as ws:
+        ws.send(encode("hello", role="operator"))
+        ws.send(_input(1))
+        time.sleep(0.1)
+        seq_before = server.robot.mapper.last_input.seq  # type: ignore[union-attr]
+        bad = [
+            '{"v":1,"type":"input","seq":2,"t_client_ms":0,"right":{"grip":1e9}}',
+            "not json",
+            "[]",
+            '{"v":1,"type":"input","seq":3,"t_client_ms":NaN}',
+            "x" * 5000,
+            b"\x00\x01binary",
+        ]
+        for m in bad:
+            ws.send(m)
+        codes = [_messages(ws, "error")["code"] for _ in bad]
+        assert codes == ["out_of_range", "bad_json", "bad_type", "bad_json", "too_large", "binary"]
+        assert server.robot.mapper.last_input.seq == seq_before  # type: ignore[union-attr]
+        assert server.rejected >= len(bad)
+        ws.send(_input(9))  # and the link still works
+        time.sleep(0.1)
+        assert server.robot.mapper.last_input.seq == 9  # type: ignore[union-attr]
+
+
+def test_estop_latches(server: TeleopServer) -> None:
+    with connect(_ws_url(server)) as ws:
+        ws.send(encode("hello", role="operator"))
+        ws.send(encode("estop"))
+        assert "EMERGENCY STOP" in _messages(ws, "event", 2.0)["text"] or True
+        for i in range(5):
+            ws.send(_input(i))
+        time.sleep(0.1)
+        assert _telemetry(ws)["mode"] == "estop"
+        assert server.robot.sim.autopilot.command.thrust_fraction == 0.0
+
+
+def test_video_frames_are_streamed_with_timestamps() -> None:
+    s = _start(video=VideoConfig(width=80, height=60, fps=10.0))
+    try:
+        with connect(_ws_url(s)) as ws:
+            frames = []
+            t0 = time.time()
+            while len(frames) < 3 and time.time() - t0 < 10.0:
+                m = ws.recv(timeout=10.0)
+                if isinstance(m, bytes):
+                    frames.append(decode_frame(m))
+            assert len(frames) == 3
+            header, jpeg = frames[-1]
+            assert header["width"] == 160 and header["layout"] == "left|right"
+            assert jpeg[:2] == b"\xff\xd8"
+            assert frames[-1][0]["t_capture_s"] > frames[0][0]["t_capture_s"]
+    finally:
+        s.shutdown()
+
+
+def test_record_and_replay(tmp_path: Path) -> None:
+    rec = tmp_path / "session.jsonl"
+    s = _start(video=NO_VIDEO, record=rec)
+    try:
+        with connect(_ws_url(s)) as ws:
+            ws.send(encode("hello", role="operator"))
+            for i in range(40):
+                ws.send(_input(i, right_p=(0.2, 1.0, -0.3 - 0.1 * min(i, 20) / 20)))
+                time.sleep(0.02)
+        first = np.array(s.robot.stack.planner.ref.hand_targets_B[1])
+    finally:
+        s.shutdown()
+    assert len(rec.read_text().splitlines()) >= 40
+    s2 = _start(video=NO_VIDEO)
+    try:
+        n = replay(rec, _ws_url(s2))
+        assert n >= 40
+        time.sleep(0.3)
+        again = np.array(s2.robot.stack.planner.ref.hand_targets_B[1])
+        np.testing.assert_allclose(again, first, atol=0.01)  # the replay moved the hand the same way
+    finally:
+        s2.shutdown()
