@@ -5,17 +5,27 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 PYTHON="${PYTHON:-python3}"
 
-# OSMesa lets MuJoCo render camera images without a GPU or display (Debian: libosmesa6)
-if ! ldconfig -p 2>/dev/null | grep -q libOSMesa; then
+# System packages: OSMesa lets MuJoCo render camera images without a GPU or display;
+# Chromium runs the operator page in the browser tests (Debian: libosmesa6, chromium).
+need=()
+ldconfig -p 2>/dev/null | grep -q libOSMesa || need+=(libosmesa6)
+command -v chromium >/dev/null || need+=(chromium)
+if [ ${#need[@]} -gt 0 ]; then
     if [ "$(id -u)" = "0" ] && command -v apt-get >/dev/null; then
-        echo "setup: installing libosmesa6 (offscreen rendering)"
-        DEBIAN_FRONTEND=noninteractive apt-get install -y -q libosmesa6 >/dev/null 2>&1 || {
+        echo "setup: installing ${need[*]}"
+        DEBIAN_FRONTEND=noninteractive apt-get install -y -q "${need[@]}" >/dev/null 2>&1 || {
             apt-get update -q >/dev/null
-            DEBIAN_FRONTEND=noninteractive apt-get install -y -q libosmesa6 >/dev/null
+            DEBIAN_FRONTEND=noninteractive apt-get install -y -q "${need[@]}" >/dev/null
         }
     else
-        echo "setup: warning: libOSMesa not found; camera rendering needs it (apt-get install libosmesa6)" >&2
+        echo "setup: warning: missing ${need[*]} (apt-get install ${need[*]}): rendering / browser tests need them" >&2
     fi
+fi
+
+# IWER (npm) emulates a WebXR headset in the browser tests; test-only, never served to users
+if command -v npm >/dev/null && [ ! -f tests/browser/node_modules/iwer/build/iwer.min.js ]; then
+    npm ci --prefix tests/browser --no-audit --no-fund --silent >/dev/null 2>&1 || \
+        echo "setup: warning: npm could not install IWER for the WebXR browser test" >&2
 fi
 
 if [ ! -x .venv/bin/python ]; then
