@@ -261,6 +261,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--video-height", type=int, default=240, help="per-eye image height (default 240)")
     p.add_argument("--fps", type=float, default=10.0, help="video frames per second (default 10)")
     p.add_argument("--no-video", action="store_true")
+    p.add_argument(
+        "--scale",
+        type=float,
+        default=1.0,
+        help="hand motion scale, robot reach / operator reach (0.47 / your arm length)",
+    )
     p.set_defaults(func=_cmd_teleop)
 
     p = sub.add_parser("replay", help="send a recorded operator session to a running `samavatar teleop`")

@@ -131,6 +131,7 @@ class Simulator:
         self._key = int(mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "hover"))
         self._renderer: mujoco.Renderer | None = None
         self._renderer_size = (0, 0)
+        self._snapshot: mujoco.MjData | None = None
         self.reset(seed)
 
     # ------------------------------------------------------------------ set-up
@@ -434,7 +435,16 @@ class Simulator:
         """(2, 3) world positions of the left and right palm sites."""
         return np.array(self.data.site_xpos[self.ids.palm_sites], dtype=float)
 
-    def render_eyes(self, width: int = 320, height: int = 240, *, shadows: bool = False) -> tuple[Array, Array]:
+    def snapshot(self) -> mujoco.MjData:
+        """A copy of the physics state, to render from without holding up the simulation."""
+        if self._snapshot is None:
+            self._snapshot = mujoco.MjData(self.model)
+        mujoco.mj_copyData(self._snapshot, self.model, self.data)
+        return self._snapshot
+
+    def render_eyes(
+        self, width: int = 320, height: int = 240, *, shadows: bool = False, data: mujoco.MjData | None = None
+    ) -> tuple[Array, Array]:
         """Left and right images (height, width, 3) uint8 from the head's stereo pair.
 
         Shadows and reflections are off unless asked for: on a CPU (OSMesa) they cost ~5x
@@ -456,7 +466,7 @@ class Simulator:
             flags[flag] = 1 if shadows else 0
         images = []
         for cam in self.ids.eye_cameras:
-            self._renderer.update_scene(self.data, camera=int(cam))
+            self._renderer.update_scene(self.data if data is None else data, camera=int(cam))
             images.append(self._renderer.render().copy())
         return images[0], images[1]
 

@@ -96,13 +96,13 @@ class Recorder:
 class RobotSide:
     """The simulated robot and its onboard stack, stepped in real time by a thread."""
 
-    def __init__(self, scene: SceneName = "rig", seed: int = 0, props_xml: str = "") -> None:
+    def __init__(self, scene: SceneName = "rig", seed: int = 0, props_xml: str = "", scale: float = 1.0) -> None:
         self.sim = Simulator(scene, seed=seed, props_xml=props_xml)
         model = ControllerModel.nominal(self.sim.robot, self.sim.world.tether_force_n)
         self.stack = OnboardStack(model, "proposed")
         state = self.sim.state()
         self.stack.start(state)
-        self.mapper = TeleopMapper(self.stack.planner.ref.hand_targets_B)
+        self.mapper = TeleopMapper(self.stack.planner.ref.hand_targets_B, scale=scale)
         self.lock = threading.Lock()
         self.state = state
         self.input_to_command_ms = 0.0
@@ -167,9 +167,10 @@ class RobotSide:
     def render(self, video: VideoConfig) -> tuple[float, bytes]:
         from PIL import Image
 
-        with self.lock:
+        with self.lock:  # copy the state (tens of microseconds), render outside the lock
             t = self.sim.time
-            left, right = self.sim.render_eyes(video.width, video.height)
+            snap = self.sim.snapshot()
+        left, right = self.sim.render_eyes(video.width, video.height, data=snap)
         buf = io.BytesIO()
         Image.fromarray(np.concatenate([left, right], axis=1)).save(buf, format="JPEG", quality=video.jpeg_quality)
         return t, buf.getvalue()
