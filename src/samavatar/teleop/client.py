@@ -46,16 +46,18 @@ class OperatorClient:
         self.last_telemetry: dict[str, Any] | None = None
         self.errors: list[dict[str, Any]] = []
         self._ws: Any = None
+        self._cm: Any = None
 
     def __enter__(self) -> OperatorClient:
         from websockets.sync.client import connect
 
-        self._ws = connect(self.url, ssl=self._ssl, max_size=None)
+        self._cm = connect(self.url, ssl=self._ssl, max_size=None)
+        self._ws = self._cm.__enter__()
         self._ws.send(encode("hello", role=self.role, client="scripted"))
         return self
 
     def __exit__(self, et: type[BaseException] | None, e: BaseException | None, tb: TracebackType | None) -> None:
-        self._ws.close()
+        self._cm.__exit__(et, e, tb)
 
     def _drain(self) -> None:
         with contextlib.suppress(TimeoutError):
