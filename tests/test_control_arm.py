@@ -117,3 +117,32 @@ def test_orientation_error_is_zero_only_at_the_target() -> None:
     R = rotation_from_euler(0.1, 0.2, 0.3)
     assert np.linalg.norm(orientation_error(R, R)) < 1e-12
     assert np.linalg.norm(orientation_error(R, rotation_from_euler(0.1, 0.25, 0.3))) > 0.01
+
+
+def test_stack_pose_task_follows_an_orientation_target() -> None:
+    from samavatar.control.base import ControllerModel
+    from samavatar.control.planner import OperatorIntent
+    from samavatar.control.stack import OnboardStack
+    from samavatar.geometry import rotation_from_quat
+    from samavatar.interfaces import zeros_state
+
+    state = zeros_state()
+    state.q_lb = np.array(POSES["home"])
+    state.p_W[2] = 1.5
+    stack = OnboardStack(ControllerModel.nominal(), "proposed", arm_task="pose")
+    stack.start(state)
+    palms = stack.planner.ref.hand_targets_B.copy()
+    R0 = stack.palm_orientation_B(0)
+    axis = R0[:, 2]  # turn the left palm 0.5 rad about its own axis: the wrist can do exactly that
+    a = 0.5
+    q = np.array([np.cos(a / 2), *(np.sin(a / 2) * axis)])
+    R_goal = rotation_from_quat(q) @ R0
+    orientations = np.array([R_goal, stack.palm_orientation_B(1)])
+    q5_start = stack.arms[0].q[4]
+    for i in range(300):
+        state.t_s = i * 0.01
+        stack.tick(state, OperatorIntent(state.t_s, hand_targets_B=palms, hand_orientations_B=orientations))
+    R_end = stack.palm_orientation_B(0)
+    assert np.linalg.norm(orientation_error(R_end, R_goal)) < 0.02
+    assert abs(abs(stack.arms[0].q[4] - q5_start) - a) < 0.05
+    np.testing.assert_allclose(stack._palm_B(0), palms[0], atol=2e-3)  # the palm stayed where it was

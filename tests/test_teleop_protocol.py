@@ -205,3 +205,22 @@ def test_recenter_and_head_direction() -> None:
     m.update(_input(1, head_q=q), 0.01)
     assert m.head_yaw_pitch[0] == pytest.approx(0.0)  # now that pose is neutral
     assert m.head_yaw_pitch[1] == pytest.approx(0.52)
+
+
+def test_controller_rotation_turns_the_palm_target() -> None:
+    m = TeleopMapper(np.zeros((2, 3)))
+    m.orientations_B[1] = np.eye(3)
+    yaw = 0.5  # the operator turns the right controller left, about OpenXR +y (= body +z)
+    q = (math.cos(yaw / 2), 0.0, math.sin(yaw / 2), 0.0)
+
+    def ctrl_input(seq: int, quat: tuple[float, float, float, float], grip: float) -> InputMessage:
+        right = ControllerState(Pose((0.2, 1.0, -0.3), quat), grip)
+        return InputMessage(seq, 0.0, None, None, right)
+
+    m.update(ctrl_input(0, (1.0, 0.0, 0.0, 0.0), 1.0), 0.0)
+    m.update(ctrl_input(1, q, 1.0), 0.01)
+    c, s = math.cos(yaw), math.sin(yaw)
+    np.testing.assert_allclose(m.orientations_B[1], [[c, -s, 0], [s, c, 0], [0, 0, 1]], atol=1e-12)
+    m.update(ctrl_input(2, q, 0.0), 0.02)  # released
+    m.update(ctrl_input(3, (1.0, 0.0, 0.0, 0.0), 0.0), 0.03)
+    np.testing.assert_allclose(m.orientations_B[1], [[c, -s, 0], [s, c, 0], [0, 0, 1]], atol=1e-12)

@@ -29,6 +29,7 @@ class OperatorIntent:
     head_yaw_pitch_rad: Array | None = None  # (2,)
     hand_closure: Array | None = None  # (2,)
     arm_joint_targets: Array | None = None  # (10,) left q1..q5, right q1..q5
+    hand_orientations_B: Array | None = None  # (2, 3, 3) palm orientations in {B} (pose task)
 
 
 @dataclass
@@ -40,6 +41,7 @@ class References:
     arm_joint_targets: Array | None
     head_yaw_pitch_rad: Array
     hand_closure: Array | None
+    hand_orientations_B: Array | None = None
 
 
 def _finite(x: float, default: float = 0.0) -> float:
@@ -103,5 +105,10 @@ class Planner:
             j = np.asarray(intent.arm_joint_targets, dtype=float)
             if j.shape == (10,) and np.all(np.isfinite(j)):
                 joints = j
-        self.ref = References(z, psi, yaw_rate, hands, joints, head, intent.hand_closure)
+        orient = None
+        if intent.hand_orientations_B is not None:
+            o = np.asarray(intent.hand_orientations_B, dtype=float)
+            if o.shape == (2, 3, 3) and np.all(np.isfinite(o)):
+                orient = o
+        self.ref = References(z, psi, yaw_rate, hands, joints, head, intent.hand_closure, orient)
         return self.ref

@@ -53,6 +53,10 @@ class OnboardStack:
         if fly:
             self.supervisor.arm(state.t_s)
 
+    def palm_orientation_B(self, side: int) -> Array:
+        """Orientation of the palm reference (the CLIK's q_ad) in the body frame."""
+        return np.array(self.mounts[side][:3, :3] @ self.arms[side].chain.forward(self.arms[side].q)[:3, :3])
+
     def _palm_B(self, side: int) -> Array:
         T = self.mounts[side]
         return np.array(T[:3, :3] @ self.arms[side].palm() + T[:3, 3])
@@ -90,7 +94,11 @@ class OnboardStack:
                 for side in range(2):
                     T_inv = self._mounts_inv[side]
                     x_d = T_inv[:3, :3] @ ref.hand_targets_B[side] + T_inv[:3, 3]
-                    self.arms[side].step(x_d)
+                    R_d = None
+                    if self.arms[side].task == "pose":
+                        R_B = ref.hand_orientations_B[side] if ref.hand_orientations_B is not None else None
+                        R_d = T_inv[:3, :3] @ (R_B if R_B is not None else self.palm_orientation_B(side))
+                    self.arms[side].step(x_d, R_d)
         head_q = self.head.joints(float(ref.head_yaw_pitch_rad[0]), float(ref.head_yaw_pitch_rad[1]))
         closure = self.hands.step(closure_target, self.dt)
         return Command(ap, self.arms[0].motors(), self.arms[1].motors(), head_q, closure)

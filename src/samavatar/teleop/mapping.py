@@ -9,6 +9,8 @@
   on each new grip the current controller pose becomes the anchor, so there is no jump.
 - Scaling: controller displacements are multiplied by ``scale`` (robot reach / operator
   reach; 1 by default) before they move the palm target.
+- Orientation: while gripped, the controller's rotation since the grip turns the palm's
+  orientation target the same way (used when the arms run the pose task).
 - Sticks and triggers: left stick up/down = climb rate, right stick left/right = yaw rate
   (left positive), triggers = hand closure. Workspace and rate limits are the planner's.
 """
@@ -36,6 +38,8 @@ class _Clutch:
     held: bool = False
     anchor_X: Array | None = None  # controller position when the grip closed
     anchor_target_B: Array | None = None  # palm target then
+    anchor_R_X: Array | None = None  # controller orientation then
+    anchor_R_B: Array | None = None  # palm orientation target then
 
 
 class TeleopMapper:
@@ -47,6 +51,7 @@ class TeleopMapper:
         self.scale = scale
         self.limits = limits
         self.targets_B = np.array(hand_targets_B, dtype=float)
+        self.orientations_B = np.array([np.eye(3), np.eye(3)])  # palm orientation targets (pose task)
         self.clutch = [_Clutch(), _Clutch()]
         self.head_neutral: Array = np.eye(3)
         self.head_yaw_pitch = np.array([0.0, HEAD_NEUTRAL_PITCH_RAD])
@@ -69,13 +74,19 @@ class TeleopMapper:
             c.held = False
             return
         p_X = np.array(ctrl.pose.p)
+        R_X = rotation_from_quat(ctrl.pose.q)
         grip = ctrl.grip
         if not c.held and grip >= GRIP_ON:
             c.held, c.anchor_X, c.anchor_target_B = True, p_X, self.targets_B[side].copy()
+            c.anchor_R_X, c.anchor_R_B = R_X, self.orientations_B[side].copy()
         elif c.held and grip <= GRIP_OFF:
             c.held = False
         if c.held and c.anchor_X is not None and c.anchor_target_B is not None:
             self.targets_B[side] = c.anchor_target_B + self.scale * (R_BX @ (p_X - c.anchor_X))
+            if c.anchor_R_X is not None and c.anchor_R_B is not None:
+                # the controller's rotation since the grip, as a world-fixed rotation in {B}
+                dR_B = R_BX @ (R_X @ c.anchor_R_X.T) @ R_BX.T
+                self.orientations_B[side] = dR_B @ c.anchor_R_B
 
     def update(self, msg: InputMessage, t_robot_s: float) -> None:
         """Take one validated input message, received at robot time ``t_robot_s``."""
@@ -110,11 +121,14 @@ class TeleopMapper:
         for c in self.clutch:
             c.held = False
 
-    def sync_targets(self, planned_B: Array) -> None:
-        """Adopt the planner's (limited) palm targets for the hands not being dragged right now."""
+    def sync_targets(self, planned_B: Array, orientations_B: Array | None = None) -> None:
+        """Adopt the planner's (limited) palm targets, and the palms' reference orientations,
+        for the hands not being dragged right now."""
         for side in range(2):
             if not self.clutch[side].held:
                 self.targets_B[side] = planned_B[side]
+                if orientations_B is not None:
+                    self.orientations_B[side] = orientations_B[side]
 
     def intent(self) -> OperatorIntent | None:
         """The operator's intent as of the latest input (None before any); stamped with its arrival."""
@@ -127,4 +141,5 @@ class TeleopMapper:
             hand_targets_B=self.targets_B.copy(),
             head_yaw_pitch_rad=self.head_yaw_pitch.copy(),
             hand_closure=self.closure.copy(),
+            hand_orientations_B=self.orientations_B.copy(),
         )

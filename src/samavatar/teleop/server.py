@@ -36,6 +36,7 @@ from urllib.parse import parse_qs, urlparse
 
 import numpy as np
 
+from samavatar.control.arm import ArmTask
 from samavatar.control.base import ControllerModel
 from samavatar.control.stack import OnboardStack
 from samavatar.sim.mjcf import SceneName
@@ -96,13 +97,21 @@ class Recorder:
 class RobotSide:
     """The simulated robot and its onboard stack, stepped in real time by a thread."""
 
-    def __init__(self, scene: SceneName = "rig", seed: int = 0, props_xml: str = "", scale: float = 1.0) -> None:
+    def __init__(
+        self,
+        scene: SceneName = "rig",
+        seed: int = 0,
+        props_xml: str = "",
+        scale: float = 1.0,
+        arm_task: ArmTask = "position",
+    ) -> None:
         self.sim = Simulator(scene, seed=seed, props_xml=props_xml)
         model = ControllerModel.nominal(self.sim.robot, self.sim.world.tether_force_n)
-        self.stack = OnboardStack(model, "proposed")
+        self.stack = OnboardStack(model, "proposed", arm_task=arm_task)
         state = self.sim.state()
         self.stack.start(state)
         self.mapper = TeleopMapper(self.stack.planner.ref.hand_targets_B, scale=scale)
+        self.mapper.sync_targets(self.stack.planner.ref.hand_targets_B, self._palm_orientations())
         self.lock = threading.Lock()
         self.state = state
         self.input_to_command_ms = 0.0
@@ -125,7 +134,10 @@ class RobotSide:
                 self.input_to_command_ms = 1000.0 * (time.perf_counter() - self._input_wall)
                 self._input_wall = None
             self.state = self.sim.step(cmd)
-            self.mapper.sync_targets(self.stack.planner.ref.hand_targets_B)
+            self.mapper.sync_targets(self.stack.planner.ref.hand_targets_B, self._palm_orientations())
+
+    def _palm_orientations(self) -> Any:
+        return np.array([self.stack.palm_orientation_B(0), self.stack.palm_orientation_B(1)])
 
     def run(self, realtime: bool = True) -> None:
         period = self.sim.control_dt
