@@ -1,0 +1,155 @@
+"""A scripted operator on an in-process link: the protocol without the network or the wall clock.
+
+Every action becomes the same protocol text a person's devices send (an ``input`` message
+with a headset and two controllers), parsed and validated like any other, handed to the
+robot's mapper, and the robot steps in simulated time (as fast as the CPU allows). The
+operator never writes simulator state: it moves virtual controllers with the grip held,
+pulls triggers and sticks, and looks at what a person would see - where its hands are,
+where the body is, where the objects are.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from samavatar.geometry import Array, quat_from_rotation, rotation_from_quat
+from samavatar.teleop.mapping import R_BX
+from samavatar.teleop.protocol import ControllerState, InputMessage, Pose, input_json, parse_operator_message
+from samavatar.teleop.server import RobotSide
+
+SIDES = {"left": 0, "right": 1}
+
+
+@dataclass
+class _Device:
+    """A virtual controller in the operator's OpenXR space."""
+
+    p: Array
+    R: Array = field(default_factory=lambda: np.eye(3))
+    grip: float = 0.0
+    trigger: float = 0.0
+    stick: list[float] = field(default_factory=lambda: [0.0, 0.0])
+
+
+class LocalOperator:
+    def __init__(self, robot: RobotSide, input_hz: float = 50.0) -> None:
+        self.robot = robot
+        self.ticks_per_input = max(1, round(1.0 / (input_hz * robot.sim.control_dt)))
+        self.dt = self.ticks_per_input * robot.sim.control_dt
+        self.ctrl = {"left": _Device(np.array([-0.2, 1.0, -0.3])), "right": _Device(np.array([0.2, 1.0, -0.3]))}
+        self.seq = 0
+        self.on_step: Callable[[], None] | None = None
+
+    # --------------------------------------------------------------- sending
+
+    def _controller(self, side: str) -> ControllerState:
+        c = self.ctrl[side]
+        q = quat_from_rotation(c.R)
+        pose = Pose((float(c.p[0]), float(c.p[1]), float(c.p[2])), (float(q[0]), float(q[1]), float(q[2]), float(q[3])))
+        return ControllerState(pose, c.grip, c.trigger, (c.stick[0], c.stick[1]))
+
+    def send(self) -> None:
+        """One input message through the full protocol path, then one input period of robot time."""
+        text = input_json(
+            InputMessage(
+                self.seq,
+                1000.0 * self.robot.sim.time,
+                Pose((0.0, 1.6, 0.0), (1, 0, 0, 0)),
+                self._controller("left"),
+                self._controller("right"),
+            )
+        )
+        self.seq += 1
+        msg = parse_operator_message(text)
+        assert msg.input is not None
+        self.robot.on_input(msg.input)
+        for _ in range(self.ticks_per_input):
+            self.robot.tick()
+            if self.on_step is not None:
+                self.on_step()
+
+    def wait(self, seconds: float) -> None:
+        for _ in range(max(1, round(seconds / self.dt))):
+            self.send()
+
+    # ------------------------------------------------------------ what it sees
+
+    def palm_B(self, side: str) -> Array:
+        """Where the operator sees that palm (the real hand, through the cameras), in the body frame."""
+        sim = self.robot.sim
+        return self.to_body(sim.data.site_xpos[sim.ids.palm_sites[SIDES[side]]])
+
+    def palm_orientation_B(self, side: str) -> Array:
+        return self.robot.stack.palm_orientation_B(SIDES[side])
+
+    def to_body(self, p_W: Array) -> Array:
+        """A world point as seen from the robot's body (motion-capture pose of the body)."""
+        st = self.robot.state
+        return np.array(st.R_WB.T @ (np.asarray(p_W, dtype=float) - st.p_W))
+
+    # ---------------------------------------------------------------- actions
+
+    def move_palm_to(
+        self, side: str, target_B: Array, speed_m_s: float = 0.15, tol_m: float = 0.003, timeout_s: float = 6.0
+    ) -> bool:
+        """Drag the controller (grip held) until the palm target sits at ``target_B``; then let go."""
+        c = self.ctrl[side]
+        c.grip = 1.0
+        self.send()  # close the clutch where the controller is
+        ok = False
+        for _ in range(round(timeout_s / self.dt)):
+            err = np.asarray(target_B, dtype=float) - self.palm_B(side)
+            n = float(np.linalg.norm(err))
+            if n < tol_m:
+                ok = True
+                break
+            # a person closes the loop on what they see: move toward it, slower when close
+            step = err * min(2.0 * self.dt, speed_m_s * self.dt / n)
+            c.p = c.p + R_BX.T @ step / self.robot.mapper.scale
+            self.send()
+        c.grip = 0.0
+        self.send()
+        return ok
+
+    def orient_palm(self, side: str, R_goal_B: Array, seconds: float = 1.5) -> None:
+        """Turn the controller (grip held) by the rotation that takes the palm to ``R_goal_B``."""
+        c = self.ctrl[side]
+        c.grip = 1.0
+        self.send()
+        R0 = c.R.copy()
+        dR_B = np.asarray(R_goal_B) @ self.palm_orientation_B(side).T
+        dR_X = R_BX.T @ dR_B @ R_BX
+        # turn gradually about the rotation's axis
+        q = quat_from_rotation(dR_X)
+        angle = 2.0 * math.acos(max(-1.0, min(1.0, q[0])))
+        axis = q[1:] / (np.linalg.norm(q[1:]) or 1.0)
+        n = max(1, round(seconds / self.dt))
+        for i in range(1, n + 1):
+            a = angle * i / n
+            qi = np.array([math.cos(a / 2), *(math.sin(a / 2) * axis)])
+            c.R = rotation_from_quat(qi) @ R0
+            self.send()
+        self.wait(0.5)
+        c.grip = 0.0
+        self.send()
+
+    def hand(self, side: str, closure: float, seconds: float = 1.2) -> None:
+        self.ctrl[side].trigger = min(max(closure, 0.0), 1.0)
+        self.wait(seconds)
+
+    def climb(self, dz_m: float, timeout_s: float = 4.0) -> None:
+        """Left stick until the altitude reference has moved by dz (the planner caps the rate)."""
+        z0 = self.robot.stack.planner.ref.z_m
+        stick = self.ctrl["left"].stick
+        for _ in range(round(timeout_s / self.dt)):
+            remaining = z0 + dz_m - self.robot.stack.planner.ref.z_m
+            if abs(remaining) < 0.002:
+                break
+            stick[1] = max(-1.0, min(1.0, remaining / (self.robot.stack.params.planner.max_climb_rate_m_s * self.dt)))
+            self.send()
+        stick[1] = 0.0
+        self.wait(1.0)
