@@ -275,24 +275,22 @@ class TeleopServer:
         self.rejected += 1
         self.rejections[code] = self.rejections.get(code, 0) + 1
 
+    def _welcome(self, role: str) -> str:
+        fps = self.video.fps if self.video.enabled else 0
+        return encode(
+            "welcome",
+            session=id(self) & 0xFFFF,
+            role=role,
+            version=VERSION,
+            control_rate_hz=1.0 / self.robot.sim.control_dt,
+            video={"width": self.video.width, "height": self.video.height, "fps": fps},
+        )
+
     async def _handler(self, ws: Any) -> None:
         self.clients.add(ws)
         role = "watcher"
         try:
-            await ws.send(
-                encode(
-                    "welcome",
-                    session=id(self) & 0xFFFF,
-                    role=role,
-                    version=VERSION,
-                    control_rate_hz=1.0 / self.robot.sim.control_dt,
-                    video={
-                        "width": self.video.width,
-                        "height": self.video.height,
-                        "fps": self.video.fps if self.video.enabled else 0,
-                    },
-                )
-            )
+            await ws.send(self._welcome(role))
             async for raw in ws:
                 try:
                     msg = parse_operator_message(raw)
@@ -313,20 +311,7 @@ class TeleopServer:
                                     "error", code="lease_taken", text="another operator is in control; you are watching"
                                 )
                             )
-                    await ws.send(
-                        encode(
-                            "welcome",
-                            session=id(self) & 0xFFFF,
-                            role=role,
-                            version=VERSION,
-                            control_rate_hz=1.0 / self.robot.sim.control_dt,
-                            video={
-                                "width": self.video.width,
-                                "height": self.video.height,
-                                "fps": self.video.fps if self.video.enabled else 0,
-                            },
-                        )
-                    )
+                    await ws.send(self._welcome(role))
                     continue
                 if msg.type == "ping":
                     await ws.send(encode("pong", t_client_ms=msg.t_client_ms, t_robot_s=t_robot))
