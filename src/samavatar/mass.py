@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from samavatar.geometry import Array
-from samavatar.kinematics import TorsoFrames, frames_B
+from samavatar.geometry import Array, as_vector
+from samavatar.kinematics import DHChain, mount_transform
 from samavatar.params import DEFAULT_ROBOT, Inertial, RobotParams
 
 # Where a body is attached: ("body", 0) is fixed in {B}; ("left_arm", i), ("right_arm", i)
@@ -56,12 +56,40 @@ class MassModel:
         n_arm = robot.arm.chain.dof + 1
         offsets = {_FIXED: 0, "left_arm": 1, "right_arm": 1 + n_arm, "head": 1 + 2 * n_arm}
         self._frame_index = np.array([offsets[chain] + idx for chain, idx in self._where])
+        # all 12 joints' DH constants side by side, so one vectorised pass builds every link transform
+        arm, head = DHChain.from_params(robot.arm.chain), DHChain.from_params(robot.head.chain)
+        chains = (arm, arm, head)
+        self._theta0 = np.concatenate([c._theta0 for c in chains])
+        self._K0 = np.concatenate([c._K0 for c in chains])
+        self._Kc = np.concatenate([c._Kc for c in chains])
+        self._Ks = np.concatenate([c._Ks for c in chains])
+        mounts = (robot.left_arm_mount, robot.right_arm_mount, robot.head_mount)
+        # (first frame slot, first joint, joint count, mount transform) per chain
+        self._chains = []
+        slot, joint = 1, 0
+        for c, mnt in zip(chains, mounts, strict=True):
+            self._chains.append((slot, joint, c.dof, mount_transform(mnt)))
+            slot += c.dof + 1
+            joint += c.dof
+        self._n_frames = slot
+        self._n_joints = joint
+
+    def frames(self, q_lb: ArrayLike) -> Array:
+        """(1 + 6 + 6 + 3, 4, 4): identity, then each chain's frames 0..n in {B}."""
+        q = as_vector("q_lb", q_lb, self._n_joints)
+        theta = self._theta0 + q
+        A = self._K0 + np.cos(theta)[:, None, None] * self._Kc + np.sin(theta)[:, None, None] * self._Ks
+        F = np.empty((self._n_frames, 4, 4))
+        F[0] = np.eye(4)
+        for slot, joint, n, mount in self._chains:
+            F[slot] = mount
+            for i in range(n):
+                np.matmul(F[slot + i], A[joint + i], out=F[slot + i + 1])
+        return F
 
     def body_poses_B(self, q_lb: ArrayLike) -> tuple[Array, Array]:
         """(n_bodies, 3, 3) rotations and (n_bodies, 3) CoM positions of every body in {B}."""
-        f: TorsoFrames = frames_B(q_lb, self.robot)
-        allf = np.concatenate([np.eye(4)[None], f.left_arm, f.right_arm, f.head])
-        T = allf[self._frame_index]
+        T = self.frames(q_lb)[self._frame_index]
         R = T[:, :3, :3]
         p = np.einsum("kij,kj->ki", R, self._com_local) + T[:, :3, 3]
         return R, p
