@@ -682,7 +682,7 @@ class HandModel:
     synergy_kp: float = 2.0  # motor position loop on the tendon [N m per rad of tendon]
     synergy_kv: float = 0.02
     # Tendon torque limit [N m]: a connector-sized cylinder held by the three fingers slips
-    # under a 12 N pull loaded at 10 N/s (30 N when loaded faster); the paper gives ~20 N.
+    # under a ~23 N pull loaded at 10 N/s, a 5 cm brick under ~12 N; the paper gives ~20 N.
     # Higher limits squeeze small objects out of this three-finger model.
     synergy_max_force: float = 0.25
     grasp_point_z_m: float = 0.05  # where a grasped object sits, along z5
