@@ -206,6 +206,28 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_tasks(args: argparse.Namespace) -> int:
+    from samavatar.tasks.runner import run_task
+    from samavatar.tasks.scenes import TASKS
+
+    names = list(TASKS) if args.name == "all" else [args.name]
+    results = {}
+    for name in names:
+        r = run_task(name, seed=args.seed, operator=args.operator, timeout_s=args.timeout)
+        results[name] = r
+        if not args.json:
+            extra = f"  ({r['note']})" if "note" in r else ""
+            print(
+                f"{name:13s} {'SUCCESS' if r['success'] else 'fail   '}  {r['duration_s']:6.1f} s  "
+                f"peak tilt {r['peak_tilt_deg']:5.2f} deg  peak hand contact {r['peak_hand_contact_n']:6.1f} N  "
+                f"tether {r['tether_tension_range_n'][0]:.1f}-{r['tether_tension_range_n'][1]:.1f} N{extra}",
+                flush=True,
+            )
+    if args.json:
+        print(json.dumps(results))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from samavatar.params import POSES
 
@@ -275,6 +297,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed", type=float, default=1.0)
     p.add_argument("--insecure", action="store_true", help="accept a self-signed TLS certificate")
     p.set_defaults(func=_cmd_replay)
+
+    p = sub.add_parser("tasks", help="the five post-disaster tasks of the paper, as simulated scenarios")
+    tsub = p.add_subparsers(dest="tasks_command", required=True)
+    p = tsub.add_parser("run", help="run one task or all, with the scripted operator (or none)")
+    p.add_argument(
+        "name", nargs="?", default="all", choices=["all", "debris", "retrieval", "reconnection", "securing", "power"]
+    )
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--operator", choices=["scripted", "none"], default="scripted")
+    p.add_argument("--timeout", type=float, default=60.0, help="simulated seconds per task (default 60)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_tasks, command="tasks")
 
     p = sub.add_parser("view", help="open MuJoCo's interactive viewer on a scene (needs a display)")
     p.add_argument("--scene", choices=scenes, default="rig")

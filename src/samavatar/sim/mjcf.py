@@ -405,6 +405,7 @@ def scene_xml(
     generator: GeneratorKind | None = None,
     robot_file: str = "sam_a.xml",
     props_xml: str = "",
+    extra_xml: str = "",
 ) -> str:
     """A scene file including the robot file: world, tether, force generator, rig or crane.
 
@@ -547,6 +548,8 @@ def scene_xml(
                 f'<motor name="springs" joint="spring_cart" gear="1" ctrllimited="true" ctrlrange="0 {_f(2 * f_c)}"/>'
             )
             x.close("actuator")
+    for line in extra_xml.strip().splitlines():
+        x.add(line.strip())
     x.close("mujoco")
     return x.text()
 

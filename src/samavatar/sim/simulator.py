@@ -100,8 +100,9 @@ class Simulator:
         suspension: SuspensionTrajectory | None = None,
         world: World | None = None,
         props_xml: str = "",
+        extra_xml: str = "",
     ) -> None:
-        self.world = world or build_world(scene, robot, sim, generator, props_xml)
+        self.world = world or build_world(scene, robot, sim, generator, props_xml, extra_xml)
         self.scene = self.world.scene
         self.robot = self.world.robot
         self.sim = self.world.sim

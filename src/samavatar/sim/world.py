@@ -189,6 +189,7 @@ def build_world(
     sim: SimParams = DEFAULT_SIM,
     generator: GeneratorKind | None = None,
     props_xml: str = "",
+    extra_xml: str = "",
 ) -> World:
     """Generate, compile and index a scene. ``robot`` defaults to the rig robot on ``rig``
     and to the robot without its rod elsewhere; ``generator`` to the robot's compensation kind."""
@@ -199,7 +200,9 @@ def build_world(
     gen: GeneratorKind | None = None if scene == "free" else (generator or robot.compensation.kind)
     robot_file = "sam_a.xml" if robot.rod is not None else "sam_a_norod.xml"
     r_text = robot_xml(robot, sim)
-    s_text = scene_xml(scene, robot, sim, generator=gen, robot_file=robot_file, props_xml=props_xml)
+    s_text = scene_xml(
+        scene, robot, sim, generator=gen, robot_file=robot_file, props_xml=props_xml, extra_xml=extra_xml
+    )
     model = _compile(s_text, r_text, robot_file)
     ids = _resolve(model, scene, gen)
     lay = scene_layout(scene, robot, sim)

@@ -104,8 +104,9 @@ class RobotSide:
         props_xml: str = "",
         scale: float = 1.0,
         arm_task: ArmTask = "position",
+        extra_xml: str = "",
     ) -> None:
-        self.sim = Simulator(scene, seed=seed, props_xml=props_xml)
+        self.sim = Simulator(scene, seed=seed, props_xml=props_xml, extra_xml=extra_xml)
         model = ControllerModel.nominal(self.sim.robot, self.sim.world.tether_force_n)
         self.stack = OnboardStack(model, "proposed", arm_task=arm_task)
         state = self.sim.state()

@@ -1,0 +1,182 @@
+"""Judging a task: success criteria, scene events and metrics, from the simulator's state.
+
+The monitor is the referee, not the operator: it reads the true state every control tick,
+fires the scene's events (plugs that are aligned and inserted mate and stay mated; a hook
+brought onto the crossbar snaps on; the lever raised lights the bulb) and keeps the peaks
+that the report needs (attitude deviation, contact force on the hands, tether tension).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from samavatar.geometry import Array
+from samavatar.sim.mjcf import FINGERS
+from samavatar.sim.simulator import Simulator
+from samavatar.tasks.scenes import CONNECTOR_HALF_LEN, CONNECTOR_R, TaskLayout
+
+HELD_RADIUS_M = 0.05  # an object this close to a hand's grasp point counts as in that hand
+MATE_ANGLE_RAD = math.radians(15.0)
+MATE_DISTANCE_M = 0.012
+HOOK_CAPTURE_M = 0.02
+
+
+class TaskMonitor:
+    def __init__(self, sim: Simulator, layout: TaskLayout) -> None:
+        self.sim, self.layout = sim, layout
+        m = sim.model
+        self.body = {role: m.body(name).id for role, name in layout.objects.items()}
+        self.bricks = [m.body(b).id for b in layout.bricks]
+        self.start = {role: sim.data.xpos[b].copy() for role, b in self.body.items()}
+        hand_bodies = {m.body(f"{s}_link5").id for s in ("left", "right")}
+        hand_bodies |= {m.body(f"{s}_{f}_{k}").id for s in ("left", "right") for f in FINGERS for k in (1, 2)}
+        self.hand_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in hand_bodies}
+        self.peak_tilt_deg = 0.0
+        self.peak_hand_force_n = 0.0
+        self.tension_range = [math.inf, -math.inf]
+        self.events: list[tuple[float, str]] = []
+        self.success_since: float | None = None
+        self.flags: dict[str, bool] = {"held_left": False, "handed_over": False}
+        self._eq = {name: int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, name)) for name in ("mated", "hooked")}
+        self._bulb = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "bulb"))
+        self._switch = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "switch"))
+
+    # ------------------------------------------------------------- helpers
+
+    def _grasp(self, side: int) -> Array:
+        return np.array(self.sim.data.site_xpos[self.sim.ids.grasp_sites[side]])
+
+    def in_hand(self, role: str, side: int) -> bool:
+        return float(np.linalg.norm(self.sim.data.xpos[self.body[role]] - self._grasp(side))) < HELD_RADIUS_M
+
+    def _axis(self, body: int) -> Array:
+        return np.array(self.sim.data.xmat[body].reshape(3, 3)[:, 2])
+
+    def covered(self, role: str) -> bool:
+        """Whether any brick lies over that connector (overlapping it seen from above, and higher)."""
+        d = self.sim.data
+        c = d.xpos[self.body[role]]
+        for b, name in zip(self.bricks, self.layout.bricks, strict=True):
+            hx, hy, _ = self.layout.brick_half_sizes[name]
+            R = d.xmat[b].reshape(3, 3)
+            rel = R.T @ (c - d.xpos[b])
+            if d.xpos[b][2] > c[2] and abs(rel[0]) < hx + CONNECTOR_HALF_LEN and abs(rel[1]) < hy + CONNECTOR_R:
+                return True
+        return False
+
+    # --------------------------------------------------------------- events
+
+    def _activate(self, name: str, data_update: Any = None) -> None:
+        eq = self._eq[name]
+        if eq < 0 or self.sim.data.eq_active[eq]:
+            return
+        if data_update is not None:
+            data_update(eq)
+        self.sim.data.eq_active[eq] = 1
+        self.events.append((self.sim.time, name))
+
+    def _mate(self) -> None:
+        d, m = self.sim.data, self.sim.model
+        male, female = self.body["male"], self.body["female"]
+        fm = d.site_xpos[m.site("male_face").id]
+        ff = d.site_xpos[m.site("female_face").id]
+        facing = float(self._axis(male) @ -self._axis(female))
+        if np.linalg.norm(fm - ff) < MATE_DISTANCE_M and facing > math.cos(MATE_ANGLE_RAD):
+
+            def relpose(eq: int) -> None:  # weld as they are now: no jump
+                R1, R2 = d.xmat[male].reshape(3, 3), d.xmat[female].reshape(3, 3)
+                rel_R = R1.T @ R2
+                from samavatar.geometry import quat_from_rotation
+
+                m.eq_data[eq, 3:6] = R1.T @ (d.xpos[female] - d.xpos[male])
+                m.eq_data[eq, 6:10] = quat_from_rotation(rel_R)
+                m.eq_data[eq, 10] = 1.0
+
+            self._activate("mated", relpose)
+
+    def _hook(self) -> None:
+        d, m = self.sim.data, self.sim.model
+        hook = d.site_xpos[m.site("hook").id]
+        bar_x, bar_z = self.layout.params["bar_x"], self.layout.params["bar_z"]
+        if self.flags["handed_over"] and math.hypot(hook[0] - bar_x, hook[2] - bar_z) < HOOK_CAPTURE_M:
+            anchor = m.body("bar_anchor").id
+
+            def at_hook(eq: int) -> None:
+                m.eq_data[eq, 3:6] = hook - d.xpos[anchor]
+
+            self._activate("hooked", at_hook)
+
+    # ---------------------------------------------------------------- judge
+
+    def step(self) -> None:
+        d, sim, task = self.sim.data, self.sim, self.layout.task
+        tr = sim.truth()
+        self.peak_tilt_deg = max(self.peak_tilt_deg, math.degrees(max(abs(tr.euler_rad[0]), abs(tr.euler_rad[1]))))
+        t = tr.tether_tension_n
+        self.tension_range = [min(self.tension_range[0], t), max(self.tension_range[1], t)]
+        force = 0.0
+        for i in range(d.ncon):
+            con = d.contact[i]
+            if con.geom1 in self.hand_geoms or con.geom2 in self.hand_geoms:
+                f = np.zeros(6)
+                mujoco.mj_contactForce(sim.model, d, i, f)
+                force += abs(f[0])
+        self.peak_hand_force_n = max(self.peak_hand_force_n, force)
+        if task == "reconnection":
+            self._mate()
+        elif task == "securing":
+            if self.in_hand("connector", 0):
+                self.flags["held_left"] = True
+            if self.flags["held_left"] and self.in_hand("connector", 1) and not self.in_hand("connector", 0):
+                self.flags["handed_over"] = True
+            self._hook()
+        elif task == "power" and self._switch >= 0 and self._bulb >= 0:
+            on = self.lever_angle() >= self.layout.params["on_angle"]
+            self.sim.model.geom_rgba[self._bulb] = (1.0, 0.95, 0.4, 1.0) if on else (0.3, 0.3, 0.3, 1.0)
+        ok = self.satisfied()
+        if ok and self.success_since is None:
+            self.success_since = sim.time
+            self.events.append((sim.time, "success"))
+        elif not ok:
+            self.success_since = None
+
+    def lever_angle(self) -> float:
+        return float(self.sim.data.qpos[self.sim.model.jnt_qposadr[self._switch]])
+
+    def satisfied(self) -> bool:
+        """The task's condition at this instant."""
+        task, d = self.layout.task, self.sim.data
+        if task == "debris":
+            return not self.covered("connector_a") and not self.covered("connector_b")
+        if task == "retrieval":
+            lifted = all(d.xpos[self.body[r]][2] > self.start[r][2] + 0.05 for r in ("connector_a", "connector_b"))
+            one_each = (self.in_hand("connector_a", 0) and self.in_hand("connector_b", 1)) or (
+                self.in_hand("connector_a", 1) and self.in_hand("connector_b", 0)
+            )
+            return lifted and one_each
+        if task == "reconnection":
+            return bool(self._eq["mated"] >= 0 and d.eq_active[self._eq["mated"]])
+        if task == "securing":
+            raised = d.xpos[self.body["connector"]][2] > self.layout.params["start_z"] + 0.10
+            hooked = bool(self._eq["hooked"] >= 0 and d.eq_active[self._eq["hooked"]])
+            return hooked and raised and self.flags["handed_over"]
+        if task == "power":
+            yaw = math.degrees(abs(math.remainder(float(self.sim.truth().euler_rad[2]) - math.pi, 2 * math.pi)))
+            return yaw < 30.0 and self.lever_angle() >= self.layout.params["on_angle"]
+        raise ValueError(task)
+
+    def succeeded(self, hold_s: float = 0.5) -> bool:
+        """The condition has held for ``hold_s`` (things stay mated, lifted, uncovered...)."""
+        return self.success_since is not None and self.sim.time - self.success_since >= hold_s
+
+    def metrics(self) -> dict[str, Any]:
+        return {
+            "peak_tilt_deg": round(self.peak_tilt_deg, 3),
+            "peak_hand_contact_n": round(self.peak_hand_force_n, 2),
+            "tether_tension_range_n": [round(self.tension_range[0], 2), round(self.tension_range[1], 2)],
+            "events": [(round(t, 2), e) for t, e in self.events],
+        }

@@ -1,0 +1,52 @@
+"""Run a task: scene, robot, an operator on the protocol link, and the referee.
+
+``run_task("debris", seed=3)`` builds the seeded scene in the rig, starts the robot with
+the onboard stack (arms on the pose task), lets an operator act through the teleoperation
+protocol only (:class:`~samavatar.teleop.local.LocalOperator`), and reports what the
+:class:`~samavatar.tasks.monitor.TaskMonitor` saw. Operators: ``none`` (does nothing: every
+task must then fail) or ``scripted`` (a per-task script, where one exists).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+from samavatar.tasks.monitor import TaskMonitor
+from samavatar.tasks.scenes import TASKS, TaskLayout, build
+from samavatar.teleop.local import LocalOperator
+from samavatar.teleop.server import RobotSide
+
+Script = Callable[[LocalOperator, TaskLayout, TaskMonitor], None]
+SCRIPTS: dict[str, Script] = {}  # task -> scripted operator; filled in by samavatar.tasks.scripts
+
+
+def run_task(task: str, seed: int = 0, operator: str = "scripted", timeout_s: float = 60.0) -> dict[str, Any]:
+    if task not in TASKS:
+        raise ValueError(f"task must be one of {', '.join(TASKS)}; got {task!r}")
+    if operator not in ("scripted", "none"):
+        raise ValueError(f"operator must be 'scripted' or 'none', got {operator!r}")
+    layout = build(task, seed)
+    robot = RobotSide("rig", seed=seed, props_xml=layout.props_xml, arm_task="pose", extra_xml=layout.extra_xml)
+    op = LocalOperator(robot)
+    monitor = TaskMonitor(robot.sim, layout)
+    op.on_step = monitor.step
+    t0_wall, t0 = time.perf_counter(), robot.sim.time
+    result: dict[str, Any] = {"task": task, "seed": seed, "operator": operator}
+    script = SCRIPTS.get(task) if operator == "scripted" else None
+    if operator == "scripted" and script is None:
+        result["note"] = "no scripted operator for this task yet"
+    if script is not None:
+        script(op, layout, monitor)
+    while not monitor.succeeded() and robot.sim.time - t0 < timeout_s:
+        op.wait(0.2)
+    result.update(
+        success=monitor.succeeded(),
+        duration_s=round((monitor.success_since if monitor.success_since is not None else robot.sim.time) - t0, 2),
+        sim_seconds=round(robot.sim.time - t0, 2),
+        wall_seconds=round(time.perf_counter() - t0_wall, 2),
+        mujoco_warnings=robot.sim.warnings(),
+        **monitor.metrics(),
+    )
+    return result

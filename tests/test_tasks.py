@@ -1,0 +1,113 @@
+"""The task scenes and their referee: every scene runs, doing nothing fails, and each
+criterion is met by the state it describes (placed by the test, not by an operator)."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from samavatar.sim.simulator import Simulator
+from samavatar.tasks.monitor import TaskMonitor
+from samavatar.tasks.runner import run_task
+from samavatar.tasks.scenes import TASKS, build
+
+
+def _setup(task: str, seed: int = 0) -> tuple[Simulator, TaskMonitor]:
+    layout = build(task, seed)
+    sim = Simulator("rig", seed=seed, props_xml=layout.props_xml, extra_xml=layout.extra_xml)
+    return sim, TaskMonitor(sim, layout)
+
+
+def _put(sim: Simulator, body: str, pos: np.ndarray, quat: tuple[float, float, float, float] | None = None) -> None:
+    j = sim.model.body(body).jntadr[0]
+    a = sim.model.jnt_qposadr[j]
+    sim.data.qpos[a : a + 3] = pos
+    if quat is not None:
+        sim.data.qpos[a + 3 : a + 7] = quat
+    sim.data.qvel[sim.model.jnt_dofadr[j] : sim.model.jnt_dofadr[j] + 6] = 0.0
+    mujoco.mj_forward(sim.model, sim.data)
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_doing_nothing_fails_every_task(task: str) -> None:
+    r = run_task(task, seed=1, operator="none", timeout_s=2.0)
+    assert r["success"] is False
+    assert r["mujoco_warnings"] == {}
+    assert r["peak_tilt_deg"] < 30.0
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_scenes_are_randomised_by_the_seed(seed: int) -> None:
+    a, b = build("debris", seed), build("debris", seed + 10)
+    assert a.props_xml != b.props_xml and build("debris", seed).props_xml == a.props_xml
+
+
+def test_debris_criterion() -> None:
+    sim, mon = _setup("debris")
+    assert mon.covered("connector_a") and mon.covered("connector_b")
+    for name in mon.layout.bricks:  # clear every brick off the table
+        _put(sim, name, np.array([1.5, 0.0, 0.1]))
+    assert mon.satisfied()
+
+
+def test_retrieval_criterion() -> None:
+    sim, mon = _setup("retrieval")
+    assert not mon.satisfied()
+    for role, side in (("connector_a", 0), ("connector_b", 1)):
+        _put(sim, role, sim.data.site_xpos[sim.ids.grasp_sites[side]].copy())
+    assert mon.satisfied()  # one in each hand, lifted
+
+
+def test_reconnection_mates_only_when_aligned_and_inserted_then_stays() -> None:
+    sim, mon = _setup("reconnection")
+    mid = np.array([0.25, 0.0, 1.0])
+    # side by side, same direction: not mated
+    _put(sim, "male", mid + [0, 0.05, 0], (1, 0, 0, 0))
+    _put(sim, "female", mid - [0, 0.05, 0], (1, 0, 0, 0))
+    mon.step()
+    assert not mon.satisfied()
+    # faces together along one axis: the male points +y (its z axis), the female -y
+    c, s = math.cos(math.pi / 4), math.sin(math.pi / 4)
+    _put(sim, "male", mid - [0, 0.03, 0], (c, -s, 0, 0))  # z axis -> +y
+    _put(sim, "female", mid + [0, 0.03, 0], (c, s, 0, 0))  # z axis -> -y
+    mon.step()
+    assert mon.satisfied()
+    sim.data.xfrc_applied[sim.model.body("female").id, 2] = -2.0  # they stay together under load
+    for _ in range(50):
+        sim.step()
+    d = np.linalg.norm(sim.data.xpos[sim.model.body("male").id] - sim.data.xpos[sim.model.body("female").id])
+    assert d == pytest.approx(0.06, abs=0.005)
+
+
+def test_securing_needs_a_handover_then_the_hook_on_the_bar() -> None:
+    sim, mon = _setup("securing")
+    p = mon.layout.params
+    hook_on_bar = np.array([p["bar_x"], 0.05, p["bar_z"] - 0.065])
+    _put(sim, "connector", hook_on_bar)
+    mon.step()
+    assert not mon.satisfied()  # on the bar, but never handed from left to right
+    _put(sim, "connector", sim.data.site_xpos[sim.ids.grasp_sites[0]].copy())
+    mon.step()
+    _put(sim, "connector", sim.data.site_xpos[sim.ids.grasp_sites[1]].copy())
+    mon.step()
+    assert mon.flags["handed_over"]
+    _put(sim, "connector", hook_on_bar)
+    mon.step()
+    assert mon.satisfied()
+
+
+def test_power_needs_the_turn_and_the_lever() -> None:
+    sim, mon = _setup("power")
+    j = sim.model.joint("switch")
+    sim.data.qpos[j.qposadr[0]] = 0.6  # lever up, robot still facing forward
+    mujoco.mj_forward(sim.model, sim.data)
+    assert not mon.satisfied()
+    b = sim.ids.base_qpos
+    sim.data.qpos[b + 3 : b + 7] = [0.0, 0.0, 0.0, 1.0]  # turned 180 deg about z
+    mujoco.mj_forward(sim.model, sim.data)
+    assert mon.satisfied()
+    mon.step()
+    assert tuple(sim.model.geom_rgba[sim.model.geom("bulb").id][:2]) == pytest.approx((1.0, 0.95))  # lit
