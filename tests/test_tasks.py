@@ -111,3 +111,20 @@ def test_power_needs_the_turn_and_the_lever() -> None:
     assert mon.satisfied()
     mon.step()
     assert tuple(sim.model.geom_rgba[sim.model.geom("bulb").id][:2]) == pytest.approx((1.0, 0.95))  # lit
+
+
+def test_task_scenes_open_for_teleoperation() -> None:
+    from websockets.sync.client import connect
+
+    from samavatar.cli import robot_side_for
+    from samavatar.teleop.server import TeleopServer, VideoConfig
+
+    robot = robot_side_for("power", seed=2)
+    assert robot.sim.model.body("lever").id > 0
+    server = TeleopServer(robot, "127.0.0.1", 0, video=VideoConfig(enabled=False))
+    server.run_in_thread()
+    try:
+        with connect(f"ws://127.0.0.1:{server.bound_port}/ws") as ws:
+            assert '"welcome"' in ws.recv()
+    finally:
+        server.shutdown()

@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from samavatar import __version__
 
@@ -164,6 +164,24 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return 0
 
 
+def robot_side_for(scene: str, seed: int = 0, scale: float = 1.0, arm_task: str = "position") -> Any:
+    """The robot for `samavatar teleop --scene`: a plain scene, or a task scene in the rig."""
+    from samavatar.tasks.scenes import TASKS, build
+    from samavatar.teleop.server import RobotSide
+
+    if scene in TASKS:
+        layout = build(scene, seed)
+        return RobotSide(
+            "rig",
+            seed=seed,
+            props_xml=layout.props_xml,
+            extra_xml=layout.extra_xml,
+            scale=scale,
+            arm_task=arm_task,  # type: ignore[arg-type]
+        )
+    return RobotSide(scene, seed=seed, scale=scale, arm_task=arm_task)  # type: ignore[arg-type]
+
+
 def _cmd_teleop(args: argparse.Namespace) -> int:
     import asyncio
     import os
@@ -272,7 +290,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_validate)
 
     p = sub.add_parser("teleop", help="serve the operator station: simulator in real time, web page, WebSocket")
-    p.add_argument("--scene", choices=scenes, default="rig")
+    p.add_argument(
+        "--scene",
+        choices=[*scenes, "debris", "retrieval", "reconnection", "securing", "power"],
+        default="rig",
+        help="a scene, or one of the five tasks (in the rig)",
+    )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (other than loopback: a token is required)")
     p.add_argument("--port", type=int, default=8765)
     p.add_argument("--cert", default=None, help="TLS certificate (PEM); with --key serves HTTPS/WSS")

@@ -19,7 +19,7 @@ from samavatar.teleop.local import LocalOperator
 from samavatar.teleop.server import RobotSide
 
 Script = Callable[[LocalOperator, TaskLayout, TaskMonitor], None]
-SCRIPTS: dict[str, Script] = {}  # task -> scripted operator; filled in by samavatar.tasks.scripts
+SCRIPTS: dict[str, Script] = {}  # task -> scripted operator (none written yet: see the issue notes)
 
 
 def run_task(task: str, seed: int = 0, operator: str = "scripted", timeout_s: float = 60.0) -> dict[str, Any]:

@@ -43,10 +43,10 @@ def _f(x: float) -> str:
     return f"{x:.5g}"
 
 
-def _table(x: float, y: float, half: tuple[float, float], name: str = "table") -> str:
+def _table(x: float, y: float, half: tuple[float, float], name: str = "table", top_z: float = TABLE_TOP_Z) -> str:
     return (
         f'<geom name="{name}" class="prop" type="box" size="{_f(half[0])} {_f(half[1])} 0.02" '
-        f'pos="{_f(x)} {_f(y)} {_f(TABLE_TOP_Z - 0.02)}" rgba="0.55 0.45 0.35 1"/>'
+        f'pos="{_f(x)} {_f(y)} {_f(top_z - 0.02)}" rgba="0.55 0.45 0.35 1"/>'
     )
 
 
@@ -108,12 +108,13 @@ def debris(seed: int) -> TaskLayout:
 
 def retrieval(seed: int) -> TaskLayout:
     rng = np.random.default_rng(seed)
-    x0 = 0.24 + rng.uniform(-0.02, 0.02)
-    z = TABLE_TOP_Z + CONNECTOR_HALF_LEN  # standing on end, as they are left after the debris is cleared
-    ca = (x0, 0.18 + rng.uniform(-0.02, 0.02), z)
-    cb = (x0, -0.18 + rng.uniform(-0.02, 0.02), z)
+    x0 = 0.20 + rng.uniform(-0.015, 0.015)
+    top = TABLE_TOP_Z + 0.04  # a raised tray: an upright connector's grasp point within a hand's reach
+    z = top + CONNECTOR_HALF_LEN  # standing on end, as they are left after the debris is cleared
+    ca = (x0, 0.18 + rng.uniform(-0.015, 0.015), z)
+    cb = (x0, -0.18 + rng.uniform(-0.015, 0.015), z)
     xml = [
-        _table(x0, 0.0, (0.14, 0.34)),
+        _table(x0, 0.0, (0.14, 0.34), top_z=top),
         _connector("connector_a", ca, "z"),
         _connector("connector_b", cb, "z", rgba="0.6 0.5 0.1 1"),
     ]
