@@ -208,7 +208,8 @@ def test_estop_latches(server: TeleopServer) -> None:
     with connect(_ws_url(server)) as ws:
         ws.send(encode("hello", role="operator"))
         ws.send(encode("estop"))
-        assert "EMERGENCY STOP" in _messages(ws, "event", 2.0)["text"] or True
+        texts = [_messages(ws, "event", 2.0)["text"] for _ in range(2)]  # the lease event, then the e-stop
+        assert "EMERGENCY STOP" in texts
         for i in range(5):
             ws.send(_input(i))
         time.sleep(0.1)
