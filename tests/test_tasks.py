@@ -102,7 +102,8 @@ def test_securing_needs_a_handover_then_the_hook_on_the_bar() -> None:
 def test_power_needs_the_turn_and_the_lever() -> None:
     sim, mon = _setup("power")
     j = sim.model.joint("switch")
-    sim.data.qpos[j.qposadr[0]] = 0.6  # lever up, robot still facing forward
+    assert not mon.switch_on()  # the lever hangs down
+    sim.data.qpos[j.qposadr[0]] = -1.4  # lever up, robot still facing forward
     mujoco.mj_forward(sim.model, sim.data)
     assert not mon.satisfied()
     b = sim.ids.base_qpos

@@ -135,7 +135,7 @@ class TaskMonitor:
                 self.flags["handed_over"] = True
             self._hook()
         elif task == "power" and self._switch >= 0 and self._bulb >= 0:
-            on = self.lever_angle() >= self.layout.params["on_angle"]
+            on = self.switch_on()
             self.sim.model.geom_rgba[self._bulb] = (1.0, 0.95, 0.4, 1.0) if on else (0.3, 0.3, 0.3, 1.0)
         ok = self.satisfied()
         if ok and self.success_since is None:
@@ -146,6 +146,12 @@ class TaskMonitor:
 
     def lever_angle(self) -> float:
         return float(self.sim.data.qpos[self.sim.model.jnt_qposadr[self._switch]])
+
+    def switch_on(self) -> bool:
+        """The lever's tip lifted ``on_height`` above its pivot."""
+        m, d = self.sim.model, self.sim.data
+        tip = d.site_xpos[m.site("lever_tip").id]
+        return bool(tip[2] - d.xpos[self.body["lever"]][2] > self.layout.params["on_height"])
 
     def satisfied(self) -> bool:
         """The task's condition at this instant."""
@@ -166,7 +172,7 @@ class TaskMonitor:
             return hooked and raised and self.flags["handed_over"]
         if task == "power":
             yaw = math.degrees(abs(math.remainder(float(self.sim.truth().euler_rad[2]) - math.pi, 2 * math.pi)))
-            return yaw < 30.0 and self.lever_angle() >= self.layout.params["on_angle"]
+            return yaw < 30.0 and self.switch_on()
         raise ValueError(task)
 
     def succeeded(self, hold_s: float = 0.5) -> bool:

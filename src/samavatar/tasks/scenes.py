@@ -14,6 +14,7 @@ sink 8.5 cm and turn freely, so the work surfaces sit within reach of that.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -177,23 +178,32 @@ def securing(seed: int) -> TaskLayout:
 
 
 def power(seed: int) -> TaskLayout:
+    """The box stands behind the robot, offset to what will be its right once it has turned.
+
+    The lever hangs 52 deg below horizontal, held there by a light spring (q = 0); turning it
+    about +y by a negative angle lifts its tip, which points toward the robot. The switch is
+    on when the tip is 2 cm above the pivot.
+    """
     rng = np.random.default_rng(seed)
-    x0 = -0.30 + rng.uniform(-0.02, 0.02)  # behind the robot: it has to turn about 180 deg
-    y0 = rng.uniform(-0.05, 0.05)
-    zc = 0.95
-    lever_len = 0.08
+    x0 = -0.20 + rng.uniform(-0.015, 0.015)  # the lever tip's x at rest: behind the robot
+    y0 = 0.15 + rng.uniform(-0.02, 0.02)
+    zc = 0.98
+    lever_len, rest = 0.08, 0.9
+    tip = (lever_len * math.cos(rest), -lever_len * math.sin(rest))
+    pivot_x = x0 - tip[0]
     xml = [
-        f'<geom name="box" class="prop" type="box" size="0.05 0.12 0.12" pos="{_f(x0 - 0.08)} {_f(y0)} {_f(zc)}" '
+        f'<geom name="box" class="prop" type="box" size="0.05 0.12 0.12" pos="{_f(pivot_x - 0.06)} {_f(y0)} {_f(zc)}" '
         'rgba="0.35 0.4 0.45 1"/>',
-        f'<body name="lever" pos="{_f(x0 - 0.03)} {_f(y0)} {_f(zc - 0.02)}">'
-        '<joint name="switch" type="hinge" axis="0 1 0" range="-0.9 0.9" limited="true" stiffness="0.6" '
-        'springref="-0.9" damping="0.02"/>'
-        f'<geom class="prop" type="capsule" fromto="0 0 0 {_f(lever_len)} 0 0" size="0.008" mass="0.03" '
-        'rgba="0.8 0.1 0.1 1"/></body>',
-        f'<geom name="bulb" type="sphere" size="0.025" pos="{_f(x0 - 0.08)} {_f(y0)} {_f(zc + 0.16)}" '
+        f'<body name="lever" pos="{_f(pivot_x)} {_f(y0)} {_f(zc - 0.02)}">'
+        '<joint name="switch" type="hinge" axis="0 1 0" range="-1.8 0.1" limited="true" stiffness="0.15" '
+        'springref="0" damping="0.02"/>'
+        f'<geom class="prop" type="capsule" fromto="0 0 0 {_f(tip[0])} 0 {_f(tip[1])}" size="0.008" mass="0.03" '
+        'rgba="0.8 0.1 0.1 1"/>'
+        f'<site name="lever_tip" pos="{_f(tip[0])} 0 {_f(tip[1])}" size="0.006"/></body>',
+        f'<geom name="bulb" type="sphere" size="0.025" pos="{_f(pivot_x - 0.06)} {_f(y0)} {_f(zc + 0.16)}" '
         'contype="0" conaffinity="0" rgba="0.3 0.3 0.3 1"/>',
     ]
-    return TaskLayout("power", seed, "\n".join(xml), "", {"lever": "lever"}, params={"on_angle": 0.3})
+    return TaskLayout("power", seed, "\n".join(xml), "", {"lever": "lever"}, params={"on_height": 0.02})
 
 
 BUILDERS = {
