@@ -47,12 +47,12 @@ def main() -> None:
     rtf = 0.0
     for _ in range(args.repeats):
         sim.reset()
-        _, wall = run(sim, hold_controller_for(sim), args.seconds)  # type: ignore[arg-type]
+        _, wall = run(sim, hold_controller_for(sim), args.seconds)
         rtf = max(rtf, args.seconds / wall)
     out["rig_closed_loop_rtf"] = round(rtf, 1)
     with tempfile.TemporaryDirectory() as tmp:
         sim.reset()
-        _, wall = run(sim, hold_controller_for(sim), args.seconds, log_path=Path(tmp) / "b.mcap")  # type: ignore[arg-type]
+        _, wall = run(sim, hold_controller_for(sim), args.seconds, log_path=Path(tmp) / "b.mcap")
         out["rig_closed_loop_rtf_with_mcap"] = round(args.seconds / wall, 1)
     out["physics_dt_s"] = sim.dt
     out["control_rate_hz"] = 1.0 / sim.control_dt

@@ -71,11 +71,13 @@ def test_stays_bounded_near_the_straight_arm_singularity() -> None:
     palm = clik.palm()
     target = palm + np.array([0.05, 0.0, 0.0])  # sideways, along x0: only q1 could do it
     assert clik.weight_w1(0.0) == DEFAULT_CONTROL.clik.w1_singular
+    clik.velocity(target)
+    assert clik.last_damping > 0.0  # damped least squares is on at the singularity
     for _ in range(300):
         dq = clik.velocity(target)
         assert np.abs(dq).max() <= DEFAULT_CONTROL.clik.max_joint_speed_rad_s + 1e-12
         clik.step(target)
-    assert clik.last_damping >= 0.0 and np.all(np.isfinite(clik.q))
+    assert np.all(np.isfinite(clik.q))
     assert np.linalg.norm(clik.palm() - target) < 0.05  # it gets there by bending, then twisting
 
 

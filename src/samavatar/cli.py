@@ -30,16 +30,14 @@ def _cmd_model(args: argparse.Namespace) -> int:
 
 def hold_controller_for(sim: Simulator) -> HoldController:
     """The simple hold controller with the simulator's nominal model (mass, tether force)."""
+    from samavatar.control.base import ControllerModel
     from samavatar.control.hold import HoldController
 
+    origin = sim.world.layout.body_origin_W
     return HoldController(
-        mass_kg=sim.robot.total_mass_kg,
-        tether_force_n=sim.world.tether_force_n,
-        max_thrust_n=sim.robot.airframe.max_thrust_n,
-        z_ref_m=float(sim.world.layout.body_origin_W[2]),
-        hold_xy_W=None
-        if sim.scene == "rig"
-        else (float(sim.world.layout.body_origin_W[0]), float(sim.world.layout.body_origin_W[1])),
+        ControllerModel.nominal(sim.robot, sim.world.tether_force_n),
+        z_ref_m=float(origin[2]),
+        hold_xy_W=None if sim.scene == "rig" else (float(origin[0]), float(origin[1])),
     )
 
 

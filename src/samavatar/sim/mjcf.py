@@ -23,7 +23,7 @@ import numpy as np
 
 from samavatar.geometry import Array, quat_from_rotation
 from samavatar.kinematics import dh_transform, mount_transform
-from samavatar.params import DEFAULT_ROBOT, DEFAULT_SIM, POSES, Inertial, RobotParams, SimParams
+from samavatar.params import DEFAULT_ROBOT, DEFAULT_SIM, Inertial, RobotParams, SimParams
 
 SceneName = Literal["rig", "crane", "free"]
 SCENES: tuple[SceneName, ...] = ("rig", "crane", "free")
@@ -565,7 +565,3 @@ def tether_rest_length(lay: SceneLayout, robot: RobotParams, gen: GeneratorKind,
     branch1 = np.linalg.norm(lay.pulley_W - attach) + np.linalg.norm(lay.adjuster_W - lay.pulley_W)
     branch2 = np.linalg.norm(gen_site - lay.adjuster_W)
     return float(branch1 + branch2 / robot.compensation.adjuster_ratio)
-
-
-def home_q_lb() -> Array:
-    return np.array(POSES["home"])

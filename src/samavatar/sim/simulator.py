@@ -432,10 +432,6 @@ class Simulator:
             q_lb=np.concatenate([d.qpos[ids.arm_qpos], d.qpos[ids.head_qpos]]),
         )
 
-    def palm_positions_W(self) -> Array:
-        """(2, 3) world positions of the left and right palm sites."""
-        return np.array(self.data.site_xpos[self.ids.palm_sites], dtype=float)
-
     def snapshot(self) -> mujoco.MjData:
         """A copy of the physics state, to render from without holding up the simulation."""
         if self._snapshot is None:
