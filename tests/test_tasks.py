@@ -13,6 +13,9 @@ from samavatar.sim.simulator import Simulator
 from samavatar.tasks.monitor import TaskMonitor
 from samavatar.tasks.runner import run_task
 from samavatar.tasks.scenes import TASKS, build
+from samavatar.tasks.scripts import SCRIPTS
+from samavatar.teleop.local import LocalOperator
+from samavatar.teleop.server import RobotSide
 
 
 def _setup(task: str, seed: int = 0) -> tuple[Simulator, TaskMonitor]:
@@ -53,12 +56,40 @@ def test_debris_criterion() -> None:
     assert mon.satisfied()
 
 
-def test_retrieval_criterion() -> None:
+def test_retrieval_criterion_needs_a_grip_not_just_a_place() -> None:
     sim, mon = _setup("retrieval")
     assert not mon.satisfied()
     for role, side in (("connector_a", 0), ("connector_b", 1)):
         _put(sim, role, sim.data.site_xpos[sim.ids.grasp_sites[side]].copy())
-    assert mon.satisfied()  # one in each hand, lifted
+    assert not mon.satisfied()  # lifted, at the grasp points, but no fingers closed on them
+    assert mon.touching("connector_a", 0) < 2
+
+
+class _MisjudgingOperator(LocalOperator):
+    """Sees every object 4 cm to the left of where it is."""
+
+    def see(self, body: str) -> np.ndarray:
+        return super().see(body) + np.array([0.0, 0.04, 0.0])
+
+
+@pytest.mark.parametrize("operator", [LocalOperator, _MisjudgingOperator])
+def test_retrieval_scripted_grasps_and_a_misjudged_grasp_misses(operator: type[LocalOperator]) -> None:
+    layout = build("retrieval", 3)
+    robot = RobotSide("rig", seed=3, props_xml=layout.props_xml, arm_task="pose", extra_xml=layout.extra_xml)
+    op = operator(robot)
+    mon = TaskMonitor(robot.sim, layout)
+    op.on_step = mon.step
+    SCRIPTS["retrieval"](op, layout, mon)
+    op.wait(0.6)
+    held = [mon.in_hand("connector_a", 0), mon.in_hand("connector_b", 1)]
+    if operator is LocalOperator:
+        assert held == [True, True] and mon.succeeded()
+        lifted = [robot.sim.data.xpos[mon.body[r]][2] - mon.start[r][2] for r in ("connector_a", "connector_b")]
+        assert min(lifted) > 0.05
+    else:
+        assert held == [False, False] and not mon.succeeded()
+    assert robot.sim.warnings() == {}
+    assert mon.peak_tilt_deg < 5.0
 
 
 def test_reconnection_mates_only_when_aligned_and_inserted_then_stays() -> None:
@@ -89,6 +120,7 @@ def test_securing_needs_a_handover_then_the_hook_on_the_bar() -> None:
     _put(sim, "connector", hook_on_bar)
     mon.step()
     assert not mon.satisfied()  # on the bar, but never handed from left to right
+    mon.touching = lambda role, side: 2  # type: ignore[method-assign]  # grips are tested elsewhere: here the order
     _put(sim, "connector", sim.data.site_xpos[sim.ids.grasp_sites[0]].copy())
     mon.step()
     _put(sim, "connector", sim.data.site_xpos[sim.ids.grasp_sites[1]].copy())

@@ -3,10 +3,11 @@
     dq_ad = J_w^+ K (x_d - x_e),   J_w^+ = W^-1 J^T (J W^-1 J^T + lambda^2 I)^-1
     q_ad(t_k+1) = q_ad(t_k) + dq_ad(t_k) dt,   q_md = F^+ q_ad
 
-x is the palm position in the arm's base frame (the paper's task; ``task="pose"`` adds the
-orientation error as in the authors' code). lambda = 0 gives the paper's formula exactly;
-it grows (damped least squares) only when the smallest singular value of J falls under
-``sigma_damp``, so that the solution stays bounded at and near singularities.
+x is the palm position in the arm's base frame (the paper's task). ``task="pose"`` adds the
+orientation error, as in the authors' code, but as a second task in what the position task
+leaves free (a 5-DoF arm cannot reach every pose; the position comes first).
+lambda = 0 gives the paper's formula exactly; it grows (damped least squares) only when the
+smallest singular value of J falls under ``sigma_damp``, so that the solution stays bounded at and near singularities.
 
 W = diag(w1, 1, 1, 1, 1) changes with the configuration: w1 = ``w1_far`` away from the
 straight-arm singularity and rises to ``w1_singular`` as the smallest singular value of
@@ -121,12 +122,10 @@ class ArmClik:
                 raise ValueError("the pose task needs R_d")
             e = np.concatenate([e_pos, self.p.k_orientation * orientation_error(T[:3, :3], np.asarray(R_d))])
             J = J_full
-            sigma_task = float(np.linalg.svd(J, compute_uv=False)[-1])
         else:
             e, J = e_pos, J_full[:3]
-            sigma_task = sigma
         w1 = self.weight_w1(sigma)
-        lam = self.damping(sigma_task)
+        lam = self.damping(sigma)
         self.last_sigma_min, self.last_w1, self.last_damping = sigma, w1, lam
         w_inv = np.ones(5)
         w_inv[0] = 1.0 / w1
@@ -134,7 +133,10 @@ class ArmClik:
         dq = np.zeros(5)
         for _ in range(5):  # take joints off that would leave their range, then solve again
             dq = np.zeros(5)
-            dq[active] = weighted_pinv(J[:, active], w_inv[active], lam) @ e
+            if self.task == "pose":
+                dq[active] = self._prioritised(J[:, active], w_inv[active], lam, e)
+            else:
+                dq[active] = weighted_pinv(J[:, active], w_inv[active], lam) @ e
             m = self.p.limit_margin_rad
             blocked = active & (((self.q <= self.q_min + m) & (dq < 0)) | ((self.q >= self.q_max - m) & (dq > 0)))
             if not blocked.any():
@@ -146,6 +148,25 @@ class ArmClik:
         if top > self.p.max_joint_speed_rad_s:
             dq *= self.p.max_joint_speed_rad_s / top  # keep the direction
         return dq
+
+    def _prioritised(self, J: Array, w_inv: Array, lam: float, e: Array) -> Array:
+        """Position first, orientation in what the position leaves free (task priority).
+
+        dq = J_p^+ e_p + N (J_o N)^+ (e_o - J_o J_p^+ e_p), N = I - J_p^+ J_p. A 5-DoF arm cannot
+        hold every palm pose; this way the palm goes where it is sent and the two joints the
+        position does not need (wrist pitch and roll, mostly) turn the hand as near the
+        orientation target as they can. A 6-D least-squares solve instead trades position
+        for orientation: a fixed orientation target then locks the shoulder twist and the
+        palm cannot move sideways.
+        """
+        Jp, Jo = J[:3], J[3:]
+        Jp_pinv = weighted_pinv(Jp, w_inv, lam)
+        dq1 = Jp_pinv @ e[:3]
+        N = np.eye(J.shape[1]) - Jp_pinv @ Jp
+        JoN = Jo @ N
+        dq2 = N @ weighted_pinv(JoN, np.ones(J.shape[1]), self.p.damping_max) @ (e[3:] - Jo @ dq1)
+        out: Array = dq1 + dq2
+        return out
 
     def step(self, x_d: ArrayLike, R_d: ArrayLike | None = None) -> Array:
         """One control period: integrate dq_ad and return the new q_ad (5,)."""

@@ -19,7 +19,7 @@ from samavatar.sim.mjcf import FINGERS
 from samavatar.sim.simulator import Simulator
 from samavatar.tasks.scenes import CONNECTOR_HALF_LEN, CONNECTOR_R, TaskLayout
 
-HELD_RADIUS_M = 0.05  # an object this close to a hand's grasp point counts as in that hand
+HELD_RADIUS_M = 0.08  # an object in a hand touches it and lies this close to its grasp point
 MATE_ANGLE_RAD = math.radians(15.0)
 MATE_DISTANCE_M = 0.012
 HOOK_CAPTURE_M = 0.02
@@ -32,9 +32,11 @@ class TaskMonitor:
         self.body = {role: m.body(name).id for role, name in layout.objects.items()}
         self.bricks = [m.body(b).id for b in layout.bricks]
         self.start = {role: sim.data.xpos[b].copy() for role, b in self.body.items()}
-        hand_bodies = {m.body(f"{s}_link5").id for s in ("left", "right")}
-        hand_bodies |= {m.body(f"{s}_{f}_{k}").id for s in ("left", "right") for f in FINGERS for k in (1, 2)}
-        self.hand_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in hand_bodies}
+        self.side_geoms: list[set[int]] = []
+        for s in ("left", "right"):
+            bodies = {m.body(f"{s}_link5").id} | {m.body(f"{s}_{f}_{k}").id for f in FINGERS for k in (1, 2)}
+            self.side_geoms.append({g for g in range(m.ngeom) if m.geom_bodyid[g] in bodies})
+        self.hand_geoms = self.side_geoms[0] | self.side_geoms[1]
         self.peak_tilt_deg = 0.0
         self.peak_hand_force_n = 0.0
         self.tension_range = [math.inf, -math.inf]
@@ -50,8 +52,23 @@ class TaskMonitor:
     def _grasp(self, side: int) -> Array:
         return np.array(self.sim.data.site_xpos[self.sim.ids.grasp_sites[side]])
 
+    def touching(self, role: str, side: int) -> int:
+        """How many geoms of that hand (palm, phalanges) touch the object."""
+        d, m, body = self.sim.data, self.sim.model, self.body[role]
+        hand = self.side_geoms[side]
+        touching = set()
+        for i in range(d.ncon):
+            g1, g2 = int(d.contact[i].geom1), int(d.contact[i].geom2)
+            if m.geom_bodyid[g1] == body and g2 in hand:
+                touching.add(g2)
+            elif m.geom_bodyid[g2] == body and g1 in hand:
+                touching.add(g1)
+        return len(touching)
+
     def in_hand(self, role: str, side: int) -> bool:
-        return float(np.linalg.norm(self.sim.data.xpos[self.body[role]] - self._grasp(side))) < HELD_RADIUS_M
+        """Held by that hand: gripped (touched by two or more of its parts) and close to its grasp point."""
+        near = float(np.linalg.norm(self.sim.data.xpos[self.body[role]] - self._grasp(side))) < HELD_RADIUS_M
+        return near and self.touching(role, side) >= 2
 
     def _axis(self, body: int) -> Array:
         return np.array(self.sim.data.xmat[body].reshape(3, 3)[:, 2])

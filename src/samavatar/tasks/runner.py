@@ -10,16 +10,13 @@ task must then fail) or ``scripted`` (a per-task script, where one exists).
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from typing import Any
 
 from samavatar.tasks.monitor import TaskMonitor
-from samavatar.tasks.scenes import TASKS, TaskLayout, build
+from samavatar.tasks.scenes import TASKS, build
+from samavatar.tasks.scripts import SCRIPTS
 from samavatar.teleop.local import LocalOperator
 from samavatar.teleop.server import RobotSide
-
-Script = Callable[[LocalOperator, TaskLayout, TaskMonitor], None]
-SCRIPTS: dict[str, Script] = {}  # task -> scripted operator (none written yet: see the issue notes)
 
 
 def run_task(task: str, seed: int = 0, operator: str = "scripted", timeout_s: float = 60.0) -> dict[str, Any]:

@@ -26,6 +26,8 @@ TASKS: tuple[TaskName, ...] = ("debris", "retrieval", "reconnection", "securing"
 TABLE_TOP_Z = 0.72  # m: the palms reach it with the body sunk a few centimetres
 CONNECTOR_R = 0.0125  # aviation connector: 25 mm diameter
 CONNECTOR_HALF_LEN = 0.03  # 60 mm long
+STAND_R = 0.011  # cable stand: a post a little narrower than a connector
+STAND_TOP_Z = 0.766  # a connector on it stands where a hand sunk 7 cm closes round it
 
 
 @dataclass
@@ -107,15 +109,27 @@ def debris(seed: int) -> TaskLayout:
     )
 
 
+def _stand(x: float, y: float, top_z: float) -> str:
+    """A cable stand: a post narrower than a connector, so the fingers close round what stands on it."""
+    half = (top_z - TABLE_TOP_Z) / 2
+    return (
+        f'<geom class="prop" type="cylinder" size="{_f(STAND_R)} {_f(half)}" pos="{_f(x)} {_f(y)} '
+        f'{_f(TABLE_TOP_Z + half)}" rgba="0.4 0.4 0.42 1"/>'
+    )
+
+
 def retrieval(seed: int) -> TaskLayout:
+    """The two connectors stand on end on cable stands, one in front of each hand."""
     rng = np.random.default_rng(seed)
-    x0 = 0.20 + rng.uniform(-0.015, 0.015)
-    top = TABLE_TOP_Z + 0.04  # a raised tray: an upright connector's grasp point within a hand's reach
-    z = top + CONNECTOR_HALF_LEN  # standing on end, as they are left after the debris is cleared
-    ca = (x0, 0.18 + rng.uniform(-0.015, 0.015), z)
-    cb = (x0, -0.18 + rng.uniform(-0.015, 0.015), z)
+    x0 = 0.24 + rng.uniform(-0.01, 0.01)  # behind the open fingertips of the hands at home
+    top = STAND_TOP_Z
+    z = top + CONNECTOR_HALF_LEN
+    ca = (x0 + rng.uniform(-0.01, 0.01), 0.18 + rng.uniform(-0.015, 0.015), z)
+    cb = (x0 + rng.uniform(-0.01, 0.01), -0.18 + rng.uniform(-0.015, 0.015), z)
     xml = [
-        _table(x0, 0.0, (0.14, 0.34), top_z=top),
+        _table(x0, 0.0, (0.12, 0.34)),
+        _stand(ca[0], ca[1], top),
+        _stand(cb[0], cb[1], top),
         _connector("connector_a", ca, "z"),
         _connector("connector_b", cb, "z", rgba="0.6 0.5 0.1 1"),
     ]

@@ -24,6 +24,10 @@ from samavatar.teleop.server import RobotSide
 SIDES = {"left": 0, "right": 1}
 
 
+def _axis_angle(axis: Array, angle: float) -> Array:
+    return rotation_from_quat(np.array([math.cos(angle / 2), *(math.sin(angle / 2) * np.asarray(axis))]))
+
+
 @dataclass
 class _Device:
     """A virtual controller in the operator's OpenXR space."""
@@ -83,8 +87,21 @@ class LocalOperator:
         sim = self.robot.sim
         return self.to_body(sim.data.site_xpos[sim.ids.palm_sites[SIDES[side]]])
 
+    def grasp_point_B(self, side: str) -> Array:
+        """Where that hand holds what it grasps (between the fingers), seen from the body."""
+        sim = self.robot.sim
+        return self.to_body(sim.data.site_xpos[sim.ids.grasp_sites[SIDES[side]]])
+
     def palm_orientation_B(self, side: str) -> Array:
         return self.robot.stack.palm_orientation_B(SIDES[side])
+
+    def see(self, body: str) -> Array:
+        """Where an object in the scene is, seen from the body (a person sees it through the cameras)."""
+        return self.to_body(self.robot.sim.data.xpos[self.robot.sim.model.body(body).id])
+
+    def see_site(self, site: str) -> Array:
+        """A marked point on an object (a connector's face, a lever's tip), seen from the body."""
+        return self.to_body(self.robot.sim.data.site_xpos[self.robot.sim.model.site(site).id])
 
     def to_body(self, p_W: Array) -> Array:
         """A world point as seen from the robot's body (motion-capture pose of the body)."""
@@ -94,26 +111,62 @@ class LocalOperator:
     # ---------------------------------------------------------------- actions
 
     def move_palm_to(
-        self, side: str, target_B: Array, speed_m_s: float = 0.15, tol_m: float = 0.003, timeout_s: float = 6.0
+        self,
+        side: str,
+        target_B: Array,
+        speed_m_s: float = 0.15,
+        tol_m: float = 0.003,
+        timeout_s: float = 6.0,
+        point: str = "palm",
+        R_goal_B: Array | None = None,
     ) -> bool:
-        """Drag the controller (grip held) until the palm target sits at ``target_B``; then let go."""
+        """Drag the controller (grip held) until the hand's ``point`` sits at ``target_B``; then let go.
+
+        ``point`` is ``"palm"`` or ``"grasp"`` (the point between the fingers where a grasped
+        object sits). With ``R_goal_B`` the controller also turns, as the hand moves, by the
+        rotation that takes the palm there (the pose task follows it as far as it can).
+        Returns whether the point got within ``tol_m`` before ``timeout_s``.
+        """
+        if point not in ("palm", "grasp"):
+            raise ValueError(f"point must be 'palm' or 'grasp', got {point!r}")
+        where = self.palm_B if point == "palm" else self.grasp_point_B
         c = self.ctrl[side]
         c.grip = 1.0
         self.send()  # close the clutch where the controller is
-        ok = False
+        R0, axis, angle = c.R.copy(), np.zeros(3), 0.0
+        if R_goal_B is not None:
+            axis, angle = self._turn(side, R_goal_B)
+        start = np.asarray(target_B, dtype=float) - where(side)
+        ok, turned = False, 0.0 if angle > 0.0 else 1.0
         for _ in range(round(timeout_s / self.dt)):
-            err = np.asarray(target_B, dtype=float) - self.palm_B(side)
+            err = np.asarray(target_B, dtype=float) - where(side)
             n = float(np.linalg.norm(err))
-            if n < tol_m:
+            done = 1.0 - n / max(float(np.linalg.norm(start)), 1e-9)
+            if angle > 0.0:  # turn in step with the distance covered (all of it by the last 2 cm)
+                turned = max(turned, min(1.0, done + 0.02 / max(float(np.linalg.norm(start)), 0.02)))
+                c.R = _axis_angle(axis, angle * turned) @ R0
+            if n < tol_m and turned >= 1.0 - 1e-9:
                 ok = True
                 break
             # a person closes the loop on what they see: move toward it, slower when close
-            step = err * min(2.0 * self.dt, speed_m_s * self.dt / n)
+            step = err * min(2.0 * self.dt, speed_m_s * self.dt / max(n, 1e-9))
             c.p = c.p + R_BX.T @ step / self.robot.mapper.scale
             self.send()
+        if R_goal_B is not None:
+            self.wait(0.3)
         c.grip = 0.0
         self.send()
         return ok
+
+    def _turn(self, side: str, R_goal_B: Array) -> tuple[Array, float]:
+        """Axis (operator space) and angle of the controller turn that takes the palm to R_goal_B."""
+        dR_B = np.asarray(R_goal_B) @ self.palm_orientation_B(side).T
+        q = quat_from_rotation(R_BX.T @ dR_B @ R_BX)
+        if q[0] < 0.0:
+            q = -q
+        angle = 2.0 * math.acos(max(-1.0, min(1.0, float(q[0]))))
+        axis = q[1:] / (np.linalg.norm(q[1:]) or 1.0)
+        return axis, angle
 
     def orient_palm(self, side: str, R_goal_B: Array, seconds: float = 1.5) -> None:
         """Turn the controller (grip held) by the rotation that takes the palm to ``R_goal_B``."""
@@ -121,17 +174,10 @@ class LocalOperator:
         c.grip = 1.0
         self.send()
         R0 = c.R.copy()
-        dR_B = np.asarray(R_goal_B) @ self.palm_orientation_B(side).T
-        dR_X = R_BX.T @ dR_B @ R_BX
-        # turn gradually about the rotation's axis
-        q = quat_from_rotation(dR_X)
-        angle = 2.0 * math.acos(max(-1.0, min(1.0, q[0])))
-        axis = q[1:] / (np.linalg.norm(q[1:]) or 1.0)
+        axis, angle = self._turn(side, R_goal_B)
         n = max(1, round(seconds / self.dt))
-        for i in range(1, n + 1):
-            a = angle * i / n
-            qi = np.array([math.cos(a / 2), *(math.sin(a / 2) * axis)])
-            c.R = rotation_from_quat(qi) @ R0
+        for i in range(1, n + 1):  # turn gradually about the rotation's axis
+            c.R = _axis_angle(axis, angle * i / n) @ R0
             self.send()
         self.wait(0.5)
         c.grip = 0.0

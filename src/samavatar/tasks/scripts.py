@@ -1,0 +1,63 @@
+"""Scripted operators: each task done the way a person at the station would do it.
+
+A script only has what the operator has (:class:`~samavatar.teleop.local.LocalOperator`):
+it drags the virtual controllers with the grip held, turns them, pulls the triggers and
+pushes the sticks, and it looks at where the hands and the objects are. It never writes
+simulator state; the referee (:class:`~samavatar.tasks.monitor.TaskMonitor`) judges.
+
+The grasp all scripts share ("from above, through the fingers"): turn the wrist a
+quarter turn so that the thumb and the fingers face each other across the object, bring
+the grasp point 7.5 cm above the object (the open fingers then pass either side of it),
+sink the whole robot 7 cm with the climb stick, close the hand and climb again. Sinking
+moves the hand straight down without moving the arm, where the arm itself could not: at
+a fixed hand orientation its 0.22 m hand and 90 deg elbow leave it only a few centimetres
+of travel.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from samavatar.geometry import Array
+from samavatar.tasks.monitor import TaskMonitor
+from samavatar.tasks.scenes import TaskLayout
+from samavatar.teleop.local import LocalOperator, _axis_angle
+
+Script = Callable[[LocalOperator, TaskLayout, TaskMonitor], None]
+
+SINK_M = 0.07  # how far the robot sinks to bring the hands round the objects
+ABOVE_M = 0.075  # grasp point this far above an object's centre before sinking
+AHEAD_M = 0.01  # ... and this far ahead of it (the fingers reach further forward than the thumb)
+
+
+def turn_wrist_sideways(op: LocalOperator, side: str) -> bool:
+    """A quarter turn about the hand's axis (mirrored for the right hand), lifting it clear first."""
+    R0 = op.palm_orientation_B(side)
+    sign = 1.0 if side == "left" else -1.0
+    goal = _axis_angle(R0[:, 2], sign * math.pi / 2) @ R0
+    return op.move_palm_to(side, op.grasp_point_B(side) + np.array([-0.03, 0.0, 0.05]), point="grasp", R_goal_B=goal)
+
+
+def over(op: LocalOperator, side: str, obj_B: Array) -> bool:
+    """Grasp point above the object, ready to sink onto it."""
+    return op.move_palm_to(side, np.asarray(obj_B) + np.array([AHEAD_M, 0.0, ABOVE_M]), speed_m_s=0.1, point="grasp")
+
+
+def retrieval(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> None:
+    pairs = (("left", layout.objects["connector_a"]), ("right", layout.objects["connector_b"]))
+    for side, _ in pairs:
+        turn_wrist_sideways(op, side)
+    for side, body in pairs:
+        over(op, side, op.see(body))
+    op.climb(-SINK_M)
+    op.wait(1.0)
+    for side, _ in pairs:
+        op.hand(side, 1.0, seconds=0.0)
+    op.wait(2.0)
+    op.climb(2 * SINK_M, timeout_s=6.0)
+
+
+SCRIPTS: dict[str, Script] = {"retrieval": retrieval}
