@@ -25,6 +25,24 @@ MATE_DISTANCE_M = 0.012
 HOOK_CAPTURE_M = 0.02
 
 
+Rect = tuple[Array, Array, tuple[float, float]]  # centre (2,), axes (2, 2) as rows, half sizes
+
+
+def _overlap(a: Rect, b: Rect) -> bool:
+    """Two rectangles in the plane overlap (separating-axis test; a tilted brick's outline, roughly)."""
+    d = b[0] - a[0]
+    for axis in (*a[1], *b[1]):
+        norm = float(np.linalg.norm(axis))
+        if norm < 1e-9:
+            continue
+        k = axis / norm
+        ra = sum(h * abs(float(k @ e)) for h, e in zip(a[2], a[1], strict=True))
+        rb = sum(h * abs(float(k @ e)) for h, e in zip(b[2], b[1], strict=True))
+        if abs(float(k @ d)) > ra + rb:
+            return False
+    return True
+
+
 class TaskMonitor:
     def __init__(self, sim: Simulator, layout: TaskLayout) -> None:
         self.sim, self.layout = sim, layout
@@ -74,14 +92,22 @@ class TaskMonitor:
         return np.array(self.sim.data.xmat[body].reshape(3, 3)[:, 2])
 
     def covered(self, role: str) -> bool:
-        """Whether any brick lies over that connector (overlapping it seen from above, and higher)."""
+        """Whether any brick lies on that connector: its underside above the connector's axis, and their
+        outlines seen from above overlapping."""
         d = self.sim.data
         c = d.xpos[self.body[role]]
+        axis = self._axis(self.body[role])[:2]  # a lying connector's axis, seen from above
+        n = float(np.linalg.norm(axis))
+        u = axis / n if n > 1e-6 else np.array([1.0, 0.0])
+        half_c = (CONNECTOR_HALF_LEN * n + CONNECTOR_R * math.sqrt(max(0.0, 1.0 - n * n)), CONNECTOR_R)
+        conn = (c[:2], np.array([u, [-u[1], u[0]]]), half_c)
         for b, name in zip(self.bricks, self.layout.bricks, strict=True):
-            hx, hy, _ = self.layout.brick_half_sizes[name]
+            hx, hy, hz = self.layout.brick_half_sizes[name]
             R = d.xmat[b].reshape(3, 3)
-            rel = R.T @ (c - d.xpos[b])
-            if d.xpos[b][2] > c[2] and abs(rel[0]) < hx + CONNECTOR_HALF_LEN and abs(rel[1]) < hy + CONNECTOR_R:
+            if d.xpos[b][2] - float(np.abs(R[2]) @ (hx, hy, hz)) < c[2]:
+                continue  # its underside is below the connector's axis: it lies beside it, not on it
+            brick = (d.xpos[b][:2], np.array([R[:2, 0], R[:2, 1]]), (hx, hy))
+            if _overlap(conn, brick):
                 return True
         return False
 

@@ -73,8 +73,8 @@ def _cable(a: str, b: str, length: float) -> str:
 
 def debris(seed: int) -> TaskLayout:
     rng = np.random.default_rng(seed)
-    x0 = 0.26
-    xml = [_table(x0, 0.0, (0.16, 0.34))]
+    x0 = 0.22
+    xml = [_table(x0 + 0.04, 0.0, (0.16, 0.34))]
     z = TABLE_TOP_Z + CONNECTOR_R
     ca = (x0 + rng.uniform(-0.02, 0.02), 0.16 + rng.uniform(-0.02, 0.02), z)
     cb = (x0 + rng.uniform(-0.02, 0.02), -0.16 + rng.uniform(-0.02, 0.02), z)
@@ -83,8 +83,8 @@ def debris(seed: int) -> TaskLayout:
     # one brick over each connector (bridging it), one or two loose ones around
     sizes = [(0.05, 0.03, 0.02), (0.04, 0.04, 0.025), (0.06, 0.025, 0.02), (0.03, 0.03, 0.03)]
     spots = [(ca[0], ca[1]), (cb[0], cb[1])]
-    for _ in range(int(rng.integers(1, 3))):
-        spots.append((x0 + rng.uniform(-0.08, 0.08), rng.uniform(-0.05, 0.05)))
+    for k in range(int(rng.integers(1, 3))):  # in front of and behind the cable's middle
+        spots.append((x0 + (0.12 if k == 0 else -0.12) + rng.uniform(-0.02, 0.02), rng.uniform(-0.06, 0.06)))
     for i, (bx, by) in enumerate(spots):
         hx, hy, hz = sizes[int(rng.integers(0, len(sizes)))]
         covering = i < 2

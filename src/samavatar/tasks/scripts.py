@@ -60,4 +60,25 @@ def retrieval(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> No
     op.climb(2 * SINK_M, timeout_s=6.0)
 
 
-SCRIPTS: dict[str, Script] = {"retrieval": retrieval}
+def debris(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> None:
+    """Sweep the bricks off the two connectors outward, the open hands as rakes."""
+    covering = {}  # side -> the brick on that side's connector
+    for side, role in (("left", "connector_a"), ("right", "connector_b")):
+        c = op.see(layout.objects[role])
+        near = [b for b in layout.bricks if op.see(b)[2] > c[2]]
+        covering[side] = min(near, key=lambda b: float(np.linalg.norm((op.see(b) - c)[:2])))
+    inward = {"left": -1.0, "right": 1.0}
+    for side, brick in covering.items():  # the hand beside the brick, on the inner side, above it, tipped down
+        b = op.see(brick)
+        goal = _axis_angle(np.array([0.0, 1.0, 0.0]), math.radians(37.0)) @ op.palm_orientation_B(side)
+        target = np.array([b[0] - 0.02, b[1] + inward[side] * 0.10, op.palm_B(side)[2]])
+        op.move_palm_to(side, target, speed_m_s=0.2, R_goal_B=goal)
+    op.climb(-0.065)
+    op.wait(0.5)
+    for side, brick in covering.items():  # push it out sideways, past the connector's end
+        b = op.see(brick)
+        op.move_palm_to(side, op.palm_B(side) - np.array([0.0, inward[side] * 0.28, 0.0]), speed_m_s=0.08)
+    op.climb(0.065)
+
+
+SCRIPTS: dict[str, Script] = {"debris": debris, "retrieval": retrieval}
