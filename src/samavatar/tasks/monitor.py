@@ -23,6 +23,7 @@ HELD_RADIUS_M = 0.08  # an object in a hand touches it and lies this close to it
 MATE_ANGLE_RAD = math.radians(15.0)
 MATE_DISTANCE_M = 0.012
 HOOK_CAPTURE_M = 0.02
+SWITCH_UP_RAD = -1.4  # where a flipped switch's lever comes to rest
 
 
 Rect = tuple[Array, Array, tuple[float, float]]  # centre (2,), axes (2, 2) as rows, half sizes
@@ -179,6 +180,11 @@ class TaskMonitor:
             self._hook()
         elif task == "power" and self._switch >= 0 and self._bulb >= 0:
             on = self.switch_on()
+            if on and "switch_on" not in self.flags:
+                # an over-centre switch: once flipped up it stays up (its spring now holds it there)
+                self.flags["switch_on"] = True
+                self.sim.model.qpos_spring[self.sim.model.jnt_qposadr[self._switch]] = SWITCH_UP_RAD
+                self.events.append((sim.time, "switch_on"))
             self.sim.model.geom_rgba[self._bulb] = (1.0, 0.95, 0.4, 1.0) if on else (0.3, 0.3, 0.3, 1.0)
         ok = self.satisfied()
         if ok and self.success_since is None:

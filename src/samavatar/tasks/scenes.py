@@ -199,7 +199,7 @@ def power(seed: int) -> TaskLayout:
     on when the tip is 2 cm above the pivot.
     """
     rng = np.random.default_rng(seed)
-    x0 = -0.20 + rng.uniform(-0.015, 0.015)  # the lever tip's x at rest: behind the robot
+    x0 = -0.25 + rng.uniform(-0.01, 0.01)  # the lever tip's x at rest: behind the robot
     y0 = 0.15 + rng.uniform(-0.02, 0.02)
     zc = 0.98
     lever_len, rest = 0.08, 0.9

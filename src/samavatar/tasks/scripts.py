@@ -81,4 +81,18 @@ def debris(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> None:
     op.climb(0.065)
 
 
-SCRIPTS: dict[str, Script] = {"debris": debris, "retrieval": retrieval}
+def power(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> None:
+    """Hands in close, turn about, sink, put the right palm under the lever's tip and lift it."""
+    down = _axis_angle(np.array([0.0, 1.0, 0.0]), math.radians(37.0))
+    for side, y in (("left", 0.18), ("right", -0.18)):  # tipped down, near the body: clear of the box
+        op.move_palm_to(side, np.array([0.15, y, -0.57]), speed_m_s=0.2, R_goal_B=down @ op.palm_orientation_B(side))
+    op.turn(math.pi)
+    op.climb(-SINK_M)
+    op.wait(2.0)  # let the heading settle before aiming
+    for _ in range(2):  # aim, look again, correct
+        op.move_palm_to("right", op.see_site("lever_tip") + np.array([-0.02, 0.0, -0.045]), speed_m_s=0.1)
+    op.climb(2 * SINK_M, timeout_s=6.0)
+    op.move_palm_to("right", op.palm_B("right") + np.array([-0.04, 0.0, 0.04]), speed_m_s=0.05)
+
+
+SCRIPTS: dict[str, Script] = {"debris": debris, "retrieval": retrieval, "power": power}

@@ -187,6 +187,23 @@ class LocalOperator:
         self.ctrl[side].trigger = min(max(closure, 0.0), 1.0)
         self.wait(seconds)
 
+    def turn(self, dpsi_rad: float, timeout_s: float = 20.0) -> None:
+        """Right stick sideways until the heading reference has turned by dpsi (left positive)."""
+        planner = self.robot.stack.planner
+        last, turned = planner.ref.psi_rad, 0.0
+        stick = self.ctrl["right"].stick
+        for _ in range(round(timeout_s / self.dt)):
+            remaining = dpsi_rad - turned
+            if abs(remaining) < 0.005:
+                break
+            rate = self.robot.stack.params.planner.max_yaw_rate_rad_s
+            stick[0] = -max(-1.0, min(1.0, remaining / (rate * self.dt)))
+            self.send()
+            turned += math.remainder(planner.ref.psi_rad - last, 2.0 * math.pi)
+            last = planner.ref.psi_rad
+        stick[0] = 0.0
+        self.wait(1.0)
+
     def climb(self, dz_m: float, timeout_s: float = 4.0) -> None:
         """Left stick until the altitude reference has moved by dz (the planner caps the rate)."""
         z0 = self.robot.stack.planner.ref.z_m
