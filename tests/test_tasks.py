@@ -4,6 +4,7 @@ criterion is met by the state it describes (placed by the test, not by an operat
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -161,3 +162,36 @@ def test_task_scenes_open_for_teleoperation() -> None:
             assert '"welcome"' in ws.recv()
     finally:
         server.shutdown()
+
+
+@pytest.mark.parametrize("task", ["debris", "power"])
+def test_scripted_operator_completes_the_task_and_the_base_stays_steady(task: str) -> None:
+    """Through the protocol only; pushing bricks over the table and lifting the lever are the contact events."""
+    r = run_task(task, seed=4, timeout_s=40.0)
+    assert r["success"] is True, r["events"]
+    assert r["mujoco_warnings"] == {}
+    assert r["peak_tilt_deg"] < 5.0  # the rig allows ~30 deg; contact pushes it ~1-2 deg
+    lo, hi = r["tether_tension_range_n"]
+    assert lo > 100.0 and hi < 200.0  # the tether stays taut and the counterweight keeps its place
+
+
+def test_tasks_run_writes_a_video(tmp_path: Path) -> None:
+    import av
+
+    out = tmp_path / "power.mp4"
+    r = run_task("power", seed=0, operator="none", timeout_s=1.0, video=out)
+    assert r["video"]["frames"] >= 15  # 15 frames/s of simulated time
+    with av.open(str(out)) as c:
+        frames = list(c.decode(video=0))
+    assert len(frames) == r["video"]["frames"] and frames[0].width == 640
+    assert np.asarray(frames[-1].to_ndarray(format="rgb24")).std() > 10.0  # a picture, not a blank
+
+
+def test_video_options_are_checked() -> None:
+    from samavatar.sim.video import VideoRecorder
+
+    sim = Simulator("rig")
+    with pytest.raises(ValueError, match="camera"):
+        VideoRecorder(sim, "x.mp4", camera="top")
+    with pytest.raises(ValueError, match="fps"):
+        VideoRecorder(sim, "x.mp4", fps=0.0)

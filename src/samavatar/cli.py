@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from samavatar import __version__
@@ -229,7 +230,13 @@ def _cmd_tasks(args: argparse.Namespace) -> int:
     names = list(TASKS) if args.name == "all" else [args.name]
     results = {}
     for name in names:
-        r = run_task(name, seed=args.seed, operator=args.operator, timeout_s=args.timeout)
+        video = None
+        if args.video is not None:  # several tasks: one file each, the task's name before the suffix
+            path = Path(args.video)
+            video = path if len(names) == 1 else path.with_name(f"{path.stem}_{name}{path.suffix or '.mp4'}")
+        r = run_task(
+            name, seed=args.seed, operator=args.operator, timeout_s=args.timeout, video=video, video_camera=args.camera
+        )
         results[name] = r
         if not args.json:
             extra = f"  ({r['note']})" if "note" in r else ""
@@ -329,6 +336,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--operator", choices=["scripted", "none"], default="scripted")
     p.add_argument("--timeout", type=float, default=60.0, help="simulated seconds per task (default 60)")
     p.add_argument("--json", action="store_true")
+    p.add_argument("--video", metavar="PATH", help="write an MP4 of each task (with 'all': PATH_task.mp4)")
+    p.add_argument("--camera", choices=["chase", "head"], default="chase", help="video camera (default chase)")
     p.set_defaults(func=_cmd_tasks, command="tasks")
 
     p = sub.add_parser("view", help="open MuJoCo's interactive viewer on a scene (needs a display)")

@@ -10,8 +10,10 @@ task must then fail) or ``scripted`` (a per-task script, where one exists).
 from __future__ import annotations
 
 import time
+from pathlib import Path
 from typing import Any
 
+from samavatar.sim.video import VideoRecorder
 from samavatar.tasks.monitor import TaskMonitor
 from samavatar.tasks.scenes import TASKS, build
 from samavatar.tasks.scripts import SCRIPTS
@@ -19,7 +21,15 @@ from samavatar.teleop.local import LocalOperator
 from samavatar.teleop.server import RobotSide
 
 
-def run_task(task: str, seed: int = 0, operator: str = "scripted", timeout_s: float = 60.0) -> dict[str, Any]:
+def run_task(
+    task: str,
+    seed: int = 0,
+    operator: str = "scripted",
+    timeout_s: float = 60.0,
+    video: str | Path | None = None,
+    video_camera: str = "chase",
+) -> dict[str, Any]:
+    """Run one task; with ``video`` an MP4 of it from the chase camera (or the robot's head) is written there."""
     if task not in TASKS:
         raise ValueError(f"task must be one of {', '.join(TASKS)}; got {task!r}")
     if operator not in ("scripted", "none"):
@@ -28,7 +38,16 @@ def run_task(task: str, seed: int = 0, operator: str = "scripted", timeout_s: fl
     robot = RobotSide("rig", seed=seed, props_xml=layout.props_xml, arm_task="pose", extra_xml=layout.extra_xml)
     op = LocalOperator(robot)
     monitor = TaskMonitor(robot.sim, layout)
-    op.on_step = monitor.step
+    recorder = VideoRecorder(robot.sim, video, video_camera) if video is not None else None
+    if recorder is None:
+        op.on_step = monitor.step
+    else:
+
+        def on_step() -> None:
+            monitor.step()
+            recorder.step()
+
+        op.on_step = on_step
     t0_wall, t0 = time.perf_counter(), robot.sim.time
     result: dict[str, Any] = {"task": task, "seed": seed, "operator": operator}
     script = SCRIPTS.get(task) if operator == "scripted" else None
@@ -38,6 +57,9 @@ def run_task(task: str, seed: int = 0, operator: str = "scripted", timeout_s: fl
         script(op, layout, monitor)
     while not monitor.succeeded() and robot.sim.time - t0 < timeout_s:
         op.wait(0.2)
+    if recorder is not None:
+        recorder.close()
+        result["video"] = {"path": str(recorder.path), "frames": recorder.frames}
     result.update(
         success=monitor.succeeded(),
         duration_s=round((monitor.success_since if monitor.success_since is not None else robot.sim.time) - t0, 2),
