@@ -8,6 +8,10 @@ import pytest
 from samavatar.geometry import (
     euler_from_rotation,
     quat_from_rotation,
+    rot_x,
+    rot_y,
+    rot_z,
+    rotation_from_axis_angle,
     rotation_from_euler,
     rotation_from_quat,
     skew,
@@ -157,3 +161,13 @@ def test_rotation_helpers_round_trip(rng: np.random.Generator) -> None:
     np.testing.assert_allclose(skew(v) @ w, np.cross(v, w))
     with pytest.raises(ValueError, match="non-zero"):
         rotation_from_quat([0, 0, 0, 0])
+
+
+def test_axis_angle_rotation_matches_the_elementary_ones(rng: np.random.Generator) -> None:
+    for a in rng.uniform(-np.pi, np.pi, 5):
+        for e, R in (((1, 0, 0), rot_x(a)), ((0, 2, 0), rot_y(a)), ((0, 0, 0.5), rot_z(a))):
+            np.testing.assert_allclose(rotation_from_axis_angle(e, a), R, atol=1e-12)
+    u = rng.normal(size=3)
+    np.testing.assert_allclose(rotation_from_axis_angle(u, 0.7) @ u, u, atol=1e-12)  # the axis stays put
+    with pytest.raises(ValueError, match="axis"):
+        rotation_from_axis_angle([0, 0, 0], 1.0)

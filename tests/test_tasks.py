@@ -57,6 +57,33 @@ def test_debris_criterion() -> None:
     assert mon.satisfied()
 
 
+def test_a_brick_beside_a_connector_does_not_cover_it_one_across_it_does() -> None:
+    sim, mon = _setup("debris")
+    for name in mon.layout.bricks:
+        _put(sim, name, np.array([1.5, 0.0, 0.1]))  # clear the table
+    c = sim.data.xpos[mon.body["connector_a"]].copy()  # lying along y
+    hx, _, hz = mon.layout.brick_half_sizes["brick_0"]
+    # on the table, its side against the connector's: outlines touch, underside at table level
+    _put(sim, "brick_0", np.array([c[0] + hx + 0.012, c[1], 0.72 + hz]), (1, 0, 0, 0))
+    assert not mon.covered("connector_a")
+    # across it, turned 90 deg, resting on top
+    s = math.sqrt(0.5)
+    _put(sim, "brick_0", np.array([c[0], c[1] + 0.02, c[2] + 0.0125 + hz + 0.001]), (s, 0, 0, s))
+    assert mon.covered("connector_a")
+
+
+def test_the_switch_latches_once_flipped() -> None:
+    sim, mon = _setup("power")
+    j = sim.model.joint("switch")
+    sim.data.qpos[j.qposadr[0]] = -1.2  # lifted by a hand...
+    mujoco.mj_forward(sim.model, sim.data)
+    mon.step()
+    assert mon.flags["switch_on"] and (sim.time, "switch_on") in mon.events
+    for _ in range(round(1.0 / sim.control_dt)):  # ...then let go for 1 s: it stays up
+        sim.step()
+    assert mon.switch_on()
+
+
 def test_retrieval_criterion_needs_a_grip_not_just_a_place() -> None:
     sim, mon = _setup("retrieval")
     assert not mon.satisfied()

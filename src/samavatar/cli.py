@@ -181,12 +181,17 @@ def robot_side_for(scene: str, seed: int = 0, scale: float = 1.0, arm_task: str 
     return RobotSide(scene, seed=seed, scale=scale, arm_task=arm_task)  # type: ignore[arg-type]
 
 
-def _cmd_teleop(args: argparse.Namespace) -> int:
-    import asyncio
+def _default_gl_backend() -> None:
+    """Off-screen rendering without a display: OSMesa, unless MUJOCO_GL says otherwise (before mujoco loads)."""
     import os
-    from pathlib import Path
 
     os.environ.setdefault("MUJOCO_GL", "osmesa" if not os.environ.get("DISPLAY") else "glfw")
+
+
+def _cmd_teleop(args: argparse.Namespace) -> int:
+    import asyncio
+
+    _default_gl_backend()
     from samavatar.teleop.server import RobotSide, TeleopServer, VideoConfig
 
     video = VideoConfig(args.video_width, args.video_height, args.fps, enabled=not args.no_video)
@@ -224,6 +229,8 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
 
 def _cmd_tasks(args: argparse.Namespace) -> int:
+    if args.video is not None:
+        _default_gl_backend()
     from samavatar.tasks.runner import run_task
     from samavatar.tasks.scenes import TASKS
 

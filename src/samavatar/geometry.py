@@ -85,6 +85,15 @@ def quat_from_rotation(R: ArrayLike) -> Array:
     return q if q[0] >= 0.0 else -q
 
 
+def rotation_from_axis_angle(axis: ArrayLike, angle: float) -> Array:
+    """Rotation by ``angle`` about ``axis`` (normalised first; right-handed)."""
+    u = as_vector("axis", axis, 3)
+    n = float(np.linalg.norm(u))
+    if n < 1e-12:
+        raise ValueError("axis must be non-zero")
+    return rotation_from_quat(np.array([np.cos(angle / 2), *(np.sin(angle / 2) * u / n)]))
+
+
 def rotation_from_quat(q: ArrayLike) -> Array:
     """Rotation matrix of a quaternion (w, x, y, z); the quaternion is normalised first."""
     v = as_vector("quaternion", q, 4)

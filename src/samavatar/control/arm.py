@@ -7,7 +7,8 @@ x is the palm position in the arm's base frame (the paper's task). ``task="pose"
 orientation error, as in the authors' code, but as a second task in what the position task
 leaves free (a 5-DoF arm cannot reach every pose; the position comes first).
 lambda = 0 gives the paper's formula exactly; it grows (damped least squares) only when the
-smallest singular value of J falls under ``sigma_damp``, so that the solution stays bounded at and near singularities.
+smallest singular value of J falls under ``sigma_damp``, so that the solution stays bounded
+at and near singularities.
 
 W = diag(w1, 1, 1, 1, 1) changes with the configuration: w1 = ``w1_far`` away from the
 straight-arm singularity and rises to ``w1_singular`` as the smallest singular value of
@@ -162,7 +163,8 @@ class ArmClik:
         Jp, Jo = J[:3], J[3:]
         Jp_pinv = weighted_pinv(Jp, w_inv, lam)
         dq1 = Jp_pinv @ e[:3]
-        N = np.eye(J.shape[1]) - Jp_pinv @ Jp
+        N = -(Jp_pinv @ Jp)
+        N.flat[:: J.shape[1] + 1] += 1.0  # I - J_p^+ J_p
         JoN = Jo @ N
         dq2 = N @ weighted_pinv(JoN, np.ones(J.shape[1]), self.p.damping_max) @ (e[3:] - Jo @ dq1)
         out: Array = dq1 + dq2

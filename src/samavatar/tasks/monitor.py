@@ -2,7 +2,8 @@
 
 The monitor is the referee, not the operator: it reads the true state every control tick,
 fires the scene's events (plugs that are aligned and inserted mate and stay mated; a hook
-brought onto the crossbar snaps on; the lever raised lights the bulb) and keeps the peaks
+brought onto the crossbar snaps on; the lever raised flips the switch, which then stays up,
+and lights the bulb) and keeps the peaks
 that the report needs (attitude deviation, contact force on the hands, tether tension).
 """
 
@@ -61,7 +62,7 @@ class TaskMonitor:
         self.tension_range = [math.inf, -math.inf]
         self.events: list[tuple[float, str]] = []
         self.success_since: float | None = None
-        self.flags: dict[str, bool] = {"held_left": False, "handed_over": False}
+        self.flags: dict[str, bool] = {"held_left": False, "handed_over": False, "switch_on": False}
         self._eq = {name: int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, name)) for name in ("mated", "hooked")}
         self._bulb = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "bulb"))
         self._switch = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "switch"))
@@ -180,7 +181,7 @@ class TaskMonitor:
             self._hook()
         elif task == "power" and self._switch >= 0 and self._bulb >= 0:
             on = self.switch_on()
-            if on and "switch_on" not in self.flags:
+            if on and not self.flags["switch_on"]:
                 # an over-centre switch: once flipped up it stays up (its spring now holds it there)
                 self.flags["switch_on"] = True
                 self.sim.model.qpos_spring[self.sim.model.jnt_qposadr[self._switch]] = SWITCH_UP_RAD

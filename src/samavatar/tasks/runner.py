@@ -39,26 +39,27 @@ def run_task(
     op = LocalOperator(robot)
     monitor = TaskMonitor(robot.sim, layout)
     recorder = VideoRecorder(robot.sim, video, video_camera) if video is not None else None
-    if recorder is None:
-        op.on_step = monitor.step
-    else:
 
-        def on_step() -> None:
-            monitor.step()
+    def on_step() -> None:
+        monitor.step()
+        if recorder is not None:
             recorder.step()
 
-        op.on_step = on_step
+    op.on_step = on_step
     t0_wall, t0 = time.perf_counter(), robot.sim.time
     result: dict[str, Any] = {"task": task, "seed": seed, "operator": operator}
     script = SCRIPTS.get(task) if operator == "scripted" else None
     if operator == "scripted" and script is None:
         result["note"] = "no scripted operator for this task yet"
-    if script is not None:
-        script(op, layout, monitor)
-    while not monitor.succeeded() and robot.sim.time - t0 < timeout_s:
-        op.wait(0.2)
+    try:
+        if script is not None:
+            script(op, layout, monitor)
+        while not monitor.succeeded() and robot.sim.time - t0 < timeout_s:
+            op.wait(0.2)
+    finally:
+        if recorder is not None:
+            recorder.close()  # a readable file even if the run stopped early
     if recorder is not None:
-        recorder.close()
         result["video"] = {"path": str(recorder.path), "frames": recorder.frames}
     result.update(
         success=monitor.succeeded(),

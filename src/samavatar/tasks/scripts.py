@@ -21,23 +21,24 @@ from collections.abc import Callable
 
 import numpy as np
 
-from samavatar.geometry import Array
+from samavatar.geometry import Array, rot_y, rotation_from_axis_angle
 from samavatar.tasks.monitor import TaskMonitor
 from samavatar.tasks.scenes import TaskLayout
-from samavatar.teleop.local import LocalOperator, _axis_angle
+from samavatar.teleop.local import LocalOperator
 
 Script = Callable[[LocalOperator, TaskLayout, TaskMonitor], None]
 
 SINK_M = 0.07  # how far the robot sinks to bring the hands round the objects
 ABOVE_M = 0.075  # grasp point this far above an object's centre before sinking
 AHEAD_M = 0.01  # ... and this far ahead of it (the fingers reach further forward than the thumb)
+TIP_DOWN = rot_y(math.radians(37.0))  # home's hand axis 38 deg below horizontal -> 75 deg: fingertips lower
 
 
 def turn_wrist_sideways(op: LocalOperator, side: str) -> bool:
-    """A quarter turn about the hand's axis (mirrored for the right hand), lifting it clear first."""
+    """A quarter turn about the hand's axis (mirrored for the right hand), lifting it clear as it turns."""
     R0 = op.palm_orientation_B(side)
     sign = 1.0 if side == "left" else -1.0
-    goal = _axis_angle(R0[:, 2], sign * math.pi / 2) @ R0
+    goal = rotation_from_axis_angle(R0[:, 2], sign * math.pi / 2) @ R0
     return op.move_palm_to(side, op.grasp_point_B(side) + np.array([-0.03, 0.0, 0.05]), point="grasp", R_goal_B=goal)
 
 
@@ -62,30 +63,30 @@ def retrieval(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> No
 
 def debris(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> None:
     """Sweep the bricks off the two connectors outward, the open hands as rakes."""
-    covering = {}  # side -> the brick on that side's connector
+    covering = {}  # side -> the brick on that side's connector (none if nothing is on it)
     for side, role in (("left", "connector_a"), ("right", "connector_b")):
         c = op.see(layout.objects[role])
         near = [b for b in layout.bricks if op.see(b)[2] > c[2]]
-        covering[side] = min(near, key=lambda b: float(np.linalg.norm((op.see(b) - c)[:2])))
+        if near:
+            covering[side] = min(near, key=lambda b: float(np.linalg.norm((op.see(b) - c)[:2])))
     inward = {"left": -1.0, "right": 1.0}
     for side, brick in covering.items():  # the hand beside the brick, on the inner side, above it, tipped down
         b = op.see(brick)
-        goal = _axis_angle(np.array([0.0, 1.0, 0.0]), math.radians(37.0)) @ op.palm_orientation_B(side)
         target = np.array([b[0] - 0.02, b[1] + inward[side] * 0.10, op.palm_B(side)[2]])
-        op.move_palm_to(side, target, speed_m_s=0.2, R_goal_B=goal)
+        op.move_palm_to(side, target, speed_m_s=0.2, R_goal_B=TIP_DOWN @ op.palm_orientation_B(side))
     op.climb(-0.065)
     op.wait(0.5)
-    for side, brick in covering.items():  # push it out sideways, past the connector's end
-        b = op.see(brick)
+    for side in covering:  # push it out sideways, past the connector's end
         op.move_palm_to(side, op.palm_B(side) - np.array([0.0, inward[side] * 0.28, 0.0]), speed_m_s=0.08)
     op.climb(0.065)
 
 
 def power(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> None:
     """Hands in close, turn about, sink, put the right palm under the lever's tip and lift it."""
-    down = _axis_angle(np.array([0.0, 1.0, 0.0]), math.radians(37.0))
     for side, y in (("left", 0.18), ("right", -0.18)):  # tipped down, near the body: clear of the box
-        op.move_palm_to(side, np.array([0.15, y, -0.57]), speed_m_s=0.2, R_goal_B=down @ op.palm_orientation_B(side))
+        op.move_palm_to(
+            side, np.array([0.15, y, -0.57]), speed_m_s=0.2, R_goal_B=TIP_DOWN @ op.palm_orientation_B(side)
+        )
     op.turn(math.pi)
     op.climb(-SINK_M)
     op.wait(2.0)  # let the heading settle before aiming

@@ -16,16 +16,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from samavatar.geometry import Array, quat_from_rotation, rotation_from_quat
+from samavatar.geometry import Array, quat_from_rotation, rotation_from_axis_angle
 from samavatar.teleop.mapping import R_BX
 from samavatar.teleop.protocol import ControllerState, InputMessage, Pose, input_json, parse_operator_message
 from samavatar.teleop.server import RobotSide
 
 SIDES = {"left": 0, "right": 1}
-
-
-def _axis_angle(axis: Array, angle: float) -> Array:
-    return rotation_from_quat(np.array([math.cos(angle / 2), *(math.sin(angle / 2) * np.asarray(axis))]))
 
 
 @dataclass
@@ -136,15 +132,15 @@ class LocalOperator:
         R0, axis, angle = c.R.copy(), np.zeros(3), 0.0
         if R_goal_B is not None:
             axis, angle = self._turn(side, R_goal_B)
-        start = np.asarray(target_B, dtype=float) - where(side)
+        goal = np.asarray(target_B, dtype=float)
+        d0 = float(np.linalg.norm(goal - where(side)))
         ok, turned = False, 0.0 if angle > 0.0 else 1.0
         for _ in range(round(timeout_s / self.dt)):
-            err = np.asarray(target_B, dtype=float) - where(side)
+            err = goal - where(side)
             n = float(np.linalg.norm(err))
-            done = 1.0 - n / max(float(np.linalg.norm(start)), 1e-9)
             if angle > 0.0:  # turn in step with the distance covered (all of it by the last 2 cm)
-                turned = max(turned, min(1.0, done + 0.02 / max(float(np.linalg.norm(start)), 0.02)))
-                c.R = _axis_angle(axis, angle * turned) @ R0
+                turned = max(turned, min(1.0, 1.0 - (n - 0.02) / max(d0, 0.02)))
+                c.R = rotation_from_axis_angle(axis, angle * turned) @ R0
             if n < tol_m and turned >= 1.0 - 1e-9:
                 ok = True
                 break
@@ -177,7 +173,7 @@ class LocalOperator:
         axis, angle = self._turn(side, R_goal_B)
         n = max(1, round(seconds / self.dt))
         for i in range(1, n + 1):  # turn gradually about the rotation's axis
-            c.R = _axis_angle(axis, angle * i / n) @ R0
+            c.R = rotation_from_axis_angle(axis, angle * i / n) @ R0
             self.send()
         self.wait(0.5)
         c.grip = 0.0
@@ -192,11 +188,11 @@ class LocalOperator:
         planner = self.robot.stack.planner
         last, turned = planner.ref.psi_rad, 0.0
         stick = self.ctrl["right"].stick
+        rate = self.robot.stack.params.planner.max_yaw_rate_rad_s
         for _ in range(round(timeout_s / self.dt)):
             remaining = dpsi_rad - turned
             if abs(remaining) < 0.005:
                 break
-            rate = self.robot.stack.params.planner.max_yaw_rate_rad_s
             stick[0] = -max(-1.0, min(1.0, remaining / (rate * self.dt)))
             self.send()
             turned += math.remainder(planner.ref.psi_rad - last, 2.0 * math.pi)
