@@ -13,7 +13,7 @@ import pytest
 from samavatar.sim.simulator import Simulator
 from samavatar.tasks.monitor import TaskMonitor
 from samavatar.tasks.runner import run_task
-from samavatar.tasks.scenes import TASKS, build
+from samavatar.tasks.scenes import HOOK_LOOP_R, HOOK_Y, PIN_LEN, PLUG_HALF_LEN, SECURE_GRIPS, TASKS, build
 from samavatar.tasks.scripts import SCRIPTS
 from samavatar.teleop.local import LocalOperator
 from samavatar.teleop.server import RobotSide
@@ -120,43 +120,78 @@ def test_retrieval_scripted_grasps_and_a_misjudged_grasp_misses(operator: type[L
     assert mon.peak_tilt_deg < 5.0
 
 
-def test_reconnection_mates_only_when_aligned_and_inserted_then_stays() -> None:
-    sim, mon = _setup("reconnection")
+def _plugs(sim: Simulator, depth: float, off: float = 0.0, tilt_deg: float = 0.0) -> None:
+    """Male (face -y) and female (face +y) on one axis along y, the pin ``depth`` into the sleeve,
+    the female moved ``off`` sideways (x) and turned ``tilt_deg`` about x."""
     mid = np.array([0.25, 0.0, 1.0])
-    # side by side, same direction: not mated
-    _put(sim, "male", mid + [0, 0.05, 0], (1, 0, 0, 0))
-    _put(sim, "female", mid - [0, 0.05, 0], (1, 0, 0, 0))
+    male_a, female_a = math.pi / 2, -math.pi / 2 + math.radians(tilt_deg)  # about x: z -> -y, z -> +y
+    _put(
+        sim,
+        "male",
+        mid + [0.0, PLUG_HALF_LEN + PIN_LEN - depth, 0.0],
+        (math.cos(male_a / 2), math.sin(male_a / 2), 0, 0),
+    )
+    axis = np.array([0.0, math.cos(math.radians(tilt_deg)), math.sin(math.radians(tilt_deg))])  # its face stays put
+    _put(
+        sim,
+        "female",
+        mid + [off, 0.0, 0.0] - PLUG_HALF_LEN * axis,
+        (math.cos(female_a / 2), math.sin(female_a / 2), 0, 0),
+    )
+
+
+def test_reconnection_mates_only_with_the_pin_in_the_sleeve_then_stays() -> None:
+    sim, mon = _setup("reconnection")
+    _plugs(sim, depth=0.004)  # on the axis, but only 4 mm in
+    mon.step()
+    depth, radial, angle = mon.insertion()
+    assert depth == pytest.approx(0.004, abs=1e-6) and radial < 1e-6 and angle < 1e-6
+    assert not mon.satisfied()
+    _plugs(sim, depth=0.010, tilt_deg=25.0)  # deep enough, but 25 deg off
+    mon.step()
+    depth, radial, angle = mon.insertion()
+    assert depth > 0.008 and radial < 0.005 and angle == pytest.approx(math.radians(25.0), abs=1e-3)
+    assert not mon.satisfied()
+    _plugs(sim, depth=0.010, off=0.012)  # deep enough, beside the sleeve
     mon.step()
     assert not mon.satisfied()
-    # faces together along one axis: the male points +y (its z axis), the female -y
-    c, s = math.cos(math.pi / 4), math.sin(math.pi / 4)
-    _put(sim, "male", mid - [0, 0.03, 0], (c, -s, 0, 0))  # z axis -> +y
-    _put(sim, "female", mid + [0, 0.03, 0], (c, s, 0, 0))  # z axis -> -y
+    _plugs(sim, depth=0.010, off=0.002)  # in it, with some play
     mon.step()
     assert mon.satisfied()
-    sim.data.xfrc_applied[sim.model.body("female").id, 2] = -2.0  # they stay together under load
-    for _ in range(50):
+    male, female = sim.model.body("male").id, sim.model.body("female").id
+    sim.data.xfrc_applied[female, 1] = -2.0  # pulled apart: they stay together
+    sim.data.xfrc_applied[female, 2] = -2.0
+    for _ in range(100):
         sim.step()
-    d = np.linalg.norm(sim.data.xpos[sim.model.body("male").id] - sim.data.xpos[sim.model.body("female").id])
-    assert d == pytest.approx(0.06, abs=0.005)
+    d = np.linalg.norm(sim.data.xpos[male] - sim.data.xpos[female])
+    assert d == pytest.approx(2 * PLUG_HALF_LEN + PIN_LEN - 0.010, abs=0.003)
 
 
-def test_securing_needs_a_handover_then_the_hook_on_the_bar() -> None:
+def test_securing_needs_a_handover_then_the_loop_up_on_the_bar() -> None:
     sim, mon = _setup("securing")
     p = mon.layout.params
-    hook_on_bar = np.array([p["bar_x"], 0.05, p["bar_z"] - 0.065])
-    _put(sim, "connector", hook_on_bar)
+    to_origin = -np.array([0.0, HOOK_Y, 0.0])  # the loop's centre -> the body's origin (it lies along y)
+    under_bar = np.array([0.3, p["bar_y"], p["bar_z"] - 0.01 - HOOK_LOOP_R - 0.005])  # loop's top 5 mm under it
+    _put(sim, "connector", under_bar + to_origin)
     mon.step()
-    assert not mon.satisfied()  # on the bar, but never handed from left to right
+    assert not mon.satisfied()  # at the bar, but never handed from left to right
     mon.touching = lambda role, side: 2  # type: ignore[method-assign]  # grips are tested elsewhere: here the order
-    _put(sim, "connector", sim.data.site_xpos[sim.ids.grasp_sites[0]].copy())
-    mon.step()
-    _put(sim, "connector", sim.data.site_xpos[sim.ids.grasp_sites[1]].copy())
-    mon.step()
+    for side, grip in ((0, SECURE_GRIPS[0]), (1, SECURE_GRIPS[1])):  # in the left hand, then in the right only
+        _put(sim, "connector", sim.data.site_xpos[sim.ids.grasp_sites[side]] - np.array([0.0, grip, 0.0]))
+        mon.step()
+        assert mon.in_hand("connector", side) and not mon.in_hand("connector", 1 - side)
     assert mon.flags["handed_over"]
-    _put(sim, "connector", hook_on_bar)
+    for miss in ([0.0, 0.04, 0.0], [0.0, 0.0, 0.05]):  # beside the bar; above it
+        _put(sim, "connector", under_bar + to_origin + miss)
+        mon.step()
+        assert not mon.satisfied()
+    _put(sim, "connector", under_bar + to_origin)
     mon.step()
     assert mon.satisfied()
+    for _ in range(200):  # it hangs from the bar
+        sim.step()
+    loop = sim.data.site_xpos[sim.model.site("hook").id]
+    assert math.hypot(loop[1] - p["bar_y"], loop[2] - under_bar[2]) < 0.005
 
 
 def test_power_needs_the_turn_and_the_lever() -> None:
@@ -191,10 +226,11 @@ def test_task_scenes_open_for_teleoperation() -> None:
         server.shutdown()
 
 
-@pytest.mark.parametrize("task", ["debris", "power"])
+@pytest.mark.parametrize("task", ["debris", "reconnection", "securing", "power"])
 def test_scripted_operator_completes_the_task_and_the_base_stays_steady(task: str) -> None:
-    """Through the protocol only; pushing bricks over the table and lifting the lever are the contact events."""
-    r = run_task(task, seed=4, timeout_s=40.0)
+    """Through the protocol only. The contact events: hands pushing bricks over the table, squeezing
+    plugs and pushing one onto the other, a hook pushed up onto a bar, a palm lifting the lever."""
+    r = run_task(task, seed=4, timeout_s=60.0)
     assert r["success"] is True, r["events"]
     assert r["mujoco_warnings"] == {}
     assert r["peak_tilt_deg"] < 5.0  # the rig allows ~30 deg; contact pushes it ~1-2 deg

@@ -61,3 +61,23 @@ def test_closes_a_hand_and_climbs() -> None:
     assert abs(robot.stack.planner.ref.z_m - z0 - 0.04) < 0.005
     op.wait(2.0)  # the altitude loop (k1 = 4 /s^2) takes a couple of seconds to get there
     assert abs(robot.state.p_W[2] - (z0 + 0.04)) < 0.008
+
+
+def test_an_out_of_reach_target_does_not_wind_the_controller_up() -> None:
+    """Dragging toward a point the arm cannot reach stops a few centimetres ahead of the hand
+    (a person stops pushing when the hand no longer follows); the next move starts from there."""
+    from samavatar.teleop.local import MAX_LEAD_M
+    from samavatar.teleop.mapping import R_BX
+
+    robot = RobotSide("rig", arm_task="pose")
+    op = LocalOperator(robot)
+    op.wait(0.3)
+    p0, c0 = op.palm_B("right"), op.ctrl["right"].p.copy()
+    assert not op.move_palm_to("right", p0 + np.array([0.5, 0.0, 0.0]), timeout_s=3.0)
+    dragged = R_BX @ (op.ctrl["right"].p - c0) * robot.mapper.scale
+    moved = op.palm_B("right") - p0
+    assert 0.0 < moved[0] < 0.1  # it went forward as far as it could
+    assert np.linalg.norm(dragged - moved) < MAX_LEAD_M + 0.01  # the controller stayed with the hand
+    assert max(abs(a) for a in robot.sim.truth().euler_rad[:2]) < math.radians(5.0)
+    back = op.palm_B("right") - np.array([0.08, 0.0, 0.0])
+    assert op.move_palm_to("right", back, tol_m=0.005)  # and it answers at once coming back

@@ -1,10 +1,10 @@
 """Judging a task: success criteria, scene events and metrics, from the simulator's state.
 
 The monitor is the referee, not the operator: it reads the true state every control tick,
-fires the scene's events (plugs that are aligned and inserted mate and stay mated; a hook
-brought onto the crossbar snaps on; the lever raised flips the switch, which then stays up,
-and lights the bulb) and keeps the peaks
-that the report needs (attitude deviation, contact force on the hands, tether tension).
+fires the scene's events (a pin pushed far enough into its sleeve, aligned, mates the plugs
+and they stay mated; a hook brought onto the crossbar snaps on; the lever raised flips the
+switch, which then stays up, and lights the bulb) and keeps the peaks that the report needs
+(attitude deviation, contact force on the hands, tether tension).
 """
 
 from __future__ import annotations
@@ -18,11 +18,11 @@ import numpy as np
 from samavatar.geometry import Array
 from samavatar.sim.mjcf import FINGERS
 from samavatar.sim.simulator import Simulator
-from samavatar.tasks.scenes import CONNECTOR_HALF_LEN, CONNECTOR_R, TaskLayout
+from samavatar.tasks.scenes import CONNECTOR_HALF_LEN, CONNECTOR_R, HOOK_LOOP_R, SOCKET_R, TaskLayout
 
 HELD_RADIUS_M = 0.08  # an object in a hand touches it and lies this close to its grasp point
 MATE_ANGLE_RAD = math.radians(15.0)
-MATE_DISTANCE_M = 0.012
+MATE_DEPTH_M = 0.008  # the pin this far into the sleeve (of its 12 mm) latches the plugs
 HOOK_CAPTURE_M = 0.02
 SWITCH_UP_RAD = -1.4  # where a flipped switch's lever comes to rest
 
@@ -57,6 +57,10 @@ class TaskMonitor:
             bodies = {m.body(f"{s}_link5").id} | {m.body(f"{s}_{f}_{k}").id for f in FINGERS for k in (1, 2)}
             self.side_geoms.append({g for g in range(m.ngeom) if m.geom_bodyid[g] in bodies})
         self.hand_geoms = self.side_geoms[0] | self.side_geoms[1]
+        self._hold_sites = {
+            role: [k for k in range(m.nsite) if m.site(k).name.startswith(f"{name}_grip")]
+            for role, name in layout.objects.items()
+        }
         self.peak_tilt_deg = 0.0
         self.peak_hand_force_n = 0.0
         self.tension_range = [math.inf, -math.inf]
@@ -86,8 +90,11 @@ class TaskMonitor:
         return len(touching)
 
     def in_hand(self, role: str, side: int) -> bool:
-        """Held by that hand: gripped (touched by two or more of its parts) and close to its grasp point."""
-        near = float(np.linalg.norm(self.sim.data.xpos[self.body[role]] - self._grasp(side))) < HELD_RADIUS_M
+        """Held by that hand: gripped (touched by two or more of its parts) and close to its grasp point
+        (the object's origin, or one of the places marked on it for holding, ``<body>_grip*`` sites)."""
+        d, grasp = self.sim.data, self._grasp(side)
+        points = [d.xpos[self.body[role]], *(d.site_xpos[s] for s in self._hold_sites[role])]
+        near = min(float(np.linalg.norm(p - grasp)) for p in points) < HELD_RADIUS_M
         return near and self.touching(role, side) >= 2
 
     def _axis(self, body: int) -> Array:
@@ -124,13 +131,22 @@ class TaskMonitor:
         self.sim.data.eq_active[eq] = 1
         self.events.append((self.sim.time, name))
 
+    def insertion(self) -> tuple[float, float, float]:
+        """The male's pin in the female's sleeve: (depth of its tip past the sleeve's mouth, its
+        distance off the sleeve's axis, the angle between the plugs' axes) in m, m, rad."""
+        d, m = self.sim.data, self.sim.model
+        a_m, a_f = self._axis(self.body["male"]), self._axis(self.body["female"])
+        rel = d.site_xpos[m.site("male_tip").id] - d.site_xpos[m.site("female_face").id]
+        depth = -float(rel @ a_f)  # the female's axis points out of its mouth
+        radial = float(np.linalg.norm(rel + depth * a_f))
+        angle = math.acos(max(-1.0, min(1.0, -float(a_m @ a_f))))
+        return depth, radial, angle
+
     def _mate(self) -> None:
         d, m = self.sim.data, self.sim.model
         male, female = self.body["male"], self.body["female"]
-        fm = d.site_xpos[m.site("male_face").id]
-        ff = d.site_xpos[m.site("female_face").id]
-        facing = float(self._axis(male) @ -self._axis(female))
-        if np.linalg.norm(fm - ff) < MATE_DISTANCE_M and facing > math.cos(MATE_ANGLE_RAD):
+        depth, radial, angle = self.insertion()
+        if depth >= MATE_DEPTH_M and radial < SOCKET_R and angle < MATE_ANGLE_RAD:
 
             def relpose(eq: int) -> None:  # weld as they are now: no jump
                 R1, R2 = d.xmat[male].reshape(3, 3), d.xmat[female].reshape(3, 3)
@@ -144,14 +160,17 @@ class TaskMonitor:
             self._activate("mated", relpose)
 
     def _hook(self) -> None:
-        d, m = self.sim.data, self.sim.model
-        hook = d.site_xpos[m.site("hook").id]
-        bar_x, bar_z = self.layout.params["bar_x"], self.layout.params["bar_z"]
-        if self.flags["handed_over"] and math.hypot(hook[0] - bar_x, hook[2] - bar_z) < HOOK_CAPTURE_M:
+        """The hook's loop pushed up against the crossbar (its top within 2 cm of the bar's axis, under it)
+        snaps on: the loop's centre then hangs from the bar where it touched."""
+        d, m, p = self.sim.data, self.sim.model, self.layout.params
+        loop = d.site_xpos[m.site("hook").id]
+        dy, dz = p["bar_y"] - loop[1], p["bar_z"] - loop[2]
+        on_bar = abs(dy) < HOOK_LOOP_R and 0.0 < dz < HOOK_LOOP_R + HOOK_CAPTURE_M
+        if self.flags["handed_over"] and on_bar and p["bar_x0"] <= loop[0] <= p["bar_x1"]:
             anchor = m.body("bar_anchor").id
 
             def at_hook(eq: int) -> None:
-                m.eq_data[eq, 3:6] = hook - d.xpos[anchor]
+                m.eq_data[eq, 3:6] = loop - d.xpos[anchor]
 
             self._activate("hooked", at_hook)
 

@@ -54,7 +54,10 @@ def run_task(
     try:
         if script is not None:
             script(op, layout, monitor)
-        while not monitor.succeeded() and robot.sim.time - t0 < timeout_s:
+        deadline = t0 + timeout_s
+        while not monitor.succeeded():  # a success begun before the deadline gets its hold time
+            if robot.sim.time >= deadline + (1.0 if monitor.success_since is not None else 0.0):
+                break
             op.wait(0.2)
     finally:
         if recorder is not None:

@@ -8,7 +8,7 @@ sink 8.5 cm and turn freely, so the work surfaces sit within reach of that.
     debris        wooden bricks of several sizes scattered over two aviation connectors
     retrieval     the two connectors (joined by a cable) uncovered on the table
     reconnection  male and female connectors on a stand, one in reach of each hand
-    securing      a connector with a spring hook near the left hand, a crossbar above
+    securing      a cable end with a spring hook, in reach of both hands; a crossbar above
     power         an electric box behind the robot: a lever switch and a bulb
 """
 
@@ -143,43 +143,150 @@ def retrieval(seed: int) -> TaskLayout:
     )
 
 
-def reconnection(seed: int) -> TaskLayout:
-    rng = np.random.default_rng(seed)
-    x0 = 0.22 + rng.uniform(-0.02, 0.02)
-    z = TABLE_TOP_Z + CONNECTOR_HALF_LEN
-    xml = [
-        f'<geom name="stand" class="prop" type="box" size="0.1 0.3 0.05" pos="{_f(x0)} 0 {_f(TABLE_TOP_Z - 0.05)}"/>',
-        _connector("male", (x0, 0.18, z), "z"),
-        _connector("female", (x0, -0.18, z), "z", rgba="0.6 0.5 0.1 1"),
+PLUG_HALF_LEN = 0.09  # a reconnection plug: 6 cm shell with the face, 12 cm strain-relief boot behind it
+BOOT_R, BOOT_END_S = 0.011, 0.03  # the boot (where a hand holds it) runs from the back to s = +3 cm
+GRIP_S = -0.035  # where on its axis a plug is held: 12.5 cm behind its face, on the boot
+PIN_R, PIN_LEN = 0.005, 0.012  # the male's contact pin
+SOCKET_R, SOCKET_DEPTH = 0.0085, 0.016  # the female's sleeve: 3.5 mm of play round the pin
+CRADLE_S = (-0.085, 0.08)  # a lying plug's cradle posts: under its back end and under its shell
+
+
+def _cradle(x: float, y: float, z: float, face: float) -> str:
+    """Two pairs of thin posts that a lying plug (axis at height ``z``, along y) nests between, one
+    pair under its back end and one under its shell: the hand closes round the boot between them."""
+    out = []
+    for s, r in zip(CRADLE_S, (BOOT_R, CONNECTOR_R), strict=True):
+        half = (z - r - TABLE_TOP_Z) / 2
+        for k in (-0.006, 0.006):
+            out.append(
+                f'<geom class="prop" type="cylinder" size="0.003 {_f(half)}" pos="{_f(x + k)} {_f(y + face * s)} '
+                f'{_f(TABLE_TOP_Z + half)}" rgba="0.4 0.4 0.42 1"/>'
+            )
+    return "\n".join(out)
+
+
+def _plug(name: str, pos: tuple[float, float, float], face: float, male: bool, rgba: str) -> str:
+    """A plug lying along y, its face toward ``face`` (+1: +y, -1: -y): boot, shell, and on the male's
+    face a pin; the female's front is a sleeve (eight staves round a bore) that the pin slides into."""
+    quat = "0.70711 -0.70711 0 0" if face > 0 else "0.70711 0.70711 0 0"  # body z -> +y or -y
+    L, b = PLUG_HALF_LEN, BOOT_END_S
+    front = L - (0.0 if male else SOCKET_DEPTH)  # where the solid shell ends
+    parts = [
+        f'<body name="{name}" pos="{_f(pos[0])} {_f(pos[1])} {_f(pos[2])}" quat="{quat}"><freejoint/>',
+        # 150 g, balanced where it is held (the cable in the boot weighs its back end down)
+        f'<inertial pos="0 0 {_f(GRIP_S)}" mass="0.15" diaginertia="3.2e-4 3.2e-4 1e-5"/>',
+        f'<geom class="prop" type="cylinder" size="{BOOT_R} {_f((L + b) / 2)}" pos="0 0 {_f((b - L) / 2)}" '
+        'rgba="0.12 0.12 0.12 1"/>',
+        f'<geom class="prop" type="cylinder" size="{CONNECTOR_R} {_f((front - b) / 2)}" '
+        f'pos="0 0 {_f((front + b) / 2)}" rgba="{rgba}"/>',
     ]
-    # the mating joint: off until the plugs are aligned and inserted (see criteria)
+    if male:
+        parts.append(
+            f'<geom class="prop" type="cylinder" size="{PIN_R} {PIN_LEN / 2}" pos="0 0 {_f(L + PIN_LEN / 2)}" '
+            'rgba="0.8 0.7 0.3 1"/>'
+            f'<site name="{name}_tip" pos="0 0 {_f(L + PIN_LEN)}" size="0.003"/>'
+        )
+    else:
+        wall = (CONNECTOR_R - SOCKET_R) / 2
+        r_mid = SOCKET_R + wall
+        half_w = r_mid * math.tan(math.pi / 8) + 0.0005
+        for k in range(8):
+            a = k * math.pi / 4
+            parts.append(
+                f'<geom class="prop" type="box" size="{_f(wall)} {_f(half_w)} {_f(SOCKET_DEPTH / 2)}" '
+                f'pos="{_f(r_mid * math.cos(a))} {_f(r_mid * math.sin(a))} {_f(L - SOCKET_DEPTH / 2)}" '
+                f'euler="0 0 {_f(a)}" rgba="{rgba}"/>'
+            )
+    parts.append(
+        f'<site name="{name}_face" pos="0 0 {_f(L)}" size="0.004"/><site name="{name}_back" pos="0 0 {_f(-L)}" '
+        'size="0.004"/></body>'
+    )
+    return "".join(parts)
+
+
+def reconnection(seed: int) -> TaskLayout:
+    """Male and female plugs lying along y in cradles, faces toward each other across the middle,
+    each held where a hand reaches it by the boot.
+
+    They mate when the male's pin is in the female's sleeve: axes within 15 deg and the pin at
+    least 8 mm past the sleeve's mouth (the bore leaves it 3.5 mm of play). The hands have to
+    come in from their shoulders' lines to bring the faces together, and a 5-DoF arm then cannot
+    keep its hand level: each plug tips a few degrees, which the operator works against."""
+    rng = np.random.default_rng(seed)
+    x0 = 0.26 + rng.uniform(-0.01, 0.01)
+    z = STAND_TOP_Z + CONNECTOR_HALF_LEN  # a plug's axis where a hand sunk 7 cm closes round it
+    grip_m, grip_f = 0.138 + rng.uniform(0.0, 0.012), -0.138 - rng.uniform(0.0, 0.012)  # faces 2.6-5 cm apart
+    ym, yf = grip_m + GRIP_S, grip_f - GRIP_S  # plug centres
+    xm, xf = x0 + rng.uniform(-0.008, 0.008), x0 + rng.uniform(-0.008, 0.008)
+    xml = [
+        _table(x0, 0.0, (0.12, 0.34)),
+        _cradle(xm, ym, z, -1.0),
+        _cradle(xf, yf, z, +1.0),
+        _plug("male", (xm, ym, z), -1.0, True, "0.2 0.2 0.25 1"),
+        _plug("female", (xf, yf, z), +1.0, False, "0.6 0.5 0.1 1"),
+    ]
+    # the mating joint: off until the pin is in the sleeve (see TaskMonitor), then it holds them
     extra = (
         _cable("male", "female", 0.6) + '<equality><weld name="mated" body1="male" body2="female" '
         'active="false"/></equality>'
     )
-    return TaskLayout("reconnection", seed, "\n".join(xml), extra, {"male": "male", "female": "female"})
+    return TaskLayout(
+        "reconnection",
+        seed,
+        "\n".join(xml),
+        extra,
+        {"male": "male", "female": "female"},
+        params={"start_z_male": z, "start_z_female": z},
+    )
+
+
+HOOK_Y = -0.045  # the spring hook's loop, along the securing cable end (from the connector's centre)
+HOOK_LOOP_R = 0.03  # the loop stands round the shank: whichever way the shank rolls, its top is 3 cm up
+SECURE_GRIPS = (0.08, -0.11)  # where the left hand (boot) and the right hand (hook's shank) hold it
 
 
 def securing(seed: int) -> TaskLayout:
+    """A cable end lying along y in a cradle: boot and connector (for the left hand), then the spring
+    hook - its loop round the shank by the connector's face - and the hook's shank (for the right).
+    A crossbar runs fore and aft above the loop, 14 cm over its top: the loop has to go up onto it.
+
+    The body's frame is the world's (it lies along y); its origin is the connector's centre."""
     rng = np.random.default_rng(seed)
-    x0 = 0.22 + rng.uniform(-0.02, 0.02)
-    z = TABLE_TOP_Z + CONNECTOR_HALF_LEN
-    bar_z = 1.5 - 0.40 + rng.uniform(-0.02, 0.02)
+    x0 = 0.26 + rng.uniform(-0.01, 0.01)
+    yc = 0.02 + rng.uniform(-0.01, 0.01)
+    z = STAND_TOP_Z + CONNECTOR_HALF_LEN
+    bar_y = yc + HOOK_Y + rng.uniform(-0.01, 0.01)
+    bar_z = z + HOOK_LOOP_R + 0.14 + rng.uniform(-0.01, 0.01)
+    posts = []
+    for y_end, r in ((0.125, BOOT_R), (-0.165, 0.008)):
+        half = (z - r - TABLE_TOP_Z) / 2
+        for k in (-0.006, 0.006):
+            posts.append(
+                f'<geom class="prop" type="cylinder" size="0.003 {_f(half)}" pos="{_f(x0 + k)} {_f(yc + y_end)} '
+                f'{_f(TABLE_TOP_Z + half)}" rgba="0.4 0.4 0.42 1"/>'
+            )
+    g_left, g_right = SECURE_GRIPS
     xml = [
-        f'<geom name="stand" class="prop" type="box" size="0.1 0.3 0.05" pos="{_f(x0)} 0 {_f(TABLE_TOP_Z - 0.05)}"/>',
-        f'<body name="connector" pos="{_f(x0)} 0.18 {_f(z)}"><freejoint/>'
-        f'<geom class="prop" type="cylinder" size="{CONNECTOR_R} {CONNECTOR_HALF_LEN}" mass="0.1" '
-        'rgba="0.2 0.2 0.25 1"/>'
-        f'<geom class="prop" type="capsule" fromto="0 0 {CONNECTOR_HALF_LEN} 0 0 {CONNECTOR_HALF_LEN + 0.03}" '
-        'size="0.004" mass="0.02" rgba="0.7 0.7 0.75 1"/>'
-        f'<site name="hook" pos="0 0 {CONNECTOR_HALF_LEN + 0.035}" size="0.008" rgba="1 0.8 0 1"/></body>',
-        f'<geom name="crossbar" class="prop" type="capsule" fromto="{_f(x0 + 0.05)} -0.35 {_f(bar_z)} '
-        f'{_f(x0 + 0.05)} 0.35 {_f(bar_z)}" size="0.01" rgba="0.5 0.5 0.55 1"/>',
-        f'<body name="bar_anchor" pos="{_f(x0 + 0.05)} 0 {_f(bar_z)}"/>',
+        _table(x0, 0.0, (0.12, 0.34)),
+        *posts,
+        f'<body name="connector" pos="{_f(x0)} {_f(yc)} {_f(z)}"><freejoint/>'
+        # 100 g, balanced where the left hand takes it (the cable in the boot)
+        f'<inertial pos="0 {_f(g_left)} 0" mass="0.1" diaginertia="7.5e-4 1e-5 7.5e-4"/>'
+        f'<geom class="prop" type="cylinder" fromto="0 0.03 0 0 0.13 0" size="{BOOT_R}" rgba="0.12 0.12 0.12 1"/>'
+        f'<geom class="prop" type="cylinder" fromto="0 -0.03 0 0 0.03 0" size="{CONNECTOR_R}" rgba="0.2 0.2 0.25 1"/>'
+        '<geom class="prop" type="cylinder" fromto="0 -0.17 0 0 -0.03 0" size="0.008" rgba="0.7 0.7 0.75 1"/>'
+        f'<geom class="prop" type="cylinder" fromto="0 {_f(HOOK_Y - 0.003)} 0 0 {_f(HOOK_Y + 0.003)} 0" '
+        f'size="{HOOK_LOOP_R}" rgba="0.85 0.7 0.1 1"/>'
+        f'<site name="hook" pos="0 {_f(HOOK_Y)} 0" size="0.006" rgba="1 0.8 0 1"/>'
+        f'<site name="connector_grip_left" pos="0 {_f(g_left)} 0" size="0.004"/>'
+        f'<site name="connector_grip_right" pos="0 {_f(g_right)} 0" size="0.004"/></body>',
+        f'<geom name="crossbar" class="prop" type="capsule" fromto="{_f(x0 - 0.14)} {_f(bar_y)} {_f(bar_z)} '
+        f'{_f(x0 + 0.16)} {_f(bar_y)} {_f(bar_z)}" size="0.01" rgba="0.5 0.5 0.55 1"/>',
+        f'<body name="bar_anchor" pos="{_f(x0)} {_f(bar_y)} {_f(bar_z)}"/>',
     ]
     extra = (
-        '<equality><connect name="hooked" body1="connector" body2="bar_anchor" anchor="0 0 0.065" '
-        'active="false"/></equality>'
+        '<equality><connect name="hooked" body1="connector" body2="bar_anchor" '
+        f'anchor="0 {_f(HOOK_Y)} 0" active="false"/></equality>'
     )
     return TaskLayout(
         "securing",
@@ -187,7 +294,7 @@ def securing(seed: int) -> TaskLayout:
         "\n".join(xml),
         extra,
         {"connector": "connector"},
-        params={"bar_x": x0 + 0.05, "bar_z": bar_z, "start_z": z},
+        params={"bar_y": bar_y, "bar_z": bar_z, "bar_x0": x0 - 0.14, "bar_x1": x0 + 0.16, "start_z": z},
     )
 
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from samavatar.geometry import Array, rot_y, rotation_from_axis_angle
 from samavatar.tasks.monitor import TaskMonitor
-from samavatar.tasks.scenes import TaskLayout
+from samavatar.tasks.scenes import GRIP_S, HOOK_LOOP_R, TaskLayout
 from samavatar.teleop.local import LocalOperator
 
 Script = Callable[[LocalOperator, TaskLayout, TaskMonitor], None]
@@ -96,4 +96,153 @@ def power(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> None:
     op.move_palm_to("right", op.palm_B("right") + np.array([-0.04, 0.0, 0.04]), speed_m_s=0.05)
 
 
-SCRIPTS: dict[str, Script] = {"debris": debris, "retrieval": retrieval, "power": power}
+# ------------------------------------------------------------------ reconnection
+
+PLUG_IN_MOUTH_B = np.array([0.02, 0.0, -0.01])  # a lying plug's axis relative to the grasp point, hand tipped down
+MATE_AT_B = np.array([0.17, 0.0, -0.64])  # where the hands hold the plugs to mate them (y: where they are)
+LEVEL_TILT = math.radians(9.0)  # hand axis this far off straight down (toward +x)
+
+
+def level_hand_B() -> Array:
+    """The hand pointing (nearly) straight down, y5 along -y: a hand's width in from its shoulder's
+    line this is the pose in which the 5-DoF arm keeps a plug lying across its palm level (tipped
+    back 40 deg as for grasping, it tilts the plug ~8 deg up toward the middle)."""
+    y5 = np.array([0.0, -1.0, 0.0])
+    z5 = np.array([math.sin(LEVEL_TILT), 0.0, -math.cos(LEVEL_TILT)])
+    return np.column_stack([np.cross(y5, z5), y5, z5])
+
+
+def seen_axis(op: LocalOperator, name: str) -> Array:
+    """A plug's axis (back to face) as the operator sees it."""
+    a = op.see_site(f"{name}_face") - op.see_site(f"{name}_back")
+    return np.asarray(a / np.linalg.norm(a))
+
+
+def grip_point(op: LocalOperator, name: str) -> Array:
+    """Where on a lying plug the hand closes: on its boot, 12.5 cm behind the face."""
+    f, b = op.see_site(f"{name}_face"), op.see_site(f"{name}_back")
+    return np.asarray(0.5 * (f + b) + GRIP_S * seen_axis(op, name))
+
+
+def point_held(op: LocalOperator, side: str, name: str, want: Array) -> None:
+    """Turn the hand by the rotation that takes the held plug's axis onto ``want`` (the arm follows
+    as far as it can; the grasp point stays where it is)."""
+    a = seen_axis(op, name)
+    axis = np.cross(a, want)
+    s = float(np.linalg.norm(axis))
+    if s < 1e-4:
+        return
+    turn = rotation_from_axis_angle(axis / s, math.atan2(s, float(a @ want)))
+    op.move_palm_to(
+        side,
+        op.grasp_point_B(side),
+        point="grasp",
+        R_goal_B=turn @ op.palm_orientation_B(side),
+        tol_m=0.002,
+        timeout_s=3.0,
+    )
+
+
+def reconnection(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> None:
+    """Pick up both plugs by their boots, level them, line the female's mouth up with the male's pin
+    and push it on."""
+    pairs = (("left", "male"), ("right", "female"))
+    for side, _ in pairs:  # tipped down: thumb behind the plug, fingers in front
+        op.move_palm_to(side, op.palm_B(side), speed_m_s=0.2, R_goal_B=TIP_DOWN @ op.palm_orientation_B(side))
+    for side, name in pairs:
+        in_mouth = op.palm_orientation_B(side).T @ PLUG_IN_MOUTH_B  # in the hand's own frame
+        for _ in range(3):  # aim, look again, correct
+            above = grip_point(op, name) - op.palm_orientation_B(side) @ in_mouth + np.array([0.0, 0.0, SINK_M])
+            op.move_palm_to(side, above, speed_m_s=0.1, point="grasp", tol_m=0.002)
+    op.climb(-SINK_M)
+    op.wait(1.0)
+    for side, _ in pairs:
+        op.hand(side, 1.0, seconds=0.0)
+    op.wait(2.0)
+    op.climb(2 * SINK_M, timeout_s=6.0)
+    for side, _ in pairs:  # hands down, plugs level
+        at = MATE_AT_B + np.array([0.0, op.grasp_point_B(side)[1], 0.0])
+        op.move_palm_to(side, at, point="grasp", R_goal_B=level_hand_B(), tol_m=0.002, timeout_s=4.0, speed_m_s=0.08)
+    for _ in range(3):  # what is left of the tilt: turn each hand until its plug lies along y
+        point_held(op, "left", "male", np.array([0.0, -1.0, 0.0]))
+        point_held(op, "right", "female", np.array([0.0, 1.0, 0.0]))
+    for ahead in (0.01, 0.01, 0.01, -0.011, -0.011, -0.011, -0.011):  # line up 1 cm short, then push on
+        u = seen_axis(op, "male")
+        err = op.see_site("male_tip") + ahead * u - op.see_site("female_face")
+        op.move_palm_to(
+            "right", op.grasp_point_B("right") + err, speed_m_s=0.03, point="grasp", tol_m=0.001, timeout_s=3.0
+        )
+        op.wait(0.5)
+        gap = float((op.see_site("female_face") - op.see_site("male_face")) @ u)
+        if ahead < 0.0 and gap < 0.003:  # the faces meet: the pin is home
+            break
+
+
+# ---------------------------------------------------------------------- securing
+
+HAND_OVER_AT_B = np.array([0.20, 0.0, -0.68])  # the left hand holds the cable end here, low (y: where it is)
+SHANK_IN_LEVEL_MOUTH_B = np.array([0.0, 0.0, 0.01])  # the shank relative to a level hand's grasp point
+SLIDE_ON_M = 0.10  # the right hand starts this far out along the shank and slides on
+BAR_R = 0.01
+ON_BAR_M = 0.012  # the loop's top this close under the bar: it has snapped on
+
+
+def _along(op: LocalOperator) -> Array:
+    """The cable end's axis from the left grip toward the right one, as seen."""
+    a = op.see_site("connector_grip_right") - op.see_site("connector_grip_left")
+    return np.asarray(a / np.linalg.norm(a))
+
+
+def securing(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> None:
+    """Left hand takes the cable end by the boot; right hand slides onto the hook's shank and takes it;
+    left lets go; climb until the hook's loop is on the crossbar."""
+    op.move_palm_to(  # the right hand out of the way while the left picks it up
+        "right",
+        op.palm_B("right") + np.array([0.0, -0.04, 0.0]),
+        speed_m_s=0.2,
+        R_goal_B=TIP_DOWN @ op.palm_orientation_B("right"),
+    )
+    op.move_palm_to("left", op.palm_B("left"), speed_m_s=0.2, R_goal_B=TIP_DOWN @ op.palm_orientation_B("left"))
+    in_mouth = op.palm_orientation_B("left").T @ PLUG_IN_MOUTH_B
+    for _ in range(3):
+        above = op.see_site("connector_grip_left") - op.palm_orientation_B("left") @ in_mouth + np.array([0, 0, SINK_M])
+        op.move_palm_to("left", above, speed_m_s=0.1, point="grasp", tol_m=0.002)
+    op.climb(-SINK_M)
+    op.wait(1.0)
+    op.hand("left", 1.0, seconds=2.0)
+    op.climb(SINK_M)
+    at = HAND_OVER_AT_B + np.array([0.0, op.grasp_point_B("left")[1], 0.0])  # level and low, for the right hand
+    op.move_palm_to("left", at, point="grasp", R_goal_B=level_hand_B(), tol_m=0.003, timeout_s=4.0, speed_m_s=0.05)
+    op.wait(1.0)
+    for out in (SLIDE_ON_M, SLIDE_ON_M, 0.04, 0.0, 0.0):  # beside the shank's end, then on along it
+        target = op.see_site("connector_grip_right") - SHANK_IN_LEVEL_MOUTH_B + out * _along(op)
+        op.move_palm_to(
+            "right", target, speed_m_s=0.05, point="grasp", tol_m=0.003, timeout_s=3.0, R_goal_B=level_hand_B()
+        )
+    op.hand("right", 1.0, seconds=2.0)
+    op.hand("left", 0.0, seconds=1.5)
+    op.move_palm_to("left", op.grasp_point_B("left") + np.array([0.0, 0.08, 0.0]), speed_m_s=0.08, point="grasp")
+    planner, band = op.robot.stack.planner, op.robot.stack.params.planner.altitude_band_m
+    for _ in range(10):  # up, under the bar, until the loop is on it
+        loop, bar = op.see_site("hook"), op.see("bar_anchor")
+        gap = bar[2] - BAR_R - (loop[2] + HOOK_LOOP_R)
+        if gap < ON_BAR_M:
+            break
+        if abs(bar[1] - loop[1]) > 0.004:
+            op.move_palm_to("right", op.grasp_point_B("right") + np.array([0.0, bar[1] - loop[1], 0.0]), point="grasp")
+        room = planner.z0 + band - planner.ref.z_m
+        if room > 0.003:
+            op.climb(min(gap, room))
+        else:  # the climb is at its top: the arm does the rest
+            op.move_palm_to(
+                "right", op.grasp_point_B("right") + np.array([0.0, 0.0, gap]), speed_m_s=0.03, point="grasp"
+            )
+
+
+SCRIPTS: dict[str, Script] = {
+    "debris": debris,
+    "retrieval": retrieval,
+    "reconnection": reconnection,
+    "securing": securing,
+    "power": power,
+}

@@ -22,6 +22,7 @@ from samavatar.teleop.protocol import ControllerState, InputMessage, Pose, input
 from samavatar.teleop.server import RobotSide
 
 SIDES = {"left": 0, "right": 1}
+MAX_LEAD_M = 0.04  # how far ahead of a hand that has stopped following the operator drags its controller
 
 
 @dataclass
@@ -135,6 +136,7 @@ class LocalOperator:
         goal = np.asarray(target_B, dtype=float)
         d0 = float(np.linalg.norm(goal - where(side)))
         ok, turned = False, 0.0 if angle > 0.0 else 1.0
+        start, led = where(side).copy(), np.zeros(3)  # led: how far the controller has been moved (body frame)
         for _ in range(round(timeout_s / self.dt)):
             err = goal - where(side)
             n = float(np.linalg.norm(err))
@@ -144,9 +146,12 @@ class LocalOperator:
             if n < tol_m and turned >= 1.0 - 1e-9:
                 ok = True
                 break
-            # a person closes the loop on what they see: move toward it, slower when close
+            # a person closes the loop on what they see: move toward it, slower when close, and
+            # no further ahead of the hand than MAX_LEAD_M when it stops following (out of reach)
             step = err * min(2.0 * self.dt, speed_m_s * self.dt / max(n, 1e-9))
-            c.p = c.p + R_BX.T @ step / self.robot.mapper.scale
+            if float(np.linalg.norm(led + step - (where(side) - start))) <= MAX_LEAD_M:
+                led = led + step
+                c.p = c.p + R_BX.T @ step / self.robot.mapper.scale
             self.send()
         if R_goal_B is not None:
             self.wait(0.3)
