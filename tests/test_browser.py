@@ -101,3 +101,21 @@ def test_webxr_headset_moves_the_hands(server: TeleopServer, browser) -> None:  
     moved = _right_target(server) - start
     assert moved[2] > 0.05, moved
     page.wait_for_function("(window.samavatar.xrFrames || 0) > 10 && window.samavatar.frames > 0", timeout=15000)
+
+
+def test_a_task_scene_shows_what_the_referee_sees(browser) -> None:  # type: ignore[no-untyped-def]
+    from samavatar.cli import robot_side_for
+
+    robot = robot_side_for("power", seed=1)
+    s = TeleopServer(robot, "127.0.0.1", 0, video=VideoConfig(enabled=False))
+    s.run_in_thread()
+    try:
+        page = browser.new_page()
+        page.goto(s.url)
+        page.wait_for_selector("#task-row:not([hidden])", timeout=15000)
+        assert "power: in progress" in page.inner_text("#t-task")
+        with robot.lock:  # a person's hand flips the lever up
+            robot.sim.data.qpos[robot.sim.model.joint("switch").qposadr[0]] = -1.4
+        page.wait_for_function("document.getElementById('t-task').textContent.includes('switch_on')", timeout=5000)
+    finally:
+        s.shutdown()

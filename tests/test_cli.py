@@ -55,3 +55,32 @@ def test_bad_argument_is_a_clear_error() -> None:
         [sys.executable, "-m", "samavatar", "model", "--pose", "bogus"], capture_output=True, text=True
     )
     assert out.returncode == 2 and "invalid choice" in out.stderr
+
+
+def test_tasks_run_json_is_keyed_by_task(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["tasks", "run", "all", "--operator", "none", "--timeout", "0.3", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert list(out) == ["debris", "retrieval", "reconnection", "securing", "power"]
+    for r in out.values():
+        assert r["success"] is False and isinstance(r["duration_s"], float)
+
+
+def test_tasks_sweep_reports_the_rate_per_task(capsys: pytest.CaptureFixture[str]) -> None:
+    args = ["tasks", "sweep", "power", "--seeds", "0,2", "--operator", "none", "--timeout", "0.3", "--jobs", "1"]
+    assert main([*args, "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)["power"]
+    assert r["runs"] == 2 and r["successes"] == 0 and r["success_rate"] == 0.0 and r["failed_seeds"] == [0, 2]
+    lo, hi = r["tether_tension_range_n"]
+    assert 100.0 < lo <= hi < 200.0
+    assert main([*args, "--quiet"]) == 0
+    assert "power" in capsys.readouterr().out.splitlines()[1]
+
+
+def test_seeds_are_parsed_and_bad_ones_named() -> None:
+    from samavatar.cli import parse_seeds
+
+    assert parse_seeds("0-3") == [0, 1, 2, 3]
+    assert parse_seeds("5, 1-2,2") == [5, 1, 2]
+    for bad in ("3-1", "x", "-2", ""):
+        with pytest.raises(ValueError, match="--seeds"):
+            parse_seeds(bad)

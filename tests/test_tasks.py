@@ -3,6 +3,7 @@ criterion is met by the state it describes (placed by the test, not by an operat
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -217,6 +218,13 @@ def test_task_scenes_open_for_teleoperation() -> None:
 
     robot = robot_side_for("power", seed=2)
     assert robot.sim.model.body("lever").id > 0
+    # the referee runs for a person too: a lever flipped up latches, and the page is told
+    robot.sim.data.qpos[robot.sim.model.joint("switch").qposadr[0]] = -1.4
+    for _ in range(30):
+        robot.tick()
+    task = json.loads(robot.telemetry(lease=False, rejected=0))["task"]
+    assert task["name"] == "power" and task["success"] is False  # not turned about
+    assert [e for _, e in task["events"]] == ["switch_on"]
     server = TeleopServer(robot, "127.0.0.1", 0, video=VideoConfig(enabled=False))
     server.run_in_thread()
     try:
@@ -258,3 +266,21 @@ def test_video_options_are_checked() -> None:
         VideoRecorder(sim, "x.mp4", camera="top")
     with pytest.raises(ValueError, match="fps"):
         VideoRecorder(sim, "x.mp4", fps=0.0)
+
+
+def test_a_sweep_summary_counts_successes_and_keeps_the_worst() -> None:
+    from samavatar.tasks.runner import summarise
+
+    def run(seed: int, ok: bool, dur: float, tilt: float, lo: float, hi: float) -> dict[str, object]:
+        return {
+            "seed": seed, "success": ok, "duration_s": dur, "peak_tilt_deg": tilt, "peak_hand_contact_n": 10.0 * seed,
+            "tether_tension_range_n": [lo, hi], "wall_seconds": 2.0, "mujoco_warnings": {},
+        }  # fmt: skip
+
+    s = summarise(
+        [run(0, True, 5.0, 1.0, 130, 150), run(1, False, 60.0, 3.0, 120, 140), run(2, True, 9.0, 2.0, 135, 160)]
+    )
+    assert (s["runs"], s["successes"], s["success_rate"]) == (3, 2, 0.667)
+    assert s["duration_s"] == [5.0, 9.0]  # of the successes
+    assert s["peak_tilt_deg"] == 3.0 and s["peak_hand_contact_n"] == 20.0
+    assert s["tether_tension_range_n"] == [120, 160] and s["failed_seeds"] == [1]

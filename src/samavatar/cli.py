@@ -169,8 +169,10 @@ def robot_side_for(scene: str, seed: int = 0, scale: float = 1.0, arm_task: str 
     from samavatar.teleop.server import RobotSide
 
     if scene in TASKS:
+        from samavatar.tasks.monitor import TaskMonitor
+
         layout = build(scene, seed)
-        return RobotSide(
+        robot = RobotSide(
             "rig",
             seed=seed,
             props_xml=layout.props_xml,
@@ -178,6 +180,15 @@ def robot_side_for(scene: str, seed: int = 0, scale: float = 1.0, arm_task: str 
             scale=scale,
             arm_task=arm_task,  # type: ignore[arg-type]
         )
+        # the referee runs for a person too: plugs mate, the hook snaps on, the switch latches
+        monitor = TaskMonitor(robot.sim, layout)
+        robot.on_step = monitor.step
+        robot.task_status = lambda: {
+            "name": scene,
+            "success": monitor.succeeded(),
+            "events": [[round(t, 2), e] for t, e in monitor.events[-8:]],
+        }
+        return robot
     return RobotSide(scene, seed=seed, scale=scale, arm_task=arm_task)  # type: ignore[arg-type]
 
 
@@ -255,6 +266,53 @@ def _cmd_tasks(args: argparse.Namespace) -> int:
             )
     if args.json:
         print(json.dumps(results))
+    return 0
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``"0-9"``, ``"3"`` or ``"0,2,5-7"`` -> the seeds, in order, each once."""
+    seeds: list[int] = []
+    try:
+        for part in text.split(","):
+            lo, _, hi = part.strip().partition("-")
+            first, last = int(lo), int(hi) if hi else int(lo)
+            if first < 0 or last < first:
+                raise ValueError
+            seeds += [s for s in range(first, last + 1) if s not in seeds]
+    except ValueError:
+        raise ValueError(f"--seeds must look like 0-9 or 0,2,5-7 (non-negative, low-high); got {text!r}") from None
+    return seeds
+
+
+def _cmd_tasks_sweep(args: argparse.Namespace) -> int:
+    import os
+
+    from samavatar.tasks.runner import sweep
+    from samavatar.tasks.scenes import TASKS
+
+    seeds = parse_seeds(args.seeds)
+    names = list(TASKS) if args.name == "all" else [args.name]
+    jobs = args.jobs if args.jobs is not None else min(os.cpu_count() or 1, len(names) * len(seeds))
+
+    def progress(done: int, total: int, r: dict[str, Any]) -> None:
+        if not args.quiet:
+            verdict = "SUCCESS" if r["success"] else "fail"
+            print(f"[{done}/{total}] {r['task']} seed {r['seed']}: {verdict} {r['duration_s']:.1f} s", file=sys.stderr)
+
+    out = sweep(names, seeds, operator=args.operator, timeout_s=args.timeout, jobs=jobs, progress=progress)
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    head = f"{'task':13s} {'success':>8s}  {'duration':>11s}  {'peak tilt':>9s}  {'hand contact':>12s}"
+    print(f"{head}  tether range  failed seeds")
+    for name, r in out.items():
+        dur = f"{r['duration_s'][0]:.1f}-{r['duration_s'][1]:.1f} s" if r["duration_s"] else "-"
+        lo, hi = r["tether_tension_range_n"]
+        failed = ", ".join(map(str, r["failed_seeds"])) or "-"
+        print(
+            f"{name:13s} {r['successes']:>3d}/{r['runs']:<4d}  {dur:>11s}  {r['peak_tilt_deg']:5.2f} deg  "
+            f"{r['peak_hand_contact_n']:9.1f} N  {lo:5.1f}-{hi:5.1f} N  {failed}"
+        )
     return 0
 
 
@@ -346,6 +404,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--video", metavar="PATH", help="write an MP4 of each task (with 'all': PATH_task.mp4)")
     p.add_argument("--camera", choices=["chase", "head"], default="chase", help="video camera (default chase)")
     p.set_defaults(func=_cmd_tasks, command="tasks")
+    p = tsub.add_parser("sweep", help="run tasks over many seeds: success rate and worst figures per task")
+    p.add_argument(
+        "name", nargs="?", default="all", choices=["all", "debris", "retrieval", "reconnection", "securing", "power"]
+    )
+    p.add_argument("--seeds", default="0-9", help="which seeds, e.g. 0-9 or 0,2,5-7 (default 0-9)")
+    p.add_argument("--operator", choices=["scripted", "none"], default="scripted")
+    p.add_argument("--timeout", type=float, default=60.0, help="simulated seconds per task (default 60)")
+    p.add_argument("--jobs", type=int, default=None, help="processes in parallel (default: one per CPU)")
+    p.add_argument("--json", action="store_true", help="print one JSON object keyed by task")
+    p.add_argument("--quiet", action="store_true", help="no line per finished run")
+    p.set_defaults(func=_cmd_tasks_sweep, command="tasks")
 
     p = sub.add_parser("view", help="open MuJoCo's interactive viewer on a scene (needs a display)")
     p.add_argument("--scene", choices=scenes, default="rig")

@@ -4,12 +4,15 @@
 the onboard stack (arms on the pose task), lets an operator act through the teleoperation
 protocol only (:class:`~samavatar.teleop.local.LocalOperator`), and reports what the
 :class:`~samavatar.tasks.monitor.TaskMonitor` saw. Operators: ``none`` (does nothing: every
-task must then fail) or ``scripted`` (a per-task script, where one exists).
+task must then fail) or ``scripted`` (the per-task script). :func:`sweep` runs tasks over
+many seeds (in parallel processes) and :func:`summarise` gives each task's success rate and
+worst figures.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -73,3 +76,65 @@ def run_task(
         **monitor.metrics(),
     )
     return result
+
+
+def _run_one(job: tuple[str, int, str, float]) -> dict[str, Any]:
+    task, seed, operator, timeout_s = job
+    return run_task(task, seed=seed, operator=operator, timeout_s=timeout_s)
+
+
+def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """Success rate and the worst figures over several runs of one task."""
+    ok = [r for r in runs if r["success"]]
+    return {
+        "runs": len(runs),
+        "successes": len(ok),
+        "success_rate": round(len(ok) / len(runs), 3) if runs else 0.0,
+        "duration_s": [min(r["duration_s"] for r in ok), max(r["duration_s"] for r in ok)] if ok else None,
+        "peak_tilt_deg": max(r["peak_tilt_deg"] for r in runs),
+        "peak_hand_contact_n": max(r["peak_hand_contact_n"] for r in runs),
+        "tether_tension_range_n": [
+            min(r["tether_tension_range_n"][0] for r in runs),
+            max(r["tether_tension_range_n"][1] for r in runs),
+        ],
+        "failed_seeds": [r["seed"] for r in runs if not r["success"]],
+        "wall_seconds_per_run": round(sum(r["wall_seconds"] for r in runs) / len(runs), 2),
+        "mujoco_warnings": sorted({w for r in runs for w in r["mujoco_warnings"]}),
+    }
+
+
+def sweep(
+    tasks: list[str],
+    seeds: list[int],
+    operator: str = "scripted",
+    timeout_s: float = 60.0,
+    jobs: int = 1,
+    progress: Callable[[int, int, dict[str, Any]], None] | None = None,
+) -> dict[str, dict[str, Any]]:
+    """Every task over every seed (in ``jobs`` processes); per task, :func:`summarise` of its runs.
+    ``progress(done, total, result)`` is called as each run finishes."""
+    for t in tasks:
+        if t not in TASKS:
+            raise ValueError(f"task must be one of {', '.join(TASKS)}; got {t!r}")
+    if not seeds:
+        raise ValueError("seeds: give at least one")
+    if jobs < 1:
+        raise ValueError(f"jobs must be at least 1, got {jobs}")
+    todo = [(t, s, operator, timeout_s) for t in tasks for s in seeds]
+    results: list[dict[str, Any]] = []
+
+    def done(r: dict[str, Any]) -> None:
+        results.append(r)
+        if progress is not None:
+            progress(len(results), len(todo), r)
+
+    if jobs == 1:
+        for job in todo:
+            done(_run_one(job))
+    else:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            for fut in as_completed([pool.submit(_run_one, job) for job in todo]):
+                done(fut.result())
+    return {t: summarise(sorted((r for r in results if r["task"] == t), key=lambda r: int(r["seed"]))) for t in tasks}

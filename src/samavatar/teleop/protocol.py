@@ -14,7 +14,8 @@ Operator -> robot
 Robot -> operator
     welcome    {session, role, version, control_rate_hz, video: {width, height, fps}}
     telemetry  {t_s, mode, attitude_deg [3], altitude_m, tether_n, thrust_fraction, hands [2],
-                input_seq, input_to_command_ms, lease: bool, rejected: int}
+                input_seq, input_to_command_ms, lease: bool, rejected: int,
+                task: {name, success: bool, events [[t_s, name]]} in a task scene}
     pong       {t_client_ms, t_robot_s}
     event      {text}
     error      {code, text}

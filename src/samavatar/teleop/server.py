@@ -120,6 +120,9 @@ class RobotSide:
         self._input_seq = -1
         self._stop = threading.Event()
         self.lag_ticks = 0
+        # a task scene's referee (samavatar.tasks.monitor.TaskMonitor), stepped after every tick
+        self.on_step: Callable[[], None] | None = None
+        self.task_status: Callable[[], dict[str, Any]] | None = None
 
     def on_input(self, msg: Any) -> None:
         with self.lock:
@@ -136,6 +139,8 @@ class RobotSide:
                 self._input_wall = None
             self.state = self.sim.step(cmd)
             self.mapper.sync_targets(self.stack.planner.ref.hand_targets_B, self._palm_orientations())
+            if self.on_step is not None:
+                self.on_step()
 
     def _palm_orientations(self) -> Any:
         return np.array([self.stack.palm_orientation_B(0), self.stack.palm_orientation_B(1)])
@@ -175,6 +180,7 @@ class RobotSide:
                 input_to_command_ms=round(self.input_to_command_ms, 2),
                 lease=lease,
                 rejected=rejected,
+                **({"task": self.task_status()} if self.task_status is not None else {}),
             )
 
     def render(self, video: VideoConfig) -> tuple[float, bytes]:

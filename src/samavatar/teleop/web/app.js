@@ -83,6 +83,11 @@ function onTelemetry(m) {
   $("t-i2c").textContent = fmt(m.input_to_command_ms, 1) + " ms";
   $("t-age").textContent = fmt(stats.lastFrameAgeMs, 0) + " ms";
   $("t-rej").textContent = m.rejected;
+  if (m.task) {  // a task scene: what the referee has seen
+    $("task-row").hidden = false;
+    const seen = m.task.events.map(([t, e]) => `${e} ${fmt(t, 1)} s`).join(", ");
+    $("t-task").textContent = `${m.task.name}: ${m.task.success ? "DONE" : "in progress"}${seen ? " (" + seen + ")" : ""}`;
+  }
 }
 
 // -------------------------------------------------------- desktop input
