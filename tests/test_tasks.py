@@ -14,7 +14,7 @@ import pytest
 from samavatar.sim.simulator import Simulator
 from samavatar.tasks.monitor import TaskMonitor
 from samavatar.tasks.runner import run_task
-from samavatar.tasks.scenes import HOOK_LOOP_R, HOOK_Y, PIN_LEN, PLUG_HALF_LEN, SECURE_GRIPS, TASKS, build
+from samavatar.tasks.scenes import HOOK_OPENING, PIN_LEN, PLUG_HALF_LEN, SECURE_GRIPS, TASKS, build
 from samavatar.tasks.scripts import SCRIPTS
 from samavatar.teleop.local import LocalOperator
 from samavatar.teleop.server import RobotSide
@@ -168,31 +168,37 @@ def test_reconnection_mates_only_with_the_pin_in_the_sleeve_then_stays() -> None
     assert d == pytest.approx(2 * PLUG_HALF_LEN + PIN_LEN - 0.010, abs=0.003)
 
 
-def test_securing_needs_a_handover_then_the_loop_up_on_the_bar() -> None:
+def test_securing_needs_a_handover_then_the_loop_onto_the_bar() -> None:
     sim, mon = _setup("securing")
     p = mon.layout.params
-    to_origin = -np.array([0.0, HOOK_Y, 0.0])  # the loop's centre -> the body's origin (it lies along y)
-    under_bar = np.array([0.3, p["bar_y"], p["bar_z"] - 0.01 - HOOK_LOOP_R - 0.005])  # loop's top 5 mm under it
-    _put(sim, "connector", under_bar + to_origin)
+    m, d = sim.model, sim.data
+    for _ in range(100):  # the hook hangs from its swivel
+        sim.step()
+    opening = d.site_xpos[m.site("hook").id] - d.xpos[m.body("connector").id]  # from the body's origin
+    assert opening[2] == pytest.approx(-HOOK_OPENING, abs=0.002)  # straight below the cable
+    on_bar = np.array([p["bar_x1"] - 0.03, p["bar_y"] + 0.004, p["bar_z"]])  # 3 cm on, 4 mm off its axis
+    _put(sim, "connector", on_bar - opening)
     mon.step()
-    assert not mon.satisfied()  # at the bar, but never handed from left to right
+    assert not mon.satisfied()  # on the bar, but never handed from left to right
     mon.touching = lambda role, side: 2  # type: ignore[method-assign]  # grips are tested elsewhere: here the order
     for side, grip in ((0, SECURE_GRIPS[0]), (1, SECURE_GRIPS[1])):  # in the left hand, then in the right only
         _put(sim, "connector", sim.data.site_xpos[sim.ids.grasp_sites[side]] - np.array([0.0, grip, 0.0]))
         mon.step()
         assert mon.in_hand("connector", side) and not mon.in_hand("connector", 1 - side)
     assert mon.flags["handed_over"]
-    for miss in ([0.0, 0.04, 0.0], [0.0, 0.0, 0.05]):  # beside the bar; above it
-        _put(sim, "connector", under_bar + to_origin + miss)
+    # beside the bar; under it; past its end; only 5 mm onto it
+    for miss in ([0.0, 0.02, 0.0], [0.0, 0.0, -0.02], [0.04, 0.0, 0.0], [0.025, 0.0, 0.0]):
+        _put(sim, "connector", on_bar - opening + miss)
         mon.step()
         assert not mon.satisfied()
-    _put(sim, "connector", under_bar + to_origin)
+    assert m.geom_rgba[m.geom("hook_gate").id, 3] == 0.0  # the gate not shut
+    _put(sim, "connector", on_bar - opening)
     mon.step()
-    assert mon.satisfied()
+    assert mon.satisfied() and m.geom_rgba[m.geom("hook_gate").id, 3] == 1.0
     for _ in range(200):  # it hangs from the bar
         sim.step()
-    loop = sim.data.site_xpos[sim.model.site("hook").id]
-    assert math.hypot(loop[1] - p["bar_y"], loop[2] - under_bar[2]) < 0.005
+    loop = d.site_xpos[m.site("hook").id]
+    assert np.linalg.norm(loop - on_bar) < 0.005
 
 
 def test_power_needs_the_turn_and_the_lever() -> None:

@@ -18,12 +18,13 @@ import numpy as np
 from samavatar.geometry import Array
 from samavatar.sim.mjcf import FINGERS
 from samavatar.sim.simulator import Simulator
-from samavatar.tasks.scenes import CONNECTOR_HALF_LEN, CONNECTOR_R, HOOK_LOOP_R, SOCKET_R, TaskLayout
+from samavatar.tasks.scenes import CONNECTOR_HALF_LEN, CONNECTOR_R, SOCKET_R, TaskLayout
 
 HELD_RADIUS_M = 0.08  # an object in a hand touches it and lies this close to its grasp point
 MATE_ANGLE_RAD = math.radians(15.0)
 MATE_DEPTH_M = 0.008  # the pin this far into the sleeve (of its 12 mm) latches the plugs
-HOOK_CAPTURE_M = 0.02
+HOOK_CAPTURE_M = 0.01  # the bar this close to the middle of the hook's opening (in y and z): inside it
+HOOK_ON_BAR_M = 0.01  # ... and the loop at least this far onto the bar from its end
 SWITCH_UP_RAD = -1.4  # where a flipped switch's lever comes to rest
 
 
@@ -160,17 +161,18 @@ class TaskMonitor:
             self._activate("mated", relpose)
 
     def _hook(self) -> None:
-        """The hook's loop pushed up against the crossbar (its top within 2 cm of the bar's axis, under it)
-        snaps on: the loop's centre then hangs from the bar where it touched."""
+        """The crossbar through the hook's loop (within 1 cm of the middle of its opening, so the 1 cm
+        bar is inside it, and 1 cm or more onto the bar: its spring gate has given way) snaps it on:
+        the loop then hangs from the bar where it is."""
         d, m, p = self.sim.data, self.sim.model, self.layout.params
         loop = d.site_xpos[m.site("hook").id]
-        dy, dz = p["bar_y"] - loop[1], p["bar_z"] - loop[2]
-        on_bar = abs(dy) < HOOK_LOOP_R and 0.0 < dz < HOOK_LOOP_R + HOOK_CAPTURE_M
-        if self.flags["handed_over"] and on_bar and p["bar_x0"] <= loop[0] <= p["bar_x1"]:
+        inside = abs(p["bar_y"] - loop[1]) < HOOK_CAPTURE_M and abs(p["bar_z"] - loop[2]) < HOOK_CAPTURE_M
+        if self.flags["handed_over"] and inside and p["bar_x0"] <= loop[0] <= p["bar_x1"] - HOOK_ON_BAR_M:
             anchor = m.body("bar_anchor").id
 
             def at_hook(eq: int) -> None:
                 m.eq_data[eq, 3:6] = loop - d.xpos[anchor]
+                m.geom_rgba[m.geom("hook_gate").id, 3] = 1.0  # the gate is seen shut
 
             self._activate("hooked", at_hook)
 

@@ -240,15 +240,17 @@ def reconnection(seed: int) -> TaskLayout:
     )
 
 
-HOOK_Y = -0.045  # the spring hook's loop, along the securing cable end (from the connector's centre)
-HOOK_LOOP_R = 0.03  # the loop stands round the shank: whichever way the shank rolls, its top is 3 cm up
+HOOK_Y = -0.045  # the spring hook's swivel, along the securing cable end (from the connector's centre)
+HOOK_HALF_W, HOOK_DEPTH = 0.025, 0.05  # its loop hangs from the swivel: 5 cm wide (along the cable), 5 cm deep
+HOOK_OPENING = 0.029  # the middle of the loop's opening, below the cable's axis: the bar goes through there
 SECURE_GRIPS = (0.08, -0.11)  # where the left hand (boot) and the right hand (hook's shank) hold it
 
 
 def securing(seed: int) -> TaskLayout:
-    """A cable end lying along y in a cradle: boot and connector (for the left hand), then the spring
-    hook - its loop round the shank by the connector's face - and the hook's shank (for the right).
-    A crossbar runs fore and aft above the loop, 14 cm over its top: the loop has to go up onto it.
+    """A cable end lying along y in a cradle: boot and connector (for the left hand), the spring hook
+    hanging from a swivel by the connector's face, and the hook's shank (for the right). A crossbar
+    comes fore and aft from behind, between the hands, 13 cm up, and ends short of the work: the
+    cable has to be raised and the loop put onto the bar's end.
 
     The body's frame is the world's (it lies along y); its origin is the connector's centre."""
     rng = np.random.default_rng(seed)
@@ -256,7 +258,8 @@ def securing(seed: int) -> TaskLayout:
     yc = 0.02 + rng.uniform(-0.01, 0.01)
     z = STAND_TOP_Z + CONNECTOR_HALF_LEN
     bar_y = yc + HOOK_Y + rng.uniform(-0.01, 0.01)
-    bar_z = z + HOOK_LOOP_R + 0.14 + rng.uniform(-0.01, 0.01)
+    bar_x0, bar_x1 = -0.05, 0.12 + rng.uniform(-0.01, 0.01)
+    bar_z = z + 0.13 - HOOK_OPENING + rng.uniform(-0.01, 0.01)  # the cable 12-14 cm up, the bar in the loop
     posts = []
     for y_end, r in ((0.125, BOOT_R), (-0.165, 0.008)):
         half = (z - r - TABLE_TOP_Z) / 2
@@ -269,24 +272,48 @@ def securing(seed: int) -> TaskLayout:
     xml = [
         _table(x0, 0.0, (0.12, 0.34)),
         *posts,
-        f'<body name="connector" pos="{_f(x0)} {_f(yc)} {_f(z)}"><freejoint/>'
-        # 100 g, balanced where the left hand takes it (the cable in the boot)
-        f'<inertial pos="0 {_f(g_left)} 0" mass="0.1" diaginertia="7.5e-4 1e-5 7.5e-4"/>'
-        f'<geom class="prop" type="cylinder" fromto="0 0.03 0 0 0.13 0" size="{BOOT_R}" rgba="0.12 0.12 0.12 1"/>'
-        f'<geom class="prop" type="cylinder" fromto="0 -0.03 0 0 0.03 0" size="{CONNECTOR_R}" rgba="0.2 0.2 0.25 1"/>'
-        '<geom class="prop" type="cylinder" fromto="0 -0.17 0 0 -0.03 0" size="0.008" rgba="0.7 0.7 0.75 1"/>'
-        f'<geom class="prop" type="cylinder" fromto="0 {_f(HOOK_Y - 0.003)} 0 0 {_f(HOOK_Y + 0.003)} 0" '
-        f'size="{HOOK_LOOP_R}" rgba="0.85 0.7 0.1 1"/>'
-        f'<site name="hook" pos="0 {_f(HOOK_Y)} 0" size="0.006" rgba="1 0.8 0 1"/>'
-        f'<site name="connector_grip_left" pos="0 {_f(g_left)} 0" size="0.004"/>'
-        f'<site name="connector_grip_right" pos="0 {_f(g_right)} 0" size="0.004"/></body>',
-        f'<geom name="crossbar" class="prop" type="capsule" fromto="{_f(x0 - 0.14)} {_f(bar_y)} {_f(bar_z)} '
-        f'{_f(x0 + 0.16)} {_f(bar_y)} {_f(bar_z)}" size="0.01" rgba="0.5 0.5 0.55 1"/>',
-        f'<body name="bar_anchor" pos="{_f(x0)} {_f(bar_y)} {_f(bar_z)}"/>',
+        "".join(
+            [
+                f'<body name="connector" pos="{_f(x0)} {_f(yc)} {_f(z)}"><freejoint/>',
+                # 100 g, balanced where the left hand takes it (the cable in the boot)
+                f'<inertial pos="0 {_f(g_left)} 0" mass="0.1" diaginertia="7.5e-4 1e-5 7.5e-4"/>',
+                f'<geom class="prop" type="cylinder" fromto="0 0.03 0 0 0.13 0" size="{BOOT_R}" '
+                'rgba="0.12 0.12 0.12 1"/>',
+                f'<geom class="prop" type="cylinder" fromto="0 -0.03 0 0 0.03 0" size="{CONNECTOR_R}" '
+                'rgba="0.2 0.2 0.25 1"/>',
+                '<geom class="prop" type="cylinder" fromto="0 -0.17 0 0 -0.03 0" size="0.008" rgba="0.7 0.7 0.75 1"/>',
+                # the spring hook hangs from a swivel round the cable, whichever way the hands roll it;
+                # its gate gives way to a bar pushed into the loop, so the loop does not collide
+                f'<body name="hook" pos="0 {_f(HOOK_Y)} 0"><joint name="swivel" type="hinge" axis="0 1 0" '
+                'damping="0.003"/><inertial pos="0 0 -0.03" mass="0.02" diaginertia="4e-6 4e-6 4e-6"/>',
+                *(
+                    f'<geom type="capsule" fromto="0 {_f(a)} {_f(-za)} 0 {_f(b)} {_f(-zb)}" size="0.003" '
+                    'contype="0" conaffinity="0" group="1" mass="0" rgba="0.85 0.7 0.1 1"/>'
+                    for a, za, b, zb in (
+                        (-HOOK_HALF_W, 0.004, -HOOK_HALF_W, HOOK_DEPTH),
+                        (HOOK_HALF_W, 0.004, HOOK_HALF_W, HOOK_DEPTH),
+                        (-HOOK_HALF_W, HOOK_DEPTH, HOOK_HALF_W, HOOK_DEPTH),
+                        (-HOOK_HALF_W, 0.004, HOOK_HALF_W, 0.004),
+                    )
+                ),
+                # the gate: it shows once it has snapped shut round the bar (TaskMonitor)
+                f'<geom name="hook_gate" type="capsule" fromto="0 {_f(-HOOK_HALF_W)} {_f(-HOOK_OPENING - 0.014)} 0 '
+                f'{_f(HOOK_HALF_W)} {_f(-HOOK_OPENING - 0.014)}" size="0.0025" contype="0" conaffinity="0" '
+                'group="1" mass="0" rgba="0.3 0.8 0.3 0"/>',
+                f'<site name="hook" pos="0 0 {_f(-HOOK_OPENING)}" size="0.004" rgba="1 0.8 0 1"/></body>',
+                f'<site name="connector_grip_left" pos="0 {_f(g_left)} 0" size="0.004"/>',
+                f'<site name="connector_grip_right" pos="0 {_f(g_right)} 0" size="0.004"/></body>',
+            ]
+        ),
+        # the crossbar comes from behind the work (fore and aft, between the hands) and ends short of
+        # where the cable is lifted: the loop goes onto its end
+        f'<geom name="crossbar" class="prop" type="capsule" fromto="{_f(bar_x0)} {_f(bar_y)} {_f(bar_z)} '
+        f'{_f(bar_x1)} {_f(bar_y)} {_f(bar_z)}" size="0.01" rgba="0.5 0.5 0.55 1"/>',
+        f'<body name="bar_anchor" pos="{_f(bar_x1)} {_f(bar_y)} {_f(bar_z)}"/>',
     ]
     extra = (
-        '<equality><connect name="hooked" body1="connector" body2="bar_anchor" '
-        f'anchor="0 {_f(HOOK_Y)} 0" active="false"/></equality>'
+        f'<equality><connect name="hooked" body1="hook" body2="bar_anchor" anchor="0 0 {_f(-HOOK_OPENING)}" '
+        'active="false"/></equality>'
     )
     return TaskLayout(
         "securing",
@@ -294,7 +321,7 @@ def securing(seed: int) -> TaskLayout:
         "\n".join(xml),
         extra,
         {"connector": "connector"},
-        params={"bar_y": bar_y, "bar_z": bar_z, "bar_x0": x0 - 0.14, "bar_x1": x0 + 0.16, "start_z": z},
+        params={"bar_y": bar_y, "bar_z": bar_z, "bar_x0": bar_x0, "bar_x1": bar_x1, "start_z": z},
     )
 
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from samavatar.geometry import Array, rot_y, rotation_from_axis_angle
 from samavatar.tasks.monitor import TaskMonitor
-from samavatar.tasks.scenes import GRIP_S, HOOK_LOOP_R, TaskLayout
+from samavatar.tasks.scenes import GRIP_S, TaskLayout
 from samavatar.teleop.local import LocalOperator
 
 Script = Callable[[LocalOperator, TaskLayout, TaskMonitor], None]
@@ -183,8 +183,7 @@ def reconnection(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) ->
 HAND_OVER_AT_B = np.array([0.20, 0.0, -0.68])  # the left hand holds the cable end here, low (y: where it is)
 SHANK_IN_LEVEL_MOUTH_B = np.array([0.0, 0.0, 0.01])  # the shank relative to a level hand's grasp point
 SLIDE_ON_M = 0.10  # the right hand starts this far out along the shank and slides on
-BAR_R = 0.01
-ON_BAR_M = 0.012  # the loop's top this close under the bar: it has snapped on
+ONTO_BAR_M = 0.03  # how far onto the bar's end the loop goes
 
 
 def _along(op: LocalOperator) -> Array:
@@ -195,7 +194,7 @@ def _along(op: LocalOperator) -> Array:
 
 def securing(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> None:
     """Left hand takes the cable end by the boot; right hand slides onto the hook's shank and takes it;
-    left lets go; climb until the hook's loop is on the crossbar."""
+    left lets go; climb to the crossbar's height and put the hook's loop onto its end."""
     op.move_palm_to(  # the right hand out of the way while the left picks it up
         "right",
         op.palm_B("right") + np.array([0.0, -0.04, 0.0]),
@@ -223,20 +222,19 @@ def securing(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> Non
     op.hand("left", 0.0, seconds=1.5)
     op.move_palm_to("left", op.grasp_point_B("left") + np.array([0.0, 0.08, 0.0]), speed_m_s=0.08, point="grasp")
     planner, band = op.robot.stack.planner, op.robot.stack.params.planner.altitude_band_m
-    for _ in range(10):  # up, under the bar, until the loop is on it
-        loop, bar = op.see_site("hook"), op.see("bar_anchor")
-        gap = bar[2] - BAR_R - (loop[2] + HOOK_LOOP_R)
-        if gap < ON_BAR_M:
-            break
-        if abs(bar[1] - loop[1]) > 0.004:
-            op.move_palm_to("right", op.grasp_point_B("right") + np.array([0.0, bar[1] - loop[1], 0.0]), point="grasp")
+    for _ in range(8):  # up to the bar's height, in line with it, then back onto its end
+        if op.showing("hook_gate"):
+            break  # the gate has snapped shut round the bar
+        loop, end = op.see_site("hook"), op.see("bar_anchor")
+        dz = float(end[2] - loop[2])
         room = planner.z0 + band - planner.ref.z_m
-        if room > 0.003:
-            op.climb(min(gap, room))
-        else:  # the climb is at its top: the arm does the rest
-            op.move_palm_to(
-                "right", op.grasp_point_B("right") + np.array([0.0, 0.0, gap]), speed_m_s=0.03, point="grasp"
-            )
+        if abs(dz) > 0.004 and room > 0.003:
+            op.climb(max(-0.03, min(dz, room)))
+            dz = float(op.see("bar_anchor")[2] - op.see_site("hook")[2])
+        loop, end = op.see_site("hook"), op.see("bar_anchor")
+        back = min(0.0, end[0] - ONTO_BAR_M - loop[0]) if abs(dz) < 0.006 else 0.0  # only once level with it
+        step = np.array([back, end[1] - loop[1], dz if room <= 0.003 else 0.0])
+        op.move_palm_to("right", op.grasp_point_B("right") + step, speed_m_s=0.04, point="grasp", tol_m=0.003)
 
 
 SCRIPTS: dict[str, Script] = {

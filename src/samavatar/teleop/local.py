@@ -100,6 +100,11 @@ class LocalOperator:
         """A marked point on an object (a connector's face, a lever's tip), seen from the body."""
         return self.to_body(self.robot.sim.data.site_xpos[self.robot.sim.model.site(site).id])
 
+    def showing(self, geom: str) -> bool:
+        """Whether a part of the scene shows (is drawn opaque): a hook's gate shut, say."""
+        m = self.robot.sim.model
+        return bool(m.geom_rgba[m.geom(geom).id, 3] > 0.5)
+
     def to_body(self, p_W: Array) -> Array:
         """A world point as seen from the robot's body (motion-capture pose of the body)."""
         st = self.robot.state
