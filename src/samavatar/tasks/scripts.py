@@ -5,19 +5,23 @@ it drags the virtual controllers with the grip held, turns them, pulls the trigg
 pushes the sticks, and it looks at where the hands and the objects are. It never writes
 simulator state; the referee (:class:`~samavatar.tasks.monitor.TaskMonitor`) judges.
 
-The grasp all scripts share ("from above, through the fingers"): turn the wrist a
-quarter turn so that the thumb and the fingers face each other across the object, bring
-the grasp point 7.5 cm above the object (the open fingers then pass either side of it),
-sink the whole robot 7 cm with the climb stick, close the hand and climb again. Sinking
-moves the hand straight down without moving the arm, where the arm itself could not: at
-a fixed hand orientation its 0.22 m hand and 90 deg elbow leave it only a few centimetres
-of travel.
+Two grasps, both "from above": sinking the whole robot on the climb stick moves the hands
+straight down without moving the arms, where the arms themselves could not (at a fixed hand
+orientation their 0.22 m hands and 90 deg elbows leave them only a few centimetres of travel).
+
+- An upright connector (retrieval): the wrist turned a quarter turn so that thumb and fingers
+  face each other across it, the grasp point 7.5 cm over it, sink 7 cm, close, climb.
+- Something lying along y (plugs, the securing cable end): the hand tipped down so that the
+  thumb passes behind it and the fingers in front, sink 7 cm, close; it ends across the palm.
+  Held like that, it lies along the hand's y5 axis, which a 5-DoF arm keeps level only with the
+  hand pointing straight down (:func:`level_hand_B`).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 
@@ -143,23 +147,30 @@ def point_held(op: LocalOperator, side: str, name: str, want: Array) -> None:
     )
 
 
+def take_lying(op: LocalOperator, grips: dict[str, Callable[[], Array]], climb_m: float) -> None:
+    """Take things lying along y from above, across the open mouth of each hand: hands tipped down
+    (thumb behind, fingers in front), each aimed over its grip point (seen again before each of three
+    tries), the robot sunk, the hands closed, the robot climbed by ``climb_m``."""
+    for side in grips:
+        op.move_palm_to(side, op.palm_B(side), speed_m_s=0.2, R_goal_B=TIP_DOWN @ op.palm_orientation_B(side))
+    for side, grip in grips.items():
+        in_mouth = op.palm_orientation_B(side).T @ PLUG_IN_MOUTH_B  # in the hand's own frame
+        for _ in range(3):  # aim, look again, correct
+            above = grip() - op.palm_orientation_B(side) @ in_mouth + np.array([0.0, 0.0, SINK_M])
+            op.move_palm_to(side, above, speed_m_s=0.1, point="grasp", tol_m=0.002)
+    op.climb(-SINK_M)
+    op.wait(1.0)
+    for side in grips:
+        op.hand(side, 1.0, seconds=0.0)
+    op.wait(2.0)
+    op.climb(climb_m, timeout_s=6.0)
+
+
 def reconnection(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> None:
     """Pick up both plugs by their boots, level them, line the female's mouth up with the male's pin
     and push it on."""
     pairs = (("left", "male"), ("right", "female"))
-    for side, _ in pairs:  # tipped down: thumb behind the plug, fingers in front
-        op.move_palm_to(side, op.palm_B(side), speed_m_s=0.2, R_goal_B=TIP_DOWN @ op.palm_orientation_B(side))
-    for side, name in pairs:
-        in_mouth = op.palm_orientation_B(side).T @ PLUG_IN_MOUTH_B  # in the hand's own frame
-        for _ in range(3):  # aim, look again, correct
-            above = grip_point(op, name) - op.palm_orientation_B(side) @ in_mouth + np.array([0.0, 0.0, SINK_M])
-            op.move_palm_to(side, above, speed_m_s=0.1, point="grasp", tol_m=0.002)
-    op.climb(-SINK_M)
-    op.wait(1.0)
-    for side, _ in pairs:
-        op.hand(side, 1.0, seconds=0.0)
-    op.wait(2.0)
-    op.climb(2 * SINK_M, timeout_s=6.0)
+    take_lying(op, {side: partial(grip_point, op, name) for side, name in pairs}, 2 * SINK_M)
     for side, _ in pairs:  # hands down, plugs level
         at = MATE_AT_B + np.array([0.0, op.grasp_point_B(side)[1], 0.0])
         op.move_palm_to(side, at, point="grasp", R_goal_B=level_hand_B(), tol_m=0.002, timeout_s=4.0, speed_m_s=0.08)
@@ -201,15 +212,7 @@ def securing(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> Non
         speed_m_s=0.2,
         R_goal_B=TIP_DOWN @ op.palm_orientation_B("right"),
     )
-    op.move_palm_to("left", op.palm_B("left"), speed_m_s=0.2, R_goal_B=TIP_DOWN @ op.palm_orientation_B("left"))
-    in_mouth = op.palm_orientation_B("left").T @ PLUG_IN_MOUTH_B
-    for _ in range(3):
-        above = op.see_site("connector_grip_left") - op.palm_orientation_B("left") @ in_mouth + np.array([0, 0, SINK_M])
-        op.move_palm_to("left", above, speed_m_s=0.1, point="grasp", tol_m=0.002)
-    op.climb(-SINK_M)
-    op.wait(1.0)
-    op.hand("left", 1.0, seconds=2.0)
-    op.climb(SINK_M)
+    take_lying(op, {"left": partial(op.see_site, "connector_grip_left")}, SINK_M)
     at = HAND_OVER_AT_B + np.array([0.0, op.grasp_point_B("left")[1], 0.0])  # level and low, for the right hand
     op.move_palm_to("left", at, point="grasp", R_goal_B=level_hand_B(), tol_m=0.003, timeout_s=4.0, speed_m_s=0.05)
     op.wait(1.0)
