@@ -231,6 +231,11 @@ def test_task_scenes_open_for_teleoperation() -> None:
     task = json.loads(robot.telemetry(lease=False, rejected=0))["task"]
     assert task["name"] == "power" and task["success"] is False  # not turned about
     assert [e for _, e in task["events"]] == ["switch_on"]
+    for name in TASKS:  # every task scene opens with its referee
+        other = robot_side_for(name, seed=1)
+        for _ in range(5):
+            other.tick()
+        assert json.loads(other.telemetry(lease=False, rejected=0))["task"]["name"] == name
     server = TeleopServer(robot, "127.0.0.1", 0, video=VideoConfig(enabled=False))
     server.run_in_thread()
     try:

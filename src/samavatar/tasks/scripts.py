@@ -39,11 +39,15 @@ TIP_DOWN = rot_y(math.radians(37.0))  # home's hand axis 38 deg below horizontal
 
 
 def turn_wrist_sideways(op: LocalOperator, side: str) -> bool:
-    """A quarter turn about the hand's axis (mirrored for the right hand), lifting it clear as it turns."""
+    """A quarter turn about the hand's axis (mirrored for the right hand): lift the hand clear of
+    what is under it first, then turn it there (turning on the way up, the fingers can sweep a
+    connector standing just in front of them off its stand)."""
     R0 = op.palm_orientation_B(side)
     sign = 1.0 if side == "left" else -1.0
     goal = rotation_from_axis_angle(R0[:, 2], sign * math.pi / 2) @ R0
-    return op.move_palm_to(side, op.grasp_point_B(side) + np.array([-0.03, 0.0, 0.05]), point="grasp", R_goal_B=goal)
+    clear = op.grasp_point_B(side) + np.array([-0.03, 0.0, 0.05])
+    op.move_palm_to(side, clear, point="grasp", speed_m_s=0.2)
+    return op.move_palm_to(side, clear, point="grasp", R_goal_B=goal)
 
 
 def over(op: LocalOperator, side: str, obj_B: Array) -> bool:
@@ -195,6 +199,7 @@ HAND_OVER_AT_B = np.array([0.20, 0.0, -0.68])  # the left hand holds the cable e
 SHANK_IN_LEVEL_MOUTH_B = np.array([0.0, 0.0, 0.01])  # the shank relative to a level hand's grasp point
 SLIDE_ON_M = 0.10  # the right hand starts this far out along the shank and slides on
 ONTO_BAR_M = 0.03  # how far onto the bar's end the loop goes
+LEFT_CLEAR_B = np.array([0.12, 0.24, -0.52])  # where the left palm waits once it has let go
 
 
 def _along(op: LocalOperator) -> Array:
@@ -224,6 +229,7 @@ def securing(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> Non
     op.hand("right", 1.0, seconds=2.0)
     op.hand("left", 0.0, seconds=1.5)
     op.move_palm_to("left", op.grasp_point_B("left") + np.array([0.0, 0.08, 0.0]), speed_m_s=0.08, point="grasp")
+    op.move_palm_to("left", LEFT_CLEAR_B, speed_m_s=0.15, timeout_s=2.0)  # out of the way, up by the shoulder
     planner, band = op.robot.stack.planner, op.robot.stack.params.planner.altitude_band_m
     for _ in range(8):  # up to the bar's height, in line with it, then back onto its end
         if op.showing("hook_gate"):
@@ -231,13 +237,15 @@ def securing(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> Non
         loop, end = op.see_site("hook"), op.see("bar_anchor")
         dz = float(end[2] - loop[2])
         room = planner.z0 + band - planner.ref.z_m
-        if abs(dz) > 0.004 and room > 0.003:
-            op.climb(max(-0.03, min(dz, room)))
+        if dz > 0.004 and room > 0.003:  # up with the climb stick; down (or the last bit up) with the arm
+            op.climb(min(dz, room))
             dz = float(op.see("bar_anchor")[2] - op.see_site("hook")[2])
         loop, end = op.see_site("hook"), op.see("bar_anchor")
         back = min(0.0, end[0] - ONTO_BAR_M - loop[0]) if abs(dz) < 0.006 else 0.0  # only once level with it
-        step = np.array([back, end[1] - loop[1], dz if room <= 0.003 else 0.0])
-        op.move_palm_to("right", op.grasp_point_B("right") + step, speed_m_s=0.04, point="grasp", tol_m=0.003)
+        step = np.array([back, end[1] - loop[1], dz])
+        op.move_palm_to(  # then look again
+            "right", op.grasp_point_B("right") + step, speed_m_s=0.04, point="grasp", tol_m=0.003, timeout_s=2.0
+        )
 
 
 SCRIPTS: dict[str, Script] = {
