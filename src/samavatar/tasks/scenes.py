@@ -151,15 +151,15 @@ SOCKET_R, SOCKET_DEPTH = 0.0085, 0.016  # the female's sleeve: 3.5 mm of play ro
 CRADLE_S = (-0.085, 0.08)  # a lying plug's cradle posts: under its back end and under its shell
 
 
-def _cradle(x: float, y: float, z: float, face: float) -> str:
-    """Two pairs of thin posts that a lying plug (axis at height ``z``, along y) nests between, one
-    pair under its back end and one under its shell: the hand closes round the boot between them."""
+def _cradle(x: float, y: float, z: float, supports: list[tuple[float, float]]) -> str:
+    """Pairs of thin posts that something lying along y (axis at height ``z``) nests between, one
+    pair at each ``(y offset, radius there)``: the hands close round it between them."""
     out = []
-    for s, r in zip(CRADLE_S, (BOOT_R, CONNECTOR_R), strict=True):
+    for dy, r in supports:
         half = (z - r - TABLE_TOP_Z) / 2
         for k in (-0.006, 0.006):
             out.append(
-                f'<geom class="prop" type="cylinder" size="0.003 {_f(half)}" pos="{_f(x + k)} {_f(y + face * s)} '
+                f'<geom class="prop" type="cylinder" size="0.003 {_f(half)}" pos="{_f(x + k)} {_f(y + dy)} '
                 f'{_f(TABLE_TOP_Z + half)}" rgba="0.4 0.4 0.42 1"/>'
             )
     return "\n".join(out)
@@ -220,8 +220,9 @@ def reconnection(seed: int) -> TaskLayout:
     xm, xf = x0 + rng.uniform(-0.008, 0.008), x0 + rng.uniform(-0.008, 0.008)
     xml = [
         _table(x0, 0.0, (0.12, 0.34)),
-        _cradle(xm, ym, z, -1.0),
-        _cradle(xf, yf, z, +1.0),
+        # under a plug's back end and under its shell
+        _cradle(xm, ym, z, [(-s, r) for s, r in zip(CRADLE_S, (BOOT_R, CONNECTOR_R), strict=True)]),
+        _cradle(xf, yf, z, [(s, r) for s, r in zip(CRADLE_S, (BOOT_R, CONNECTOR_R), strict=True)]),
         _plug("male", (xm, ym, z), -1.0, True, "0.2 0.2 0.25 1"),
         _plug("female", (xf, yf, z), +1.0, False, "0.6 0.5 0.1 1"),
     ]
@@ -260,18 +261,10 @@ def securing(seed: int) -> TaskLayout:
     bar_y = yc + HOOK_Y + rng.uniform(-0.01, 0.01)
     bar_x0, bar_x1 = -0.05, 0.12 + rng.uniform(-0.01, 0.01)
     bar_z = z + 0.13 - HOOK_OPENING + rng.uniform(-0.01, 0.01)  # the cable 12-14 cm up, the bar in the loop
-    posts = []
-    for y_end, r in ((0.125, BOOT_R), (-0.165, 0.008)):
-        half = (z - r - TABLE_TOP_Z) / 2
-        for k in (-0.006, 0.006):
-            posts.append(
-                f'<geom class="prop" type="cylinder" size="0.003 {_f(half)}" pos="{_f(x0 + k)} {_f(yc + y_end)} '
-                f'{_f(TABLE_TOP_Z + half)}" rgba="0.4 0.4 0.42 1"/>'
-            )
     g_left, g_right = SECURE_GRIPS
     xml = [
         _table(x0, 0.0, (0.12, 0.34)),
-        *posts,
+        _cradle(x0, yc, z, [(0.125, BOOT_R), (-0.165, 0.008)]),  # under the boot's end and the shank's
         "".join(
             [
                 f'<body name="connector" pos="{_f(x0)} {_f(yc)} {_f(z)}"><freejoint/>',
