@@ -161,9 +161,9 @@ class TaskMonitor:
             self._activate("mated", relpose)
 
     def _hook(self) -> None:
-        """The crossbar through the hook's loop (within 1 cm of the middle of its opening, so the 1 cm
-        bar is inside it, and 1 cm or more onto the bar: its spring gate has given way) snaps it on:
-        the loop then hangs from the bar where it is."""
+        """The crossbar through the hook's loop - its axis within 1 cm of the middle of the 5 cm
+        opening (so the bar, 1 cm in radius, lies inside it) and the loop 1 cm or more onto the bar:
+        its spring gate has given way - snaps it on; the loop then hangs from the bar where it is."""
         d, m, p = self.sim.data, self.sim.model, self.layout.params
         loop = d.site_xpos[m.site("hook").id]
         inside = abs(p["bar_y"] - loop[1]) < HOOK_CAPTURE_M and abs(p["bar_z"] - loop[2]) < HOOK_CAPTURE_M
