@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from samavatar.geometry import rotation_from_quat
 from samavatar.teleop.local import LocalOperator
@@ -54,9 +55,11 @@ def test_a_quarter_turn_of_the_wrist_keeps_the_palm_in_place() -> None:
 def test_closes_a_hand_and_climbs() -> None:
     robot = RobotSide("rig")
     op = LocalOperator(robot)
-    z0 = robot.stack.planner.ref.z_m
+    z0, room = robot.stack.planner.ref.z_m, op.climb_room()
+    assert room == pytest.approx(robot.stack.params.planner.altitude_band_m)  # starts in the band's middle
     op.hand("left", 1.0, seconds=1.5)
     op.climb(0.04)
+    assert op.climb_room() == pytest.approx(room - 0.04, abs=0.003)
     assert robot.state.hand_closure[0] > 0.95
     assert abs(robot.stack.planner.ref.z_m - z0 - 0.04) < 0.005
     op.wait(2.0)  # the altitude loop (k1 = 4 /s^2) takes a couple of seconds to get there

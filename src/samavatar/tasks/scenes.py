@@ -237,7 +237,6 @@ def reconnection(seed: int) -> TaskLayout:
         "\n".join(xml),
         extra,
         {"male": "male", "female": "female"},
-        params={"start_z_male": z, "start_z_female": z},
     )
 
 

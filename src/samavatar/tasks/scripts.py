@@ -120,10 +120,15 @@ def level_hand_B() -> Array:
     return np.column_stack([np.cross(y5, z5), y5, z5])
 
 
+def seen_direction(op: LocalOperator, from_site: str, to_site: str) -> Array:
+    """The unit vector from one marked point to another, as the operator sees them."""
+    a = op.see_site(to_site) - op.see_site(from_site)
+    return np.asarray(a / np.linalg.norm(a))
+
+
 def seen_axis(op: LocalOperator, name: str) -> Array:
     """A plug's axis (back to face) as the operator sees it."""
-    a = op.see_site(f"{name}_face") - op.see_site(f"{name}_back")
-    return np.asarray(a / np.linalg.norm(a))
+    return seen_direction(op, f"{name}_back", f"{name}_face")
 
 
 def grip_point(op: LocalOperator, name: str) -> Array:
@@ -202,12 +207,6 @@ ONTO_BAR_M = 0.03  # how far onto the bar's end the loop goes
 LEFT_CLEAR_B = np.array([0.12, 0.24, -0.52])  # where the left palm waits once it has let go
 
 
-def _along(op: LocalOperator) -> Array:
-    """The cable end's axis from the left grip toward the right one, as seen."""
-    a = op.see_site("connector_grip_right") - op.see_site("connector_grip_left")
-    return np.asarray(a / np.linalg.norm(a))
-
-
 def securing(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> None:
     """Left hand takes the cable end by the boot; right hand slides onto the hook's shank and takes it;
     left lets go; climb to the crossbar's height and put the hook's loop onto its end."""
@@ -222,7 +221,8 @@ def securing(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> Non
     op.move_palm_to("left", at, point="grasp", R_goal_B=level_hand_B(), tol_m=0.003, timeout_s=4.0, speed_m_s=0.05)
     op.wait(1.0)
     for out in (SLIDE_ON_M, SLIDE_ON_M, 0.04, 0.0, 0.0):  # beside the shank's end, then on along it
-        target = op.see_site("connector_grip_right") - SHANK_IN_LEVEL_MOUTH_B + out * _along(op)
+        along = seen_direction(op, "connector_grip_left", "connector_grip_right")
+        target = op.see_site("connector_grip_right") - SHANK_IN_LEVEL_MOUTH_B + out * along
         op.move_palm_to(
             "right", target, speed_m_s=0.05, point="grasp", tol_m=0.003, timeout_s=3.0, R_goal_B=level_hand_B()
         )
@@ -230,13 +230,12 @@ def securing(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> Non
     op.hand("left", 0.0, seconds=1.5)
     op.move_palm_to("left", op.grasp_point_B("left") + np.array([0.0, 0.08, 0.0]), speed_m_s=0.08, point="grasp")
     op.move_palm_to("left", LEFT_CLEAR_B, speed_m_s=0.15, timeout_s=2.0)  # out of the way, up by the shoulder
-    planner, band = op.robot.stack.planner, op.robot.stack.params.planner.altitude_band_m
     for _ in range(8):  # up to the bar's height, in line with it, then back onto its end
         if op.showing("hook_gate"):
             break  # the gate has snapped shut round the bar
         loop, end = op.see_site("hook"), op.see("bar_anchor")
         dz = float(end[2] - loop[2])
-        room = planner.z0 + band - planner.ref.z_m
+        room = op.climb_room()
         if dz > 0.004 and room > 0.003:  # up with the climb stick; down (or the last bit up) with the arm
             op.climb(min(dz, room))
             dz = float(op.see("bar_anchor")[2] - op.see_site("hook")[2])

@@ -210,6 +210,11 @@ class LocalOperator:
         stick[0] = 0.0
         self.wait(1.0)
 
+    def climb_room(self) -> float:
+        """How much higher the climb stick can still take the robot (the altitude band's top)."""
+        planner = self.robot.stack.planner
+        return float(planner.z0 + self.robot.stack.params.planner.altitude_band_m - planner.ref.z_m)
+
     def climb(self, dz_m: float, timeout_s: float = 4.0) -> None:
         """Left stick until the altitude reference has moved by dz (the planner caps the rate)."""
         z0 = self.robot.stack.planner.ref.z_m
