@@ -81,6 +81,47 @@ def test_supervisor_modes_and_watchdog() -> None:
     s.estop(1.0)
     s.intent_received(1.1)
     assert s.update(1.1) == "estop"  # latched
-    s.reset(1.2)
-    assert s.update(1.2) == "idle"
+    assert s.reset(1.2)
+    assert s.update(1.2) == "hold" and not s.armed  # out of the e-stop, but not flying
+    s.intent_received(1.25)
+    assert s.update(1.3) == "hold"  # fresh input alone does not fly a disarmed robot
+    assert s.arm(1.4)
+    s.intent_received(1.35)  # from before the arm: stale
+    assert s.update(1.45) == "hold"
+    s.intent_received(1.5)
+    assert s.update(1.5) == "flying"
+    assert not s.reset(1.6) and not s.arm(1.6)  # neither does anything while flying
     assert any("no operator intent" in e for _, e in s.events)
+    assert any("e-stop reset" in e and "disarmed" in e for _, e in s.events)
+    assert [e for _, e in s.events if e.startswith("hold: armed")]  # every change of state carries its cause
+
+
+def test_reset_holds_where_the_robot_is_now() -> None:
+    from samavatar.control.base import ControllerModel
+    from samavatar.control.planner import OperatorIntent
+    from samavatar.control.stack import OnboardStack
+    from samavatar.interfaces import RobotState, zeros_state
+    from samavatar.params import POSES
+
+    def state(t: float, z: float, psi: float) -> RobotState:
+        s = zeros_state(t)
+        s.p_W[2] = z
+        s.quat_WB = np.array([np.cos(psi / 2), 0.0, 0.0, np.sin(psi / 2)])
+        s.euler_rad[2] = psi
+        s.q_lb = np.array(POSES["home"])
+        s.tether_tension_n = 147.0
+        return s
+
+    stack = OnboardStack(ControllerModel.nominal(DEFAULT_ROBOT, 147.0))
+    stack.start(state(0.0, 1.50, 0.0))
+    stack.tick(state(0.01, 1.50, 0.0), OperatorIntent(0.01, climb_rate_m_s=0.1, yaw_rate_rad_s=0.5))
+    stack.supervisor.estop(0.5)
+    cmd = stack.tick(state(0.51, 1.45, 0.3), None)
+    assert cmd.autopilot.thrust_fraction == 0.0
+    assert stack.reset_estop(state(2.0, 1.42, 0.25))  # it fell 8 cm and turned while stopped
+    assert stack.supervisor.mode == "hold"
+    assert stack.planner.ref.z_m == pytest.approx(1.42) and stack.planner.ref.psi_rad == pytest.approx(0.25)
+    stack.tick(state(2.01, 1.42, 0.25), OperatorIntent(2.01, climb_rate_m_s=0.1))  # old sticks, fresh message
+    assert stack.supervisor.mode == "hold"
+    assert stack.planner.ref.z_m == pytest.approx(1.42)  # hold: the climb stick is ignored
+    assert not stack.reset_estop(state(2.1, 1.42, 0.25))  # not in e-stop any more

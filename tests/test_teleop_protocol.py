@@ -11,6 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from samavatar.params import DEFAULT_CONTROL
 from samavatar.teleop.mapping import R_BX, TeleopMapper
 from samavatar.teleop.protocol import (
     MAX_MESSAGE_BYTES,
@@ -204,7 +205,7 @@ def test_recenter_and_head_direction() -> None:
     m.recenter()
     m.update(_input(1, head_q=q), 0.01)
     assert m.head_yaw_pitch[0] == pytest.approx(0.0)  # now that pose is neutral
-    assert m.head_yaw_pitch[1] == pytest.approx(0.52)
+    assert m.head_yaw_pitch[1] == pytest.approx(DEFAULT_CONTROL.planner.neutral_view_pitch_rad)
 
 
 def test_controller_rotation_turns_the_palm_target() -> None:

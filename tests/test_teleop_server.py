@@ -7,6 +7,7 @@ import ssl
 import subprocess
 import time
 import urllib.error
+import urllib.parse
 import urllib.request
 from collections.abc import Iterator
 from pathlib import Path
@@ -91,7 +92,27 @@ def test_token_is_required_off_loopback() -> None:
             with pytest.raises(urllib.error.HTTPError) as err:
                 urllib.request.urlopen(url)
             assert err.value.code == code
-        assert urllib.request.urlopen(base + f"?token={s.token}").status == 200
+        page = urllib.request.urlopen(base + f"?token={s.token}")
+        assert page.status == 200
+        cookie = page.headers["Set-Cookie"]  # the page's own requests carry the token from now on
+        assert cookie.startswith(f"samavatar_token={s.token};") and "HttpOnly" in cookie
+        assert "SameSite=Strict" in cookie and "Secure" not in cookie  # plain HTTP here
+        for asset in ("app.js", "style.css"):
+            with pytest.raises(urllib.error.HTTPError) as err:
+                urllib.request.urlopen(base + asset)
+            assert err.value.code == 401
+            req = urllib.request.Request(base + asset, headers={"Cookie": f"samavatar_token={s.token}"})
+            assert urllib.request.urlopen(req).status == 200
+            bad = urllib.request.Request(base + asset, headers={"Cookie": "samavatar_token=wrong; other=1"})
+            with pytest.raises(urllib.error.HTTPError) as err:
+                urllib.request.urlopen(bad)
+            assert err.value.code == 403
+        for junk in ("\u00e9t\u00e9", "a" * 300, "=;;=", "\x00"):  # no 500 for any token
+            with pytest.raises(urllib.error.HTTPError) as err:
+                urllib.request.urlopen(base + "?token=" + urllib.parse.quote(junk))
+            assert err.value.code == 403
+        with connect(_ws_url(s), additional_headers={"Cookie": f"samavatar_token={s.token}"}) as ws:
+            assert json.loads(ws.recv())["type"] == "welcome"
         with pytest.raises(Exception, match="401"):
             connect(_ws_url(s))
         with pytest.raises(Exception, match="403"):
@@ -204,21 +225,102 @@ def test_hostile_messages_are_rejected_and_never_reach_the_robot(server: TeleopS
         assert server.robot.mapper.last_input.seq == 9  # type: ignore[union-attr]
 
 
-def test_estop_latches(server: TeleopServer) -> None:
+def _events(ws, seconds: float) -> list[str]:  # type: ignore[no-untyped-def]
+    """Every event text that arrives within ``seconds``."""
+    out, t0 = [], time.time()
+    while time.time() - t0 < seconds:
+        try:
+            m = ws.recv(timeout=max(0.01, seconds - (time.time() - t0)))
+        except TimeoutError:
+            break
+        if isinstance(m, str) and json.loads(m)["type"] == "event":
+            out.append(json.loads(m)["text"])
+    return out
+
+
+def test_estop_latches_reset_holds_and_only_arm_flies(server: TeleopServer) -> None:
     with connect(_ws_url(server)) as ws:
-        ws.send(encode("hello", role="operator"))
+        ws.send(encode("hello", role="operator", client="test"))
+        for i in range(10):
+            ws.send(_input(i))
+            time.sleep(0.02)
+        assert _telemetry(ws)["mode"] == "flying"
         ws.send(encode("estop"))
-        texts = [_messages(ws, "event", 2.0)["text"] for _ in range(2)]  # the lease event, then the e-stop
-        assert "EMERGENCY STOP" in texts
-        for i in range(5):
+        events = _events(ws, 0.4)
+        assert any(e.startswith("EMERGENCY STOP") for e in events), events
+        assert any("flying -> estop: emergency stop from client" in e for e in events), events  # the cause, logged
+        for i in range(10, 15):
             ws.send(_input(i))
         time.sleep(0.1)
         assert _telemetry(ws)["mode"] == "estop"
         assert server.robot.sim.autopilot.command.thrust_fraction == 0.0
+        ws.send(encode("arm"))  # arming does not leave an e-stop
+        assert _messages(ws, "error")["code"] == "cannot_arm"
+        ws.send(encode("reset"))
+        for i in range(15, 40):  # the operator keeps sending input, sticks and all
+            ws.send(_input(i))
+            time.sleep(0.02)
+        t = _telemetry(ws)
+        assert t["mode"] == "hold" and t["armed"] is False, t
+        assert "e-stop reset by client" in t["mode_cause"] and "disarmed" in t["mode_cause"]
+        ws.send(encode("arm"))
+        for i in range(40, 50):
+            ws.send(_input(i))
+            time.sleep(0.02)
+        t = _telemetry(ws)
+        assert t["mode"] == "flying" and t["armed"] is True
+        ws.send(encode("reset"))  # no e-stop to leave: refused, nothing changes
+        assert _messages(ws, "error")["code"] == "not_in_estop"
+    causes = [e for _, e in server.robot.stack.supervisor.events]
+    assert any(c.startswith("hold: armed by client") for c in causes), causes
+    assert any(c.startswith("hold -> flying: operator intent resumed") for c in causes), causes
+
+
+def test_a_watcher_is_refused_and_counted_alone(server: TeleopServer) -> None:
+    with connect(_ws_url(server)) as op, connect(_ws_url(server)) as watcher:
+        op.send(encode("hello", role="operator"))
+        assert _messages(op, "event")["text"].startswith("you hold the lease")
+        watcher.send(encode("hello", role="watcher"))
+        for i in range(5):
+            watcher.send(_input(i))
+            watcher.send(encode("reset"))
+        time.sleep(0.2)
+        assert _telemetry(watcher)["rejected"] == 10
+        t = _telemetry(op)
+        assert t["rejected"] == 0 and t["lease"] is True and t["lease_free"] is False
+        watcher.send(encode("estop"))  # but anyone may stop the robot
+        time.sleep(0.1)
+        assert _telemetry(op)["mode"] == "estop"
+
+
+def test_telemetry_says_what_the_operator_must_know(server: TeleopServer) -> None:
+    with connect(_ws_url(server)) as ws:
+        ws.send(encode("hello", role="operator"))
+        t = _telemetry(ws)
+        for key in ("lag_ticks", "warnings", "neck_rad", "hand_targets_B", "armed", "mode_cause", "video"):
+            assert key in t, key
+        assert len(t["hand_targets_B"]) == 2 and len(t["neck_rad"]) == 2
+        far = (0.2, 1.0, -1.3)  # drag the right controller a metre forward: beyond the arm's reach
+        for i in range(40):
+            ws.send(_input(i, right_p=(0.2, 1.0, -0.3 - 1.0 * min(i, 10) / 10) if i < 40 else far))
+            time.sleep(0.02)
+        assert "workspace_right" in _telemetry(ws)["warnings"]
+        server.robot._last_late_wall = time.perf_counter()  # as the loop does when a tick ends late
+        server.robot.lag_ticks += 1
+        t = _telemetry(ws)
+        assert "loop_late" in t["warnings"] and t["lag_ticks"] >= 1
+
+
+def test_video_size_must_be_a_zed_mini_image() -> None:
+    for w, h in ((320, 240), (640, 480), (100, 100)):
+        with pytest.raises(ValueError, match="16:9"):
+            VideoConfig(w, h)
+    VideoConfig(640, 360)
+    VideoConfig(1280, 720)
 
 
 def test_video_frames_are_streamed_with_timestamps() -> None:
-    s = _start(video=VideoConfig(width=80, height=60, fps=10.0))
+    s = _start(video=VideoConfig(width=96, height=54, fps=10.0))
     try:
         with connect(_ws_url(s)) as ws:
             frames = []
@@ -229,7 +331,7 @@ def test_video_frames_are_streamed_with_timestamps() -> None:
                     frames.append(decode_frame(m))
             assert len(frames) == 3
             header, jpeg = frames[-1]
-            assert header["width"] == 160 and header["layout"] == "left|right"
+            assert header["width"] == 192 and header["height"] == 54 and header["layout"] == "left|right"
             assert jpeg[:2] == b"\xff\xd8"
             assert frames[-1][0]["t_capture_s"] > frames[0][0]["t_capture_s"]
     finally:

@@ -51,8 +51,6 @@ def _cmd_sim(args: argparse.Namespace) -> int:
         for path in write_assets(args.export):
             print(path)
         return 0
-    if not args.duration > 0:
-        raise ValueError(f"--duration must be > 0 s, got {args.duration}")
     sim = Simulator(args.scene, generator=args.generator, seed=args.seed)
     controller = hold_controller_for(sim)
     log, wall = run(
@@ -121,25 +119,17 @@ def _cmd_view(args: argparse.Namespace) -> int:
 def _cmd_validate(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from samavatar.experiments.validation import sweep, table, validate
+    from samavatar.experiments.validation import sweep, sweep_table, table, validate
 
     if args.sweep:
-        result = sweep(fast=args.fast, seed=args.seed, error=args.error, progress=not args.json)
+        out_dir = None if args.no_output else Path(args.out)
+        result = sweep(fast=args.fast, seed=args.seed, error=args.error, progress=not args.json, out_dir=out_dir)
         if args.json:
             print(json.dumps(result))
         else:
-            print(f"model-error sweep: controller's mass, CoM and b_Phi each off by +-{100 * args.error:.0f} %")
-            print(f"  DJI-only pitch RMS {result['dji']['theta_deg']:.4f} deg")
-            for c in result["cases"]:
-                print(
-                    f"  mass x{c['mass_scale']:.2f}  CoM x{c['com_scale']:.2f}  b_Phi x{c['rate_gain_scale']:.2f}  "
-                    f"pitch RMS {c['theta_deg']:.4f} deg  ratio {c['pitch_ratio']:.3f}  "
-                    f"{'beats' if c['beats_baseline'] else 'DOES NOT beat'} the baseline"
-                )
-            print(
-                f"  all cases beat the baseline: {result['all_beat_baseline']}  "
-                f"(worst pitch ratio {result['worst_pitch_ratio']:.3f})"
-            )
+            print(sweep_table(result))
+            if out_dir is not None:
+                print(f"figure {result['figure']}, table {result['table']}, summary {out_dir / 'sweep.json'}")
         return 0
     out = None if args.no_output else Path(args.out)
     summary = validate(fast=args.fast, seed=args.seed, out_dir=out, progress=not args.json)
@@ -203,11 +193,13 @@ def _cmd_teleop(args: argparse.Namespace) -> int:
     import asyncio
 
     _default_gl_backend()
-    from samavatar.teleop.server import RobotSide, TeleopServer, VideoConfig
+    from samavatar.teleop.server import TeleopServer, VideoConfig
 
+    if not 1 <= args.port <= 65535 and args.port != 0:
+        raise ValueError(f"--port must be in 1..65535 (0: any free port), got {args.port}")
     video = VideoConfig(args.video_width, args.video_height, args.fps, enabled=not args.no_video)
     server = TeleopServer(
-        RobotSide(args.scene, seed=args.seed),
+        robot_side_for(args.scene, seed=args.seed, scale=args.scale, arm_task=args.arm_task),
         args.host,
         args.port,
         certfile=args.cert,
@@ -218,7 +210,11 @@ def _cmd_teleop(args: argparse.Namespace) -> int:
     server.start_robot()
 
     def ready() -> None:
-        print(f"samavatar teleop: scene {args.scene}; operator page at {server.url}", flush=True)
+        print(
+            f"samavatar teleop: scene {args.scene}, arm task {args.arm_task}, hand scale {args.scale:g}; "
+            f"operator page at {server.url}",
+            flush=True,
+        )
         if server.token:
             print("  (an access token is required on this address: use the URL above)", flush=True)
 
@@ -266,7 +262,10 @@ def _cmd_tasks(args: argparse.Namespace) -> int:
             )
     if args.json:
         print(json.dumps(results))
-    return 0
+    failed = [name for name, r in results.items() if not r["success"]]
+    if failed and not args.json:
+        print(f"failed: {', '.join(failed)}", file=sys.stderr)
+    return 1 if failed else 0
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -316,109 +315,135 @@ def _cmd_tasks_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Help(argparse.ArgumentDefaultsHelpFormatter):
+    """Every option's help ends with its default."""
+
+
+TASK_NAMES = ["debris", "retrieval", "reconnection", "securing", "power"]
+
+
+def _positive_float(text: str) -> float:
+    import math
+
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not (math.isfinite(v) and v > 0.0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
+    return v
+
+
 def build_parser() -> argparse.ArgumentParser:
     from samavatar.params import POSES
 
     parser = argparse.ArgumentParser(
-        prog="samavatar", description="Suspended Aerial Manipulation Avatar: model, simulator, controllers."
+        prog="samavatar",
+        description="Suspended Aerial Manipulation Avatar: model, simulator, controllers.",
+        formatter_class=_Help,
     )
     parser.add_argument("--version", action="version", version=f"samavatar {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("model", help="print the robot at a glance (masses, CoM, inertia, hover thrust)")
+    def add(name: str, help_: str, parent: Any = sub) -> argparse.ArgumentParser:
+        p: argparse.ArgumentParser = parent.add_parser(name, help=help_, description=help_, formatter_class=_Help)
+        return p
+
+    p = add("model", "print the robot at a glance (masses, CoM, inertia, hover thrust)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
-    p.add_argument("--pose", choices=sorted(POSES), default="home", help="joint configuration (default: home)")
+    p.add_argument("--pose", choices=sorted(POSES), default="home", help="joint configuration")
     p.add_argument("--no-rod", action="store_true", help="the robot without the test rig's rod")
     p.add_argument("--untethered", action="store_true", help="no tether: the drone lifts everything")
     p.set_defaults(func=_cmd_model)
 
     scenes = ["rig", "crane", "free"]
-    p = sub.add_parser("sim", help="run the simulator with a simple hold controller and print a summary")
-    p.add_argument("--scene", choices=scenes, default="rig")
-    p.add_argument("--duration", type=float, default=10.0, help="simulated seconds (default 10)")
-    p.add_argument("--seed", type=int, default=0)
+    p = add("sim", "run the simulator with a simple hold controller and print a summary")
+    p.add_argument("--scene", choices=scenes, default="rig", help="the test rig, a crane's tether, or no tether")
+    p.add_argument("--duration", type=_positive_float, default=10.0, help="simulated seconds")
+    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
     p.add_argument(
         "--generator",
         choices=["counterweight", "springs"],
         default=None,
-        help="force generator of the tether (default: the robot's, a counterweight)",
+        help="force generator of the tether (None: the robot's, a counterweight)",
     )
-    p.add_argument("--log", default=None, help="write every signal to this MCAP file")
+    p.add_argument("--log", default=None, help="write every signal at 100 Hz to this MCAP file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--export", metavar="DIR", default=None, help="write the MJCF files to DIR and exit")
     p.set_defaults(func=_cmd_sim)
 
-    p = sub.add_parser("validate", help="the paper's control-validation experiment: DJI only vs proposed")
-    p.add_argument("--fast", action="store_true", help="a 4x faster, shorter sequence (for tests)")
+    p = add("validate", "the paper's control-validation experiment: DJI only vs proposed")
+    p.add_argument("--fast", action="store_true", help="a 4x faster, shorter sequence (what the tests run)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", default="runs/validation", help="where the figure, JSON and logs go")
+    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (both runs share it)")
+    p.add_argument("--out", default="runs/validation", help="where the figure, JSON, table and logs go")
     p.add_argument("--no-output", action="store_true", help="write no files")
-    p.add_argument("--sweep", action="store_true", help="model-error study: mass, CoM, b_Phi off by +-error")
-    p.add_argument("--error", type=float, default=0.2, help="relative model error of the sweep (default 0.2)")
+    p.add_argument(
+        "--sweep", action="store_true", help="model-error study: the controller's mass, CoM and b_Phi off by +-error"
+    )
+    p.add_argument("--error", type=float, default=0.2, help="relative model error of the sweep, in (0, 1)")
     p.set_defaults(func=_cmd_validate)
 
-    p = sub.add_parser("teleop", help="serve the operator station: simulator in real time, web page, WebSocket")
+    p = add("teleop", "serve the operator station: simulator in real time, web page, WebSocket")
     p.add_argument(
-        "--scene",
-        choices=[*scenes, "debris", "retrieval", "reconnection", "securing", "power"],
-        default="rig",
-        help="a scene, or one of the five tasks (in the rig)",
+        "--scene", choices=[*scenes, *TASK_NAMES], default="rig", help="a scene, or one of the five tasks (in the rig)"
     )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (other than loopback: a token is required)")
-    p.add_argument("--port", type=int, default=8765)
+    p.add_argument("--port", type=int, default=8765, help="TCP port (0: any free one)")
     p.add_argument("--cert", default=None, help="TLS certificate (PEM); with --key serves HTTPS/WSS")
     p.add_argument("--key", default=None, help="TLS private key (PEM)")
-    p.add_argument("--record", default=None, help="record the operator's messages to this file")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--video-width", type=int, default=320, help="per-eye image width (default 320)")
-    p.add_argument("--video-height", type=int, default=240, help="per-eye image height (default 240)")
-    p.add_argument("--fps", type=float, default=10.0, help="video frames per second (default 10)")
-    p.add_argument("--no-video", action="store_true")
+    p.add_argument("--record", default=None, help="record the operator's messages to this file (JSON lines)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise and of a task scene's layout")
+    p.add_argument("--video-width", type=int, default=640, help="per-eye image width (16:9 with the height)")
+    p.add_argument("--video-height", type=int, default=360, help="per-eye image height")
+    p.add_argument("--fps", type=float, default=15.0, help="video frames per second (it gives way if the CPU cannot)")
+    p.add_argument("--no-video", action="store_true", help="send no video (telemetry only)")
     p.add_argument(
         "--scale",
-        type=float,
+        type=_positive_float,
         default=1.0,
         help="hand motion scale, robot reach / operator reach (0.47 / your arm length)",
     )
+    p.add_argument(
+        "--arm-task",
+        choices=["position", "pose"],
+        default="position",
+        help="what the arms follow: the palm position (the paper's CLIK) or position and orientation",
+    )
     p.set_defaults(func=_cmd_teleop)
 
-    p = sub.add_parser("replay", help="send a recorded operator session to a running `samavatar teleop`")
-    p.add_argument("file")
+    p = add("replay", "send a recorded operator session to a running `samavatar teleop`")
+    p.add_argument("file", help="a session recorded with `samavatar teleop --record`")
     p.add_argument("--url", default="ws://127.0.0.1:8765/ws", help="the server's WebSocket URL (with ?token=)")
-    p.add_argument("--speed", type=float, default=1.0)
+    p.add_argument("--speed", type=_positive_float, default=1.0, help="playback speed (2: twice as fast)")
     p.add_argument("--insecure", action="store_true", help="accept a self-signed TLS certificate")
     p.set_defaults(func=_cmd_replay)
 
-    p = sub.add_parser("tasks", help="the five post-disaster tasks of the paper, as simulated scenarios")
+    p = add("tasks", "the five post-disaster tasks of the paper, as simulated scenarios")
     tsub = p.add_subparsers(dest="tasks_command", required=True)
-    p = tsub.add_parser("run", help="run one task or all, with the scripted operator (or none)")
-    p.add_argument(
-        "name", nargs="?", default="all", choices=["all", "debris", "retrieval", "reconnection", "securing", "power"]
-    )
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--operator", choices=["scripted", "none"], default="scripted")
-    p.add_argument("--timeout", type=float, default=60.0, help="simulated seconds per task (default 60)")
-    p.add_argument("--json", action="store_true")
+    p = add("run", "run one task or all, with the scripted operator (or none); exits 1 if a task fails", tsub)
+    p.add_argument("name", nargs="?", default="all", choices=["all", *TASK_NAMES], help="which task")
+    p.add_argument("--seed", type=int, default=0, help="seed of the scene's layout and the sensor noise")
+    p.add_argument("--operator", choices=["scripted", "none"], default="scripted", help="who acts")
+    p.add_argument("--timeout", type=_positive_float, default=60.0, help="simulated seconds per task")
+    p.add_argument("--json", action="store_true", help="print one JSON object keyed by task")
     p.add_argument("--video", metavar="PATH", help="write an MP4 of each task (with 'all': PATH_task.mp4)")
-    p.add_argument("--camera", choices=["chase", "head"], default="chase", help="video camera (default chase)")
+    p.add_argument("--camera", choices=["chase", "head"], default="chase", help="the video's camera")
     p.set_defaults(func=_cmd_tasks, command="tasks")
-    p = tsub.add_parser("sweep", help="run tasks over many seeds: success rate and worst figures per task")
-    p.add_argument(
-        "name", nargs="?", default="all", choices=["all", "debris", "retrieval", "reconnection", "securing", "power"]
-    )
-    p.add_argument("--seeds", default="0-9", help="which seeds, e.g. 0-9 or 0,2,5-7 (default 0-9)")
-    p.add_argument("--operator", choices=["scripted", "none"], default="scripted")
-    p.add_argument("--timeout", type=float, default=60.0, help="simulated seconds per task (default 60)")
-    p.add_argument("--jobs", type=int, default=None, help="processes in parallel (default: one per CPU)")
+    p = add("sweep", "run tasks over many seeds: success rate and worst figures per task", tsub)
+    p.add_argument("name", nargs="?", default="all", choices=["all", *TASK_NAMES], help="which task")
+    p.add_argument("--seeds", default="0-9", help="which seeds, e.g. 0-9 or 0,2,5-7")
+    p.add_argument("--operator", choices=["scripted", "none"], default="scripted", help="who acts")
+    p.add_argument("--timeout", type=_positive_float, default=60.0, help="simulated seconds per task")
+    p.add_argument("--jobs", type=int, default=None, help="processes in parallel (None: one per CPU)")
     p.add_argument("--json", action="store_true", help="print one JSON object keyed by task")
     p.add_argument("--quiet", action="store_true", help="no line per finished run")
     p.set_defaults(func=_cmd_tasks_sweep, command="tasks")
 
-    p = sub.add_parser("view", help="open MuJoCo's interactive viewer on a scene (needs a display)")
-    p.add_argument("--scene", choices=scenes, default="rig")
-    p.add_argument("--generator", choices=["counterweight", "springs"], default=None)
+    p = add("view", "open MuJoCo's interactive viewer on a scene (needs a display)")
+    p.add_argument("--scene", choices=scenes, default="rig", help="which scene")
+    p.add_argument("--generator", choices=["counterweight", "springs"], default=None, help="force generator")
     p.set_defaults(func=_cmd_view)
     return parser
 

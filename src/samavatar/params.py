@@ -586,8 +586,9 @@ DEFAULT_ROBOT = RobotParams()
 
 # Named joint configurations q_lb = (left arm 5, right arm 5, head 2).
 # "home": hands in front of the body at working height, elbows off the straight-arm
-# singularity (q2 + q3 + q4 = 0.9 rad), head level (its 0.52 rad built-in tilt looks
-# at the hands). The right arm mirrors the left: (-q1, q2, q3, q4, -q5).
+# singularity (q2 + q3 + q4 = 0.9 rad), neck joints at zero (the camera looks 0.52 rad
+# down; the operator's neutral view, PlannerParams.neutral_view_pitch_rad, looks further
+# down at the hands). The right arm mirrors the left: (-q1, q2, q3, q4, -q5).
 HOME_ARM_Q = (0.0, 0.6, -0.6, 0.9, 0.0)
 POSES: dict[str, tuple[float, ...]] = {
     "zero": (0.0,) * 12,
@@ -900,6 +901,12 @@ class PlannerParams:
     hand_reach_margin_m: float = 0.02  # targets stay this far inside the arm's reach
     # altitude band around the starting height (the rig allows +-8.5 cm)
     altitude_band_m: float = 0.07
+    # The camera's view pitch below the horizon at the operator's neutral head pose: the
+    # head's built-in 0.52 rad (Table III) plus 0.48 rad of neck pitch. With the built-in
+    # tilt alone the palms at home sit ~48 deg below the optical axis, outside a ZED Mini's
+    # 54 deg vertical field (HD720: 85 x 54 deg, Stereolabs); at 1.0 rad they and the task
+    # tables sit in the lower middle of both eyes (tests/test_camera_view.py finds them).
+    neutral_view_pitch_rad: float = 1.0
 
     def __post_init__(self) -> None:
         for f in fields(self):

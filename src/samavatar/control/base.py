@@ -98,6 +98,7 @@ class BaseController:
         self._B2 = np.array(params.B2)
         self.last_feedforward_B = np.zeros(3)
         self.last_com_B = np.zeros(3)
+        self.saturated = False  # the last command was clipped to the autopilot's limits
 
     # -------------------------------------------------------------- altitude / yaw
 
@@ -132,11 +133,15 @@ class BaseController:
         lim = self.p.max_tilt_rate_cmd_rad_s
         self.last_feedforward_B = ff
         self.last_com_B = c
+        if abs(float(rates[0])) > lim or abs(float(rates[1])) > lim:
+            self.saturated = True
         return (min(max(float(rates[0]), -lim), lim), min(max(float(rates[1]), -lim), lim))
 
     def __call__(self, state: RobotState, ref: BaseReferences) -> AutopilotCommand:
         yaw_rate = self.yaw_rate(state, ref)  # yaw first
-        frac = min(max(self.thrust_n(state, ref) / self.model.max_thrust_n, 0.0), 1.0)
+        raw = self.thrust_n(state, ref) / self.model.max_thrust_n
+        frac = min(max(raw, 0.0), 1.0)
+        self.saturated = not 0.0 <= raw <= 1.0  # the command hit a limit of the autopilot's interface
         if self.mode == "dji":
             return AutopilotCommand(frac, ref.roll_rad, ref.pitch_rad, yaw_rate, "angle")
         roll_rate, pitch_rate = self.attitude_rates(state, ref)

@@ -56,6 +56,7 @@ class Planner:
         self.reach = robot.arm.reach_m - params.hand_reach_margin_m
         self.z0 = 0.0
         self.ref = References(0.0, 0.0, 0.0, np.zeros((2, 3)), None, np.zeros(2), None)
+        self.clamped = np.zeros(2, dtype=bool)  # a palm target was pulled back into the arm's reach
 
     def reset(self, z_m: float, psi_rad: float, hand_targets_B: Array, head_yaw_pitch: Array | None = None) -> None:
         self.z0 = z_m
@@ -91,6 +92,7 @@ class Planner:
                 step = p.max_hand_speed_m_s * dt_s
                 for side in range(2):
                     goal = self.clip_to_workspace(side, tgt[side])
+                    self.clamped[side] = float(np.linalg.norm(goal - tgt[side])) > 1e-6
                     d = goal - hands[side]
                     n = float(np.linalg.norm(d))
                     hands[side] = goal if n <= step else hands[side] + d * (step / n)

@@ -43,15 +43,27 @@ class OnboardStack:
 
     def start(self, state: RobotState, fly: bool = True) -> None:
         """Take the current state as the starting references (and arm, unless ``fly`` is False)."""
+        self._take_references(state)
+        if fly:
+            self.supervisor.arm(state.t_s)
+
+    def _take_references(self, state: RobotState) -> None:
         if not state.mocap_valid:
-            raise ValueError("no motion-capture pose yet: cannot take the starting references")
+            raise ValueError("no motion-capture pose yet: cannot take the references")
         q = state.q_lb
         for side in range(2):
             self.arms[side].reset(q[5 * side : 5 * side + 5])
         palms = np.array([self._palm_B(side) for side in range(2)])
         self.planner.reset(float(state.p_W[2]), float(state.euler_rad[2]), palms, np.array(self.head.view(q[10:12])))
-        if fly:
-            self.supervisor.arm(state.t_s)
+
+    def reset_estop(self, state: RobotState, why: str = "e-stop reset") -> bool:
+        """Leave the e-stop into a disarmed hold, holding where the robot is now (not where it
+        was before the stop: altitude, heading, arms and head from the measured state).
+        Returns False (and changes nothing) if the robot is not in e-stop."""
+        if self.supervisor.mode != "estop":
+            return False
+        self._take_references(state)
+        return self.supervisor.reset(state.t_s, why)
 
     def palm_orientation_B(self, side: int) -> Array:
         """Orientation of the palm reference (the CLIK's q_ad) in the body frame."""

@@ -259,8 +259,60 @@ def validate(
     return summary
 
 
-def sweep(*, fast: bool = True, seed: int = 0, error: float = 0.2, progress: bool = False) -> dict[str, Any]:
-    """Proposed controller with its mass, CoM and b_Phi wrong by +-error, against the nominal baseline."""
+def sweep_table(result: dict[str, Any]) -> str:
+    """The model-error sweep as text, one line per case."""
+    lines = [
+        f"model-error sweep: controller's mass, CoM and b_Phi each off by +-{100 * result['error']:.0f} %",
+        f"  DJI-only pitch RMS {result['dji']['theta_deg']:.4f} deg",
+    ]
+    for c in result["cases"]:
+        lines.append(
+            f"  mass x{c['mass_scale']:.2f}  CoM x{c['com_scale']:.2f}  b_Phi x{c['rate_gain_scale']:.2f}  "
+            f"pitch RMS {c['theta_deg']:.4f} deg  ratio {c['pitch_ratio']:.3f}  "
+            f"{'beats' if c['beats_baseline'] else 'DOES NOT beat'} the baseline"
+        )
+    lines.append(
+        f"  all cases beat the baseline: {result['all_beat_baseline']}  "
+        f"(worst pitch ratio {result['worst_pitch_ratio']:.3f})"
+    )
+    return "\n".join(lines)
+
+
+def plot_sweep(result: dict[str, Any], path: Path) -> None:
+    """One bar per case: the pitch RMS ratio to DJI alone (below 1: the controller still wins)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cases = result["cases"]
+    labels = [f"m x{c['mass_scale']:.1f}\nc x{c['com_scale']:.1f}\nb x{c['rate_gain_scale']:.1f}" for c in cases]
+    ratios = [c["pitch_ratio"] for c in cases]
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    ax.bar(range(len(cases)), ratios, color=["tab:red" if r < 1.0 else "tab:gray" for r in ratios])
+    ax.axhline(1.0, color="tab:blue", linestyle="--", label="DJI only")
+    ax.set_xticks(range(len(cases)), labels, fontsize=8)
+    ax.set_ylabel("pitch RMS, proposed / DJI only")
+    ax.set_title(
+        f"Model-error sweep: the controller's mass (m), CoM (c) and b_Phi (b) off by +-{100 * result['error']:.0f} %"
+    )
+    ax.legend(loc="upper right")
+    ax.grid(True, axis="y", alpha=0.3)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def sweep(
+    *, fast: bool = True, seed: int = 0, error: float = 0.2, progress: bool = False, out_dir: Path | None = None
+) -> dict[str, Any]:
+    """Proposed controller with its mass, CoM and b_Phi wrong by +-error, against the nominal baseline.
+
+    With ``out_dir`` the table (``sweep.txt``), the JSON (``sweep.json``) and a figure
+    (``sweep.png``) are written there."""
+    if not (math.isfinite(error) and 0.0 < error < 1.0):
+        raise ValueError(f"--error must be in (0, 1), got {error}")
     seq = Sequence(0.25 if fast else 1.0)
     base_log, _ = run_controller("dji", seq, seed=seed, progress=progress)
     dji = rms_metrics(base_log)
@@ -284,7 +336,7 @@ def sweep(*, fast: bool = True, seed: int = 0, error: float = 0.2, progress: boo
                 "beats_baseline": r["theta_deg"] < dji["theta_deg"],
             }
         )
-    return {
+    result: dict[str, Any] = {
         "error": error,
         "fast": fast,
         "dji": dji,
@@ -292,3 +344,11 @@ def sweep(*, fast: bool = True, seed: int = 0, error: float = 0.2, progress: boo
         "all_beat_baseline": all(c["beats_baseline"] for c in cases),
         "worst_pitch_ratio": max(c["pitch_ratio"] for c in cases),
     }
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        plot_sweep(result, out_dir / "sweep.png")
+        (out_dir / "sweep.txt").write_text(sweep_table(result) + "\n")
+        result["figure"] = str(out_dir / "sweep.png")
+        result["table"] = str(out_dir / "sweep.txt")
+        (out_dir / "sweep.json").write_text(json.dumps(result, indent=2))
+    return result

@@ -8,16 +8,20 @@ Operator -> robot
     hello      {role: "operator" | "watcher", client: str}
     input      {seq, t_client_ms, head: Pose | null, left: Controller | null, right: Controller | null}
     estop      {}                       (latched on the robot until reset)
-    reset      {}                       (leave the e-stop; the robot stays in hold)
+    reset      {}                       (leave the e-stop into hold, disarmed: it does not fly)
+    arm        {}                       (after a reset: the next operator input flies the robot)
     recenter   {}                       (the current headset and controller poses become neutral)
     ping       {t_client_ms}
 Robot -> operator
     welcome    {session, role, version, control_rate_hz, video: {width, height, fps}}
-    telemetry  {t_s, mode, attitude_deg [3], altitude_m, tether_n, thrust_fraction, hands [2],
-                input_seq, input_to_command_ms, lease: bool, rejected: int,
+    telemetry  {t_s, mode, armed: bool, mode_cause, attitude_deg [3], altitude_m, tether_n,
+                thrust_fraction, hands [2], hand_targets_B [2][3], neck_rad [2],
+                input_seq, input_to_command_ms, lease: bool, lease_free: bool,
+                rejected: int (this connection's), lag_ticks: int, warnings: [str],
+                video: {width, height, fps, degraded: bool, note},
                 task: {name, success: bool, events [[t_s, name]]} in a task scene}
     pong       {t_client_ms, t_robot_s}
-    event      {text}
+    event      {text, about?: "mode", t_s?}   (mode changes carry about "mode" and their robot time)
     error      {code, text}
 
 Pose: {p: [x, y, z] metres, q: [w, x, y, z]} in the operator's OpenXR reference space (y up,
@@ -39,8 +43,8 @@ VERSION = 1
 MAX_MESSAGE_BYTES = 4096  # operator messages are small: a full input message is ~600 bytes
 MAX_POSITION_M = 10.0  # a tracked pose further than this from the origin is not a real one
 
-OperatorType = Literal["hello", "input", "estop", "reset", "recenter", "ping"]
-_OPERATOR_TYPES = ("hello", "input", "estop", "reset", "recenter", "ping")
+OperatorType = Literal["hello", "input", "estop", "reset", "arm", "recenter", "ping"]
+_OPERATOR_TYPES = ("hello", "input", "estop", "reset", "arm", "recenter", "ping")
 
 
 class ProtocolError(ValueError):
@@ -161,7 +165,8 @@ def parse_operator_message(data: str | bytes) -> OperatorMessage:
         raise ProtocolError("bad_json", f"not valid JSON ({exc.__class__.__name__})") from None
     if not isinstance(obj, dict):
         raise ProtocolError("bad_type", "a message is a JSON object")
-    if obj.get("v") != VERSION:
+    v = obj.get("v")
+    if isinstance(v, bool) or not isinstance(v, int) or v != VERSION:  # true == 1 in Python: not a version
         raise ProtocolError("bad_version", f"protocol version must be {VERSION}, got {obj.get('v')!r}")
     kind = obj.get("type")
     if kind not in _OPERATOR_TYPES:

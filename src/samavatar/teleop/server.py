@@ -4,16 +4,25 @@ One process holds:
 
 - the **robot loop** (a thread): the simulator locked to the wall clock at the control
   rate, the onboard stack fed with the operator's latest intent;
-- the **video loop** (a thread): left and right head-camera images, side by side, JPEG;
+- the **video loop** (a thread): left and right head-camera images, side by side, JPEG,
+  drawn by a render process of their own (so drawing never holds up a control tick) at a
+  rate that gives way when the robot loop runs late;
 - the **link** (asyncio): HTTP for the operator page, a WebSocket at ``/ws`` for the
   protocol of :mod:`samavatar.teleop.protocol`.
 
-Safety: one operator holds the lease, others watch; no operator input for 0.5 s, or a
-dropped link, puts the robot in hold (the supervisor's watchdog); an ``estop`` latches.
-Every message is validated first; a bad one gets an ``error`` back, is counted, and never
-reaches the robot. Bound to anything but loopback the server asks for an access token on
-every HTTP request and WebSocket connection (``?token=`` or ``Authorization: Bearer``) and
-can serve TLS (a headset's browser needs HTTPS for WebXR).
+Safety: one operator holds the lease, others watch (a watcher's input is refused and
+counted against that watcher only); no operator input for 0.5 s, or a dropped link, puts
+the robot in hold (the supervisor's watchdog); anyone may e-stop; ``reset`` leaves the
+e-stop into a disarmed hold and only ``arm`` lets input fly the robot again. Every mode
+change is logged with its cause and sent to every client as an ``event``. Every message is
+validated first; a bad one gets an ``error`` back, is counted, and never reaches the robot.
+
+Access: bound to anything but loopback the server asks for an access token. The first
+request carries it (``?token=`` or ``Authorization: Bearer``); the answer sets it as a
+cookie (HttpOnly, SameSite=Strict, Secure under TLS), so the page's script, style sheet and
+WebSocket are authorised too. Without the token every request is refused (401; 403 for a
+wrong one). With ``--cert/--key`` it serves HTTPS and WSS (a headset's browser needs HTTPS
+for WebXR).
 """
 
 from __future__ import annotations
@@ -21,15 +30,16 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import hmac
-import io
 import json
 import logging
 import secrets
 import ssl
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from http.cookies import CookieError, SimpleCookie
 from pathlib import Path
 from typing import Any
 from urllib.parse import parse_qs, urlparse
@@ -47,31 +57,45 @@ from samavatar.teleop.protocol import VERSION, ProtocolError, encode, encode_fra
 log = logging.getLogger("samavatar.teleop")
 WEB_DIR = Path(__file__).parent / "web"
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
+COOKIE = "samavatar_token"
 STATIC = {
-    "/": ("index.html", "text/html"),
-    "/index.html": ("index.html", "text/html"),
-    "/app.js": ("app.js", "text/javascript"),
-    "/style.css": ("style.css", "text/css"),
+    "/": ("index.html", "text/html; charset=utf-8"),
+    "/index.html": ("index.html", "text/html; charset=utf-8"),
+    "/app.js": ("app.js", "text/javascript; charset=utf-8"),
+    "/style.css": ("style.css", "text/css; charset=utf-8"),
 }
+ZED_ASPECT = 16.0 / 9.0  # a ZED Mini image (HD720: 1280 x 720); the eye cameras' field of view assumes it
+LATE_WINDOW_S = 2.0  # a late control tick within this long shows as a warning
+SATURATION_WINDOW_S = 1.0  # an autopilot command clipped within this long shows as a warning
 
 
 @dataclass(frozen=True)
 class VideoConfig:
-    """Per-eye image size and rate. The defaults suit a 2-core CPU rendering with OSMesa
-    (~28 ms for a 320 x 240 stereo pair without shadows): 10 frames/s take ~30 % of one
-    core and leave the robot loop real time; with a GPU (MUJOCO_GL=egl) ask for more."""
+    """Per-eye image size and rate (16:9, as a ZED Mini). The defaults suit a 2-core CPU
+    rendering with OSMesa in a render process of its own; with a GPU (MUJOCO_GL=egl) ask
+    for more. The rate gives way (down to ``min_fps``) when the robot loop runs late or
+    rendering cannot keep up, and comes back when it can."""
 
-    width: int = 320
-    height: int = 240
-    fps: float = 10.0
+    width: int = 640
+    height: int = 360
+    fps: float = 15.0
     jpeg_quality: int = 80
     enabled: bool = True
+    min_fps: float = 2.0
 
     def __post_init__(self) -> None:
         if not (16 <= self.width <= 2560 and 16 <= self.height <= 1440):
             raise ValueError(f"video size must be within 16..2560 x 16..1440, got {self.width} x {self.height}")
+        aspect = self.width / self.height
+        if abs(aspect / ZED_ASPECT - 1.0) > 0.03:
+            raise ValueError(
+                f"video size must be 16:9 like the ZED Mini (e.g. 640 x 360, 320 x 180), got {self.width} x "
+                f"{self.height} ({aspect:.2f}:1)"
+            )
         if not 0.0 < self.fps <= 60.0:
             raise ValueError(f"video fps must be in (0, 60], got {self.fps}")
+        if not 0.0 < self.min_fps <= self.fps:
+            raise ValueError(f"video min_fps must be in (0, fps], got {self.min_fps}")
         if not 10 <= self.jpeg_quality <= 95:
             raise ValueError(f"jpeg quality must be in [10, 95], got {self.jpeg_quality}")
 
@@ -86,8 +110,9 @@ class Recorder:
 
     def write(self, t_robot_s: float, text: str) -> None:
         with self._lock:
-            self._f.write(json.dumps({"t_s": t_robot_s, "msg": text}) + "\n")
-            self._f.flush()
+            if not self._f.closed:
+                self._f.write(json.dumps({"t_s": t_robot_s, "msg": text}) + "\n")
+                self._f.flush()
 
     def close(self) -> None:
         with self._lock:
@@ -116,13 +141,20 @@ class RobotSide:
         self.lock = threading.Lock()
         self.state = state
         self.input_to_command_ms = 0.0
+        self.input_to_command_samples: deque[float] = deque(maxlen=20000)  # for benchmarks
         self._input_wall: float | None = None
         self._input_seq = -1
         self._stop = threading.Event()
         self.lag_ticks = 0
+        self.ticks = 0
+        self._last_late_wall = -1e9
+        self._last_saturated_t = -1e9
+        self._sat_count = 0
         # a task scene's referee (samavatar.tasks.monitor.TaskMonitor), stepped after every tick
         self.on_step: Callable[[], None] | None = None
         self.task_status: Callable[[], dict[str, Any]] | None = None
+
+    # ------------------------------------------------------------ operator side
 
     def on_input(self, msg: Any) -> None:
         with self.lock:
@@ -130,14 +162,43 @@ class RobotSide:
             self._input_wall = time.perf_counter()
             self._input_seq = msg.seq
 
+    def estop(self, why: str) -> None:
+        with self.lock:
+            self.stack.supervisor.estop(self.sim.time, why)
+
+    def reset(self, why: str) -> bool:
+        """Leave the e-stop into a disarmed hold at the current state (False if not in e-stop)."""
+        with self.lock:
+            done = self.stack.reset_estop(self.state, why)
+            if done:
+                self.mapper.release()
+                self.mapper.sync_targets(self.stack.planner.ref.hand_targets_B, self._palm_orientations())
+            return done
+
+    def arm(self, why: str) -> bool:
+        with self.lock:
+            return self.stack.supervisor.arm(self.sim.time, why)
+
+    def link_lost(self) -> None:
+        with self.lock:
+            self.stack.supervisor.link_lost(self.sim.time)
+            self.mapper.link_lost()
+
+    # --------------------------------------------------------------- the loop
+
     def tick(self) -> None:
         with self.lock:
             intent = self.mapper.intent()
             cmd = self.stack.tick(self.state, intent)
             if self._input_wall is not None:
                 self.input_to_command_ms = 1000.0 * (time.perf_counter() - self._input_wall)
+                self.input_to_command_samples.append(self.input_to_command_ms)
                 self._input_wall = None
+            if self.stack.base.saturated and self.stack.supervisor.mode in ("flying", "hold"):
+                self._last_saturated_t = self.sim.time
+                self._sat_count += 1
             self.state = self.sim.step(cmd)
+            self.ticks += 1
             self.mapper.sync_targets(self.stack.planner.ref.hand_targets_B, self._palm_orientations())
             if self.on_step is not None:
                 self.on_step()
@@ -156,43 +217,84 @@ class RobotSide:
                 time.sleep(delay)
             elif realtime:
                 self.lag_ticks += 1
+                self._last_late_wall = time.perf_counter()
                 if delay < -0.5:  # far behind: resynchronise rather than run fast to catch up
                     next_t = time.perf_counter()
 
     def stop(self) -> None:
         self._stop.set()
 
-    def telemetry(self, lease: bool, rejected: int) -> str:
+    @property
+    def late_recently(self) -> bool:
+        return time.perf_counter() - self._last_late_wall < LATE_WINDOW_S
+
+    # ------------------------------------------------------------- reporting
+
+    def warnings(self) -> list[str]:
+        """What the operator must know now, as stable codes (the page words them)."""
+        out = []
+        if self.late_recently:
+            out.append("loop_late")
+        if self.sim.time - self._last_saturated_t < SATURATION_WINDOW_S:
+            out.append("autopilot_saturated")
+        for side, name in enumerate(("left", "right")):
+            if self.stack.planner.clamped[side] and self.mapper.clutch[side].held:
+                out.append(f"workspace_{name}")
+        return out
+
+    def telemetry(
+        self, lease: bool, rejected: int, extra: dict[str, Any] | None = None, more_warnings: tuple[str, ...] = ()
+    ) -> str:
         with self.lock:
             st, sup = self.state, self.stack.supervisor
             ap = self.sim.autopilot.command
+            cause = sup.events[-1][1] if sup.events else ""
             return encode(
                 "telemetry",
                 t_s=round(st.t_s, 4),
                 mode=sup.mode,
+                armed=sup.armed,
+                mode_cause=cause,
                 attitude_deg=[round(float(x), 3) for x in np.degrees(st.euler_rad)],
                 altitude_m=round(float(st.p_W[2]), 4),
                 tether_n=round(st.tether_tension_n, 2),
                 thrust_fraction=round(ap.thrust_fraction, 4),
                 hands=[round(float(x), 3) for x in st.hand_closure],
                 hand_targets_B=np.round(self.stack.planner.ref.hand_targets_B, 4).tolist(),
+                neck_rad=[round(float(x), 4) for x in st.q_lb[10:12]],
                 input_seq=self._input_seq,
                 input_to_command_ms=round(self.input_to_command_ms, 2),
                 lease=lease,
                 rejected=rejected,
+                lag_ticks=self.lag_ticks,
+                warnings=self.warnings() + list(more_warnings),
+                **(extra or {}),
                 **({"task": self.task_status()} if self.task_status is not None else {}),
             )
 
-    def render(self, video: VideoConfig) -> tuple[float, bytes]:
-        from PIL import Image
 
-        with self.lock:  # copy the state (tens of microseconds), render outside the lock
-            t = self.sim.time
-            snap = self.sim.snapshot()
-        left, right = self.sim.render_eyes(video.width, video.height, data=snap)
-        buf = io.BytesIO()
-        Image.fromarray(np.concatenate([left, right], axis=1)).save(buf, format="JPEG", quality=video.jpeg_quality)
-        return t, buf.getvalue()
+@dataclass
+class _Client:
+    """One WebSocket connection: its role and what it got wrong."""
+
+    ws: Any
+    name: str
+    role: str = "watcher"
+    client: str = ""
+    rejected: int = 0
+    rejections: dict[str, int] = field(default_factory=dict)
+
+
+@dataclass
+class VideoState:
+    """What the video loop is doing now, and why (reported to the operator)."""
+
+    fps: float
+    render_ms: float = 0.0
+    frames: int = 0
+    degraded: bool = False
+    note: str = ""
+    error: str = ""
 
 
 class TeleopServer:
@@ -220,13 +322,14 @@ class TeleopServer:
             self.ssl = ssl.SSLContext(ssl.PROTOCOL_TLS_SERVER)
             self.ssl.load_cert_chain(certfile, keyfile)
         self.video = video
+        self.video_state = VideoState(video.fps)
         self.recorder = Recorder(record) if record is not None else None
         self.telemetry_period = 1.0 / telemetry_hz
         self.rejected = 0
         self.rejections: dict[str, int] = {}
-        self.lease_holder: object | None = None
-        self.clients: set[Any] = set()
-        self._frame: bytes | None = None
+        self.lease_holder: Any = None  # the operator's connection, or None
+        self.clients: dict[Any, _Client] = {}
+        self._n_clients = 0
         self._frame_seq = 0
         self._threads: list[threading.Thread] = []
         self._server: Any = None
@@ -234,6 +337,8 @@ class TeleopServer:
         self.ready = threading.Event()
         self.bound_port: int | None = None
         self._stop_future: asyncio.Future[None] | None = None
+        self._events_sent = len(robot.stack.supervisor.events)
+        self._task_events_sent = 0
 
     # ------------------------------------------------------------------- URLs
 
@@ -242,19 +347,39 @@ class TeleopServer:
         scheme = "https" if self.ssl else "http"
         port = self.bound_port or self.port
         q = f"/?token={self.token}" if self.token else "/"
-        return f"{scheme}://{self.host}:{port}{q}"
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        return f"{scheme}://{host}:{port}{q}"
+
+    def _given_token(self, path: str, headers: Any) -> tuple[str | None, str]:
+        """The token a request carries and where: ``query``, ``bearer``, ``cookie`` or ``""``."""
+        given = parse_qs(urlparse(path).query).get("token", [None])[0]
+        if given is not None:
+            return given, "query"
+        auth = headers.get("Authorization", "")
+        if auth.startswith("Bearer "):
+            return auth[len("Bearer ") :], "bearer"
+        raw = headers.get("Cookie", "")
+        if raw:
+            jar: SimpleCookie = SimpleCookie()
+            with contextlib.suppress(CookieError):
+                jar.load(raw)
+            if COOKIE in jar:
+                return jar[COOKIE].value, "cookie"
+        return None, ""
 
     def _authorised(self, path: str, headers: Any) -> int:
         """0 if allowed, else the HTTP status to answer (401 no token, 403 wrong token)."""
         if self.token is None:
             return 0
-        given = parse_qs(urlparse(path).query).get("token", [None])[0]
-        auth = headers.get("Authorization", "")
-        if given is None and auth.startswith("Bearer "):
-            given = auth[len("Bearer ") :]
+        given, _ = self._given_token(path, headers)
         if given is None:
             return 401
-        return 0 if hmac.compare_digest(given, self.token) else 403
+        ok = hmac.compare_digest(given.encode("utf-8", "surrogateescape"), self.token.encode("utf-8"))
+        return 0 if ok else 403
+
+    def _cookie_header(self) -> tuple[str, str]:
+        secure = "; Secure" if self.ssl else ""
+        return ("Set-Cookie", f"{COOKIE}={self.token}; Path=/; HttpOnly; SameSite=Strict{secure}")
 
     # ----------------------------------------------------------------- HTTP
 
@@ -273,14 +398,19 @@ class TeleopServer:
         if path in STATIC:
             name, ctype = STATIC[path]
             body = (WEB_DIR / name).read_bytes()
-            return Response(200, "OK", Headers([("Content-Type", ctype), ("Cache-Control", "no-store")]), body)
+            headers = [("Content-Type", ctype), ("Cache-Control", "no-store"), ("X-Content-Type-Options", "nosniff")]
+            if self.token is not None and self._given_token(request.path, request.headers)[1] != "cookie":
+                headers.append(self._cookie_header())  # the page's own requests then carry the token
+            return Response(200, "OK", Headers(headers), body)
         return Response(404, "Not Found", Headers([("Content-Type", "text/plain")]), b"not found")
 
     # ------------------------------------------------------------ WebSocket
 
-    def _reject(self, code: str) -> None:
+    def _reject(self, c: _Client, code: str) -> None:
         self.rejected += 1
         self.rejections[code] = self.rejections.get(code, 0) + 1
+        c.rejected += 1
+        c.rejections[code] = c.rejections.get(code, 0) + 1
 
     def _welcome(self, role: str) -> str:
         fps = self.video.fps if self.video.enabled else 0
@@ -294,23 +424,27 @@ class TeleopServer:
         )
 
     async def _handler(self, ws: Any) -> None:
-        self.clients.add(ws)
-        role = "watcher"
+        self._n_clients += 1
+        c = _Client(ws, f"client {self._n_clients}")
+        self.clients[ws] = c
         try:
-            await ws.send(self._welcome(role))
+            await ws.send(self._welcome(c.role))
             async for raw in ws:
                 try:
                     msg = parse_operator_message(raw)
                 except ProtocolError as exc:
-                    self._reject(exc.code)
+                    self._reject(c, exc.code)
                     await ws.send(encode("error", code=exc.code, text=exc.text))
                     continue
                 t_robot = self.robot.sim.time
+                who = f"{c.name} ({c.client or 'unnamed'}, {c.role})"
                 if msg.type == "hello":
+                    c.client = msg.client
                     if msg.role == "operator":
-                        if self.lease_holder is None:
+                        if self.lease_holder is None or self.lease_holder is ws:
                             self.lease_holder = ws
-                            role = "operator"
+                            c.role = "operator"
+                            log.info("%s holds the lease", c.name)
                             await ws.send(encode("event", text="you hold the lease: you are in control"))
                         else:
                             await ws.send(
@@ -318,19 +452,18 @@ class TeleopServer:
                                     "error", code="lease_taken", text="another operator is in control; you are watching"
                                 )
                             )
-                    await ws.send(self._welcome(role))
+                    await ws.send(self._welcome(c.role))
                     continue
                 if msg.type == "ping":
                     await ws.send(encode("pong", t_client_ms=msg.t_client_ms, t_robot_s=t_robot))
                     continue
                 if msg.type == "estop":  # anyone may stop the robot
-                    with self.robot.lock:
-                        self.robot.stack.supervisor.estop(t_robot)
+                    self.robot.estop(f"emergency stop from {who}")
                     self._record(t_robot, raw)
-                    await self._broadcast(encode("event", text="EMERGENCY STOP"))
+                    await self._broadcast(encode("event", text=f"EMERGENCY STOP from {c.name}"))
                     continue
                 if ws is not self.lease_holder:
-                    self._reject("not_operator")
+                    self._reject(c, "not_operator")
                     await ws.send(encode("error", code="not_operator", text="only the lease holder drives the robot"))
                     continue
                 self._record(t_robot, raw)
@@ -340,19 +473,23 @@ class TeleopServer:
                     with self.robot.lock:
                         self.robot.mapper.recenter()
                 elif msg.type == "reset":
-                    with self.robot.lock:
-                        self.robot.stack.supervisor.reset(t_robot)
-                        self.robot.stack.supervisor.arm(t_robot)
+                    if not self.robot.reset(f"e-stop reset by {who}"):
+                        await ws.send(
+                            encode("error", code="not_in_estop", text="reset leaves an e-stop; there is none")
+                        )
+                elif msg.type == "arm" and not self.robot.arm(f"armed by {who}"):
+                    await ws.send(
+                        encode("error", code="cannot_arm", text="arm works in a disarmed hold (after a reset)")
+                    )
         except Exception as exc:  # a broken connection must never take the robot down
             if exc.__class__.__name__ not in ("ConnectionClosedOK", "ConnectionClosedError", "ConnectionClosed"):
                 log.warning("connection ended: %r", exc)
         finally:
-            self.clients.discard(ws)
+            self.clients.pop(ws, None)
             if ws is self.lease_holder:
                 self.lease_holder = None
-                with self.robot.lock:
-                    self.robot.stack.supervisor.link_lost(self.robot.sim.time)
-                    self.robot.mapper.link_lost()
+                log.info("%s left: lease free", c.name)
+                self.robot.link_lost()
 
     def _record(self, t: float, raw: str | bytes) -> None:
         if self.recorder is not None and isinstance(raw, str):
@@ -365,37 +502,109 @@ class TeleopServer:
             except Exception:
                 continue
 
+    def _video_report(self) -> dict[str, Any]:
+        v = self.video_state
+        return {
+            "width": self.video.width,
+            "height": self.video.height,
+            "fps": round(v.fps, 2) if self.video.enabled else 0,
+            "render_ms": round(v.render_ms, 1),
+            "degraded": v.degraded,
+            "note": v.note or v.error,
+        }
+
+    async def _forward_events(self) -> None:
+        """New mode changes (with their causes) and task events to every client and the log."""
+        sup = self.robot.stack.supervisor
+        with self.robot.lock:
+            new = sup.events[self._events_sent :]
+            self._events_sent = len(sup.events)
+        for t, text in new:
+            log.info("mode at %.2f s: %s", t, text)
+            await self._broadcast(encode("event", text=f"mode {text}", about="mode", t_s=round(t, 3)))
+
     async def _telemetry_loop(self) -> None:
         while True:
             await asyncio.sleep(self.telemetry_period)
-            for ws in list(self.clients):
-                try:
-                    await ws.send(self.robot.telemetry(ws is self.lease_holder, self.rejected))
-                except Exception:
-                    continue
-            frame = self._frame
-            if frame is not None:
-                self._frame = None
-                await self._broadcast(frame)
+            try:
+                await self._telemetry_once()
+            except Exception:  # the link's heartbeat must never stop: log and go on
+                log.exception("telemetry failed")
+
+    async def _telemetry_once(self) -> None:
+        await self._forward_events()
+        video = self._video_report()
+        warns = ("video_degraded",) if video["degraded"] or self.video_state.error else ()
+        lease_free = self.lease_holder is None
+        for ws, c in list(self.clients.items()):
+            try:
+                extra = {"video": video, "lease_free": lease_free}
+                await ws.send(self.robot.telemetry(ws is self.lease_holder, c.rejected, extra, warns))
+            except Exception:
+                continue
+
+    def _send_frame_threadsafe(self, frame: bytes) -> None:
+        loop = self._loop
+        if loop is not None and not loop.is_closed():
+            with contextlib.suppress(RuntimeError):
+                asyncio.run_coroutine_threadsafe(self._broadcast(frame), loop)
 
     def _video_loop(self) -> None:
-        period = 1.0 / self.video.fps
-        while not self.robot._stop.is_set():
-            t0 = time.perf_counter()
-            if self.clients:
-                t_capture, jpeg = self.robot.render(self.video)
-                self._frame_seq += 1
-                self._frame = encode_frame(
-                    {
+        """Render, send, and give way: the robot loop comes first."""
+        from samavatar.sim.render_process import RenderProcessError, StereoRenderProcess
+
+        cfg, vs = self.video, self.video_state
+        try:
+            renderer = StereoRenderProcess(self.robot.sim.model, self.robot.sim.ids.eye_cameras)
+        except (RenderProcessError, OSError) as exc:
+            vs.error = f"no video: {exc}"
+            log.warning("%s", vs.error)
+            return
+        calm_since = time.perf_counter()
+        try:
+            while not self.robot._stop.is_set():
+                t0 = time.perf_counter()
+                if self.clients:
+                    with self.robot.lock:  # a copy of the state (microseconds); drawing happens elsewhere
+                        t_capture = self.robot.sim.time
+                        renderer.send(self.robot.sim.data, cfg.width, cfg.height, cfg.jpeg_quality)
+                    try:
+                        jpeg, vs.render_ms = renderer.receive()
+                    except RenderProcessError as exc:
+                        vs.error = str(exc)
+                        log.warning("video stopped: %s", exc)
+                        return
+                    self._frame_seq += 1
+                    vs.frames += 1
+                    header = {
                         "seq": self._frame_seq,
                         "t_capture_s": t_capture,
-                        "width": 2 * self.video.width,
-                        "height": self.video.height,
+                        "width": 2 * cfg.width,
+                        "height": cfg.height,
                         "layout": "left|right",
-                    },
-                    jpeg,
-                )
-            time.sleep(max(0.0, period - (time.perf_counter() - t0)))
+                    }
+                    self._send_frame_threadsafe(encode_frame(header, jpeg))
+                # adapt: slower when the robot loop is late or drawing cannot keep up, back up when calm
+                busy_s = time.perf_counter() - t0
+                if self.robot.late_recently:
+                    if vs.fps > cfg.min_fps and time.perf_counter() - calm_since > 0.5:
+                        vs.fps = max(cfg.min_fps, vs.fps * 0.7)
+                        vs.note = f"video slowed to {vs.fps:.1f} frames/s: the robot loop ran late"
+                    calm_since = time.perf_counter()
+                elif busy_s > 0.95 / vs.fps:
+                    vs.fps = max(cfg.min_fps, min(vs.fps, 0.9 / busy_s))
+                    vs.note = f"video at {vs.fps:.1f} frames/s: a frame takes {1000 * busy_s:.0f} ms to draw"
+                    calm_since = time.perf_counter()
+                elif vs.fps < cfg.fps and time.perf_counter() - calm_since > 3.0 and busy_s < 0.6 / vs.fps:
+                    vs.fps = min(cfg.fps, vs.fps * 1.25)
+                    calm_since = time.perf_counter()
+                    vs.note = "" if vs.fps >= cfg.fps else f"video recovering: {vs.fps:.1f} frames/s"
+                vs.degraded = vs.fps < 0.95 * cfg.fps
+                if not vs.degraded:
+                    vs.note = ""
+                time.sleep(max(0.0, 1.0 / vs.fps - (time.perf_counter() - t0)))
+        finally:
+            renderer.close()
 
     # -------------------------------------------------------------- running
 
@@ -459,7 +668,7 @@ class TeleopServer:
 
             self._loop.call_soon_threadsafe(finish)
         for t in self._threads:
-            t.join(timeout=5.0)
+            t.join(timeout=10.0)
         if self.recorder is not None:
             self.recorder.close()
         with self.robot.lock:
