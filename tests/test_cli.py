@@ -58,7 +58,7 @@ def test_bad_argument_is_a_clear_error() -> None:
 
 
 def test_tasks_run_json_is_keyed_by_task(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["tasks", "run", "all", "--operator", "none", "--timeout", "0.3", "--json"]) == 0
+    assert main(["tasks", "run", "all", "--operator", "none", "--timeout", "0.3", "--json"]) == 1  # all fail
     out = json.loads(capsys.readouterr().out)
     assert list(out) == ["debris", "retrieval", "reconnection", "securing", "power"]
     for r in out.values():
@@ -84,3 +84,42 @@ def test_seeds_are_parsed_and_bad_ones_named() -> None:
     for bad in ("3-1", "x", "-2", ""):
         with pytest.raises(ValueError, match="--seeds"):
             parse_seeds(bad)
+
+
+def test_every_option_says_what_it_does_and_its_default() -> None:
+    import argparse
+
+    from samavatar.cli import build_parser
+
+    def parsers(p: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
+        out = [p]
+        for a in p._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                for sub in a.choices.values():
+                    out += parsers(sub)
+        return out
+
+    for p in parsers(build_parser()):
+        text = p.format_help().split("options:", 1)[1]  # the options, not the usage line
+        for a in p._actions:
+            if isinstance(a, (argparse._HelpAction, argparse._VersionAction, argparse._SubParsersAction)):
+                continue
+            assert a.help, f"{p.prog} {a.dest}: no help text"
+            if a.option_strings and not isinstance(a, argparse._StoreTrueAction):
+                entry = text.split(a.option_strings[-1], 1)[1].split("\n  -", 1)[0]
+                assert "(default:" in entry, (p.prog, a.dest)
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["sim", "--duration", "1e308x"], "--duration"),
+        (["sim", "--duration", "-1"], "--duration"),
+        (["teleop", "--port", "70000"], "--port"),
+        (["teleop", "--video-width", "320", "--video-height", "240", "--no-video"], "16:9"),
+        (["teleop", "--scale", "0"], "--scale"),
+    ],
+)
+def test_bad_options_are_named_and_nothing_starts(args: list[str], needle: str) -> None:
+    out = subprocess.run([sys.executable, "-m", "samavatar", *args], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and needle in out.stderr and "Traceback" not in out.stderr, out.stderr

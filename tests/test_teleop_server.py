@@ -221,7 +221,9 @@ def test_hostile_messages_are_rejected_and_never_reach_the_robot(server: TeleopS
         assert server.robot.mapper.last_input.seq == seq_before  # type: ignore[union-attr]
         assert server.rejected >= len(bad)
         ws.send(_input(9))  # and the link still works
-        time.sleep(0.1)
+        t0 = time.time()
+        while server.robot.mapper.last_input.seq != 9 and time.time() - t0 < 3.0:  # type: ignore[union-attr]
+            time.sleep(0.02)
         assert server.robot.mapper.last_input.seq == 9  # type: ignore[union-attr]
 
 

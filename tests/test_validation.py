@@ -75,13 +75,6 @@ def test_sequence_moves_the_com_along_x() -> None:
     assert span[0] > 0.01 and span[0] > 3 * span[1]
 
 
-def test_sweep_beats_the_baseline_with_model_errors(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["validate", "--sweep", "--fast", "--json"]) == 0
-    result = json.loads(capsys.readouterr().out)
-    assert len(result["cases"]) == 8
-    assert result["all_beat_baseline"], result["cases"]
-
-
 def test_watchdog_holds_within_half_a_second_in_simulation() -> None:
     sim = Simulator("rig", seed=0)
     stack = OnboardStack(ControllerModel.nominal(DEFAULT_ROBOT, sim.world.tether_force_n), "proposed")

@@ -217,6 +217,8 @@ def _cmd_teleop(args: argparse.Namespace) -> int:
         )
         if server.token:
             print("  (an access token is required on this address: use the URL above)", flush=True)
+        if args.host in ("0.0.0.0", "::"):
+            print(f"  bound to every address of this machine (port {server.bound_port})", flush=True)
 
     try:
         asyncio.run(server.serve(on_ready=ready))
@@ -395,9 +397,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--key", default=None, help="TLS private key (PEM)")
     p.add_argument("--record", default=None, help="record the operator's messages to this file (JSON lines)")
     p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise and of a task scene's layout")
-    p.add_argument("--video-width", type=int, default=640, help="per-eye image width (16:9 with the height)")
-    p.add_argument("--video-height", type=int, default=360, help="per-eye image height")
-    p.add_argument("--fps", type=float, default=15.0, help="video frames per second (it gives way if the CPU cannot)")
+    p.add_argument("--video-width", type=int, default=480, help="per-eye image width (16:9 with the height)")
+    p.add_argument("--video-height", type=int, default=270, help="per-eye image height")
+    p.add_argument("--fps", type=float, default=10.0, help="video frames per second (it gives way if the CPU cannot)")
     p.add_argument("--no-video", action="store_true", help="send no video (telemetry only)")
     p.add_argument(
         "--scale",

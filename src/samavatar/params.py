@@ -902,11 +902,13 @@ class PlannerParams:
     # altitude band around the starting height (the rig allows +-8.5 cm)
     altitude_band_m: float = 0.07
     # The camera's view pitch below the horizon at the operator's neutral head pose: the
-    # head's built-in 0.52 rad (Table III) plus 0.48 rad of neck pitch. With the built-in
+    # head's built-in 0.52 rad (Table III) plus 0.63 rad of neck pitch. With the built-in
     # tilt alone the palms at home sit ~48 deg below the optical axis, outside a ZED Mini's
-    # 54 deg vertical field (HD720: 85 x 54 deg, Stereolabs); at 1.0 rad they and the task
-    # tables sit in the lower middle of both eyes (tests/test_camera_view.py finds them).
-    neutral_view_pitch_rad: float = 1.0
+    # 54 deg vertical field (HD720: 85 x 54 deg, Stereolabs); at 1.0 rad they sit at the
+    # bottom edge with the tables cut off; at 1.15 rad both hands sit mid-height at the
+    # sides of both eyes and the whole task table shows below them
+    # (tests/test_camera_view.py finds them in a segmentation render).
+    neutral_view_pitch_rad: float = 1.15
 
     def __post_init__(self) -> None:
         for f in fields(self):

@@ -5,7 +5,7 @@ messages: a 4-byte big-endian header length, a JSON header, then the JPEG of the
 right images side by side (one JPEG keeps the two eyes in step).
 
 Operator -> robot
-    hello      {role: "operator" | "watcher", client: str}
+    hello      {role: "operator" | "watcher", client: str}   (again later: take a lease that has come free)
     input      {seq, t_client_ms, head: Pose | null, left: Controller | null, right: Controller | null}
     estop      {}                       (latched on the robot until reset)
     reset      {}                       (leave the e-stop into hold, disarmed: it does not fly)

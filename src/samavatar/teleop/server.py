@@ -34,6 +34,7 @@ import json
 import logging
 import secrets
 import ssl
+import sys
 import threading
 import time
 from collections import deque
@@ -67,21 +68,23 @@ STATIC = {
 ZED_ASPECT = 16.0 / 9.0  # a ZED Mini image (HD720: 1280 x 720); the eye cameras' field of view assumes it
 LATE_WINDOW_S = 2.0  # a late control tick within this long shows as a warning
 SATURATION_WINDOW_S = 1.0  # an autopilot command clipped within this long shows as a warning
+SWITCH_INTERVAL_S = 0.0005  # the robot thread waits at most this long for the interpreter lock
 
 
 @dataclass(frozen=True)
 class VideoConfig:
     """Per-eye image size and rate (16:9, as a ZED Mini). The defaults suit a 2-core CPU
-    rendering with OSMesa in a render process of its own; with a GPU (MUJOCO_GL=egl) ask
-    for more. The rate gives way (down to ``min_fps``) when the robot loop runs late or
+    rendering with OSMesa in a render process of its own (~55 ms a stereo pair); with a GPU
+    (MUJOCO_GL=egl) ask for more, e.g. 1280 x 720 at 30 frames/s as the real ZED streams.
+    The rate gives way (down to ``min_fps``) when the robot loop runs late or
     rendering cannot keep up, and comes back when it can."""
 
-    width: int = 640
-    height: int = 360
-    fps: float = 15.0
+    width: int = 480
+    height: int = 270
+    fps: float = 10.0
     jpeg_quality: int = 80
     enabled: bool = True
-    min_fps: float = 2.0
+    min_fps: float = 5.0
 
     def __post_init__(self) -> None:
         if not (16 <= self.width <= 2560 and 16 <= self.height <= 1440):
@@ -94,8 +97,8 @@ class VideoConfig:
             )
         if not 0.0 < self.fps <= 60.0:
             raise ValueError(f"video fps must be in (0, 60], got {self.fps}")
-        if not 0.0 < self.min_fps <= self.fps:
-            raise ValueError(f"video min_fps must be in (0, fps], got {self.min_fps}")
+        if not 0.0 < self.min_fps <= 60.0:
+            raise ValueError(f"video min_fps must be in (0, 60], got {self.min_fps}")
         if not 10 <= self.jpeg_quality <= 95:
             raise ValueError(f"jpeg quality must be in [10, 95], got {self.jpeg_quality}")
 
@@ -347,7 +350,12 @@ class TeleopServer:
         scheme = "https" if self.ssl else "http"
         port = self.bound_port or self.port
         q = f"/?token={self.token}" if self.token else "/"
-        host = f"[{self.host}]" if ":" in self.host else self.host
+        host = self.host
+        if host in ("0.0.0.0", "::", ""):  # every address: name this machine, as another one on the LAN would
+            import socket
+
+            host = socket.gethostname()
+        host = f"[{host}]" if ":" in host else host
         return f"{scheme}://{host}:{port}{q}"
 
     def _given_token(self, path: str, headers: Any) -> tuple[str | None, str]:
@@ -554,13 +562,15 @@ class TeleopServer:
         from samavatar.sim.render_process import RenderProcessError, StereoRenderProcess
 
         cfg, vs = self.video, self.video_state
+        floor = min(cfg.min_fps, cfg.fps)  # the rate never gives way below this
         try:
             renderer = StereoRenderProcess(self.robot.sim.model, self.robot.sim.ids.eye_cameras)
         except (RenderProcessError, OSError) as exc:
             vs.error = f"no video: {exc}"
             log.warning("%s", vs.error)
             return
-        calm_since = time.perf_counter()
+        calm_since = last_change = time.perf_counter()
+        lag_seen = self.robot.lag_ticks
         try:
             while not self.robot._stop.is_set():
                 t0 = time.perf_counter()
@@ -585,20 +595,22 @@ class TeleopServer:
                     }
                     self._send_frame_threadsafe(encode_frame(header, jpeg))
                 # adapt: slower when the robot loop is late or drawing cannot keep up, back up when calm
-                busy_s = time.perf_counter() - t0
-                if self.robot.late_recently:
-                    if vs.fps > cfg.min_fps and time.perf_counter() - calm_since > 0.5:
-                        vs.fps = max(cfg.min_fps, vs.fps * 0.7)
+                now, busy_s = time.perf_counter(), time.perf_counter() - t0
+                late = self.robot.lag_ticks > lag_seen
+                lag_seen = self.robot.lag_ticks
+                if late:
+                    calm_since = now
+                    if vs.fps > floor and now - last_change > 1.0:
+                        vs.fps, last_change = max(floor, vs.fps * 0.75), now
                         vs.note = f"video slowed to {vs.fps:.1f} frames/s: the robot loop ran late"
-                    calm_since = time.perf_counter()
                 elif busy_s > 0.95 / vs.fps:
-                    vs.fps = max(cfg.min_fps, min(vs.fps, 0.9 / busy_s))
-                    vs.note = f"video at {vs.fps:.1f} frames/s: a frame takes {1000 * busy_s:.0f} ms to draw"
-                    calm_since = time.perf_counter()
-                elif vs.fps < cfg.fps and time.perf_counter() - calm_since > 3.0 and busy_s < 0.6 / vs.fps:
-                    vs.fps = min(cfg.fps, vs.fps * 1.25)
-                    calm_since = time.perf_counter()
-                    vs.note = "" if vs.fps >= cfg.fps else f"video recovering: {vs.fps:.1f} frames/s"
+                    calm_since = now
+                    if now - last_change > 1.0:
+                        vs.fps, last_change = max(floor, min(vs.fps, 0.9 / busy_s)), now
+                        vs.note = f"video at {vs.fps:.1f} frames/s: a frame takes {1000 * busy_s:.0f} ms to draw"
+                elif vs.fps < cfg.fps and now - calm_since > 5.0 and now - last_change > 2.0 and busy_s < 0.6 / vs.fps:
+                    vs.fps, last_change = min(cfg.fps, vs.fps * 1.2), now
+                    vs.note = f"video recovering: {vs.fps:.1f} frames/s"
                 vs.degraded = vs.fps < 0.95 * cfg.fps
                 if not vs.degraded:
                     vs.note = ""
@@ -634,6 +646,9 @@ class TeleopServer:
                 telemetry.cancel()
 
     def start_robot(self, realtime: bool = True) -> None:
+        # Python hands its interpreter lock between threads every 5 ms by default: a control tick
+        # woken while the link's thread runs would wait that long, half its 10 ms period.
+        sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL_S))
         t = threading.Thread(target=self.robot.run, args=(realtime,), name="robot", daemon=True)
         t.start()
         self._threads.append(t)
@@ -668,7 +683,7 @@ class TeleopServer:
 
             self._loop.call_soon_threadsafe(finish)
         for t in self._threads:
-            t.join(timeout=10.0)
+            t.join(timeout=5.0)
         if self.recorder is not None:
             self.recorder.close()
         with self.robot.lock:

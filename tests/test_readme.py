@@ -1,0 +1,371 @@
+"""Every command the README shows, run as a user types it, with its effect checked.
+
+The README's shell blocks are read; every ``samavatar`` line must parse with the real
+argument parser (so an option the README names exists) and must have an entry in
+``RUNS`` below, which runs it and checks what it did. Where a command as written takes
+minutes (the full validation, a 50-run sweep) the entry runs it with options that make it
+short and says so; everything else runs exactly as written, in a scratch folder.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from samavatar.cli import build_parser
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+
+
+def readme_commands() -> list[str]:
+    """The commands of the README's ```bash blocks (comments and prompts stripped)."""
+    out = []
+    for lang, block in re.findall(r"```(\w*)\n(.*?)```", README, flags=re.S):
+        for line in block.splitlines():
+            if lang != "bash":  # a transcript: only its prompts are commands
+                if not line.startswith("$ "):
+                    continue
+                line = line[2:]
+            line = line.split("  #")[0].strip()
+            if line and not line.startswith("#"):
+                out.append(re.sub(r"\s+", " ", line))
+    return out
+
+
+def _cli(*args: str, cwd: Path, timeout: float = 300.0) -> subprocess.CompletedProcess[str]:
+    exe = [sys.executable, "-m", "samavatar"]
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "osmesa")}
+    env.pop("DISPLAY", None)
+    return subprocess.run([*exe, *args], cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
+
+
+class Served:
+    """`samavatar teleop ...` running in the background; its printed URL; Ctrl-C to stop."""
+
+    def __init__(self, args: list[str], cwd: Path) -> None:
+        env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "osmesa")}
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "samavatar", "teleop", *args],
+            cwd=cwd,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            env=env,
+        )
+        self.lines: list[str] = []
+        t0 = time.time()
+        assert self.proc.stdout is not None
+        while time.time() - t0 < 60.0:
+            line = self.proc.stdout.readline()
+            if not line:
+                break
+            self.lines.append(line)
+            m = re.search(r"operator page at (\S+)", line)
+            if m:
+                self.url = m.group(1)
+                return
+        self.stop()
+        raise AssertionError("teleop did not print its URL: " + "".join(self.lines))
+
+    def ws_url(self, host: str = "127.0.0.1") -> str:
+        m = re.match(r"(https?)://([^/]+):(\d+)/(\?token=(\S+))?", self.url)
+        assert m, self.url
+        scheme = "wss" if m.group(1) == "https" else "ws"
+        q = f"?token={m.group(5)}" if m.group(5) else ""
+        return f"{scheme}://{host}:{m.group(3)}/ws{q}"
+
+    def stop(self) -> str:
+        self.proc.send_signal(signal.SIGINT)
+        try:
+            rest, _ = self.proc.communicate(timeout=20.0)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            rest, _ = self.proc.communicate()
+        assert self.proc.returncode == 0, "".join(self.lines) + (rest or "")
+        return "".join(self.lines) + (rest or "")
+
+
+def _telemetry(url: str, ssl: Any = None, hello: bool = False) -> dict[str, Any]:
+    from websockets.sync.client import connect
+
+    from samavatar.teleop.protocol import encode
+
+    with connect(url, ssl=ssl) as ws:
+        if hello:
+            ws.send(encode("hello", role="operator", client="readme test"))
+        t0 = time.time()
+        while time.time() - t0 < 10.0:
+            m = ws.recv(timeout=10.0)
+            if isinstance(m, str) and json.loads(m)["type"] == "telemetry":
+                return json.loads(m)  # type: ignore[no-any-return]
+    raise AssertionError("no telemetry")
+
+
+# ------------------------------------------------------------------- the runs
+
+
+def run_scripts_run(cwd: Path) -> None:
+    out = subprocess.run(
+        ["bash", str(ROOT / "scripts" / "run.sh"), "--fast", "--json", "--no-output"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert out.returncode == 0, out.stderr
+    summary = json.loads(out.stdout.strip().splitlines()[-1])
+    assert summary["ratio"]["theta_deg"] < 1.0  # the main job: the proposed controller wins in pitch
+
+
+def run_validate(cwd: Path) -> None:  # as written it is ~1 min; the same job in its fast mode
+    out = _cli("validate", "--fast", cwd=cwd)
+    assert out.returncode == 0, out.stderr
+    assert "RMS errors" in out.stdout and "ratio" in out.stdout
+    assert (cwd / "runs/validation/validation.png").stat().st_size > 10_000
+    assert json.loads((cwd / "runs/validation/validation.json").read_text())["ratio"]["theta_deg"] < 1.0
+
+
+def run_validate_json(cwd: Path) -> None:
+    out = _cli("validate", "--fast", "--json", "--no-output", cwd=cwd)
+    s = json.loads(out.stdout)
+    assert {"dji", "proposed", "sim_seconds", "wall_seconds"} <= set(s)
+
+
+def run_validate_sweep(cwd: Path) -> None:  # 9 full runs as written; 9 fast ones here
+    out = _cli("validate", "--sweep", "--fast", cwd=cwd)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.count("the baseline") == 9 and "all cases beat the baseline" in out.stdout
+    d = cwd / "runs/validation"
+    assert (d / "sweep.png").stat().st_size > 10_000 and "mass x0.80" in (d / "sweep.txt").read_text()
+    result = json.loads((d / "sweep.json").read_text())
+    assert len(result["cases"]) == 8
+    assert result["all_beat_baseline"], result["cases"]  # the controller wins with its model 20 % off
+
+
+def run_teleop_rig(cwd: Path) -> None:
+    s = Served(["--scene", "rig", "--port", "0", "--no-video"], cwd)
+    try:
+        assert s.url.startswith("http://127.0.0.1:")
+        t = _telemetry(s.ws_url(), hello=True)
+        assert t["mode"] in ("flying", "hold") and t["lease"] is True
+    finally:
+        s.stop()
+
+
+def run_openssl(cwd: Path) -> None:
+    cmd = next(c for c in readme_commands() if c.startswith("openssl "))
+    subprocess.run(cmd, shell=True, cwd=cwd, check=True, capture_output=True, timeout=60)
+    assert (cwd / "c.pem").exists() and (cwd / "k.pem").exists()
+
+
+def run_teleop_lan(cwd: Path) -> None:
+    import ssl
+
+    run_openssl(cwd)
+    s = Served(["--host", "0.0.0.0", "--cert", "c.pem", "--key", "k.pem", "--port", "0", "--no-video"], cwd)
+    try:
+        assert s.url.startswith("https://") and "?token=" in s.url  # this machine's name, with the token
+        ctx = ssl.create_default_context()
+        ctx.check_hostname, ctx.verify_mode = False, ssl.CERT_NONE
+        assert _telemetry(s.ws_url(), ssl=ctx)["mode"] in ("flying", "hold")
+        with pytest.raises(Exception, match="401"):
+            _telemetry(s.ws_url().split("?")[0], ssl=ctx)
+    finally:
+        s.stop()
+
+
+def run_record_and_replay(cwd: Path) -> None:
+    from samavatar.teleop.client import OperatorClient
+
+    s = Served(["--record", "runs/session.jsonl", "--port", "0", "--no-video"], cwd)
+    try:
+        with OperatorClient(s.ws_url()) as op:
+            op.move_hand("right", (0.0, 0.1, 0.0), seconds=1.0)
+    finally:
+        s.stop()
+    recorded = (cwd / "runs/session.jsonl").read_text().splitlines()
+    assert len(recorded) >= 40
+    s = Served(["--port", "0", "--no-video"], cwd)
+    try:
+        out = _cli("replay", "runs/session.jsonl", "--url", s.ws_url(), cwd=cwd)
+        assert out.returncode == 0, out.stderr
+        n = int(re.search(r"replayed (\d+) messages", out.stdout).group(1))  # type: ignore[union-attr]
+        assert n == len(recorded)
+    finally:
+        s.stop()
+
+
+def run_teleop_task(name: str) -> Callable[[Path], None]:
+    def run(cwd: Path) -> None:
+        s = Served(["--scene", name, "--port", "0", "--no-video"], cwd)
+        try:
+            t = _telemetry(s.ws_url())
+            assert t["task"]["name"] == name and t["task"]["success"] is False
+        finally:
+            s.stop()
+
+    return run
+
+
+def run_teleop_scale_pose(cwd: Path) -> None:
+    from samavatar.teleop.client import OperatorClient
+
+    moved = {}
+    for scale in ("1", "0.5"):
+        s = Served(["--scale", scale, "--arm-task", "pose", "--port", "0", "--no-video"], cwd)
+        try:
+            assert "arm task pose" in s.lines[-1] and f"hand scale {scale}" in s.lines[-1]
+            with OperatorClient(s.ws_url()) as op:
+                start = op.telemetry()["hand_targets_B"][1][2]
+                op.move_hand("right", (0.0, 0.08, 0.0), seconds=1.0)  # 8 cm up
+                op.hold_for(0.5)
+                moved[scale] = op.telemetry()["hand_targets_B"][1][2] - start
+        finally:
+            s.stop()
+    assert moved["1"] == pytest.approx(0.08, abs=0.01)
+    assert moved["0.5"] == pytest.approx(moved["1"] / 2, abs=0.006)  # half the hand motion
+
+
+def run_tasks_all(cwd: Path) -> None:
+    # As written the five scripted operators run ~100 s here; tests/test_tasks.py runs each of them
+    # to success. Here: the same command for all five, with the referee alone and a short timeout.
+    out = _cli("tasks", "run", "all", "--seed", "3", "--operator", "none", "--timeout", "0.5", cwd=cwd)
+    assert out.returncode == 1, out.stdout + out.stderr  # doing nothing fails every task
+    lines = out.stdout.splitlines()
+    assert [line.split()[0] for line in lines] == ["debris", "retrieval", "reconnection", "securing", "power"]
+    assert all("peak tilt" in line and "tether" in line for line in lines)
+
+
+def run_tasks_video(cwd: Path) -> None:
+    # As written: the scripted task (~20 s) and a minute of rendering; tests/test_tasks.py runs the
+    # task to success. Here the same video path for 2 s of the scene with the referee alone.
+    args = ("tasks", "run", "power", "--video", "runs/power.mp4", "--operator", "none", "--timeout", "2")
+    out = _cli(*args, cwd=cwd, timeout=600)
+    assert out.returncode == 1, out.stdout + out.stderr  # nobody did the task
+    video = (cwd / "runs/power.mp4").read_bytes()
+    assert video[4:8] == b"ftyp" and len(video) > 10_000
+
+
+def run_tasks_none(cwd: Path) -> None:  # the 60 s timeout as written; 2 s here
+    out = _cli("tasks", "run", "debris", "--operator", "none", "--timeout", "2", cwd=cwd)
+    assert out.returncode == 1 and "fail" in out.stdout and "failed: debris" in out.stderr
+
+
+def run_tasks_sweep(cwd: Path) -> None:  # 50 scripted runs as written (~2 min); 5 idle short ones here
+    out = _cli("tasks", "sweep", "all", "--seeds", "0", "--operator", "none", "--timeout", "0.5", cwd=cwd)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert lines[0].startswith("task") and len(lines) == 6 and all("0/1" in line for line in lines[1:])
+
+
+def run_sim(cwd: Path) -> None:
+    out = _cli("sim", "--scene", "rig", "--duration", "10", cwd=cwd)
+    assert out.returncode == 0 and "tether tension" in out.stdout and "MuJoCo warnings  none" in out.stdout
+
+
+def run_sim_json(cwd: Path) -> None:
+    s = json.loads(_cli("sim", "--scene", "rig", "--duration", "10", "--json", cwd=cwd).stdout)
+    assert s["tether_tension_n"] == pytest.approx(s["expected_tether_n"], rel=0.05)
+
+
+def run_sim_log(cwd: Path) -> None:
+    out = _cli("sim", "--scene", "crane", "--log", "runs/crane.mcap", cwd=cwd)
+    assert out.returncode == 0, out.stderr
+    from samavatar.sim.loop import read_log
+
+    log = read_log(cwd / "runs/crane.mcap")
+    assert len(log.t_s) >= 900  # 10 s at 100 Hz
+
+
+def run_sim_springs(cwd: Path) -> None:
+    out = _cli("sim", "--generator", "springs", cwd=cwd)
+    assert out.returncode == 0 and "tether tension" in out.stdout
+
+
+def run_sim_export(cwd: Path) -> None:
+    out = _cli("sim", "--export", "DIR", cwd=cwd)
+    files = out.stdout.split()
+    assert out.returncode == 0 and files and all(Path(cwd / f).exists() for f in files)
+    import mujoco
+
+    assert mujoco.MjModel.from_xml_path(str(cwd / next(f for f in files if f.endswith("scene_rig.xml")))).nbody > 10
+
+
+def run_view(cwd: Path) -> None:  # no display here: it must say so and fail cleanly
+    out = _cli("view", "--scene", "rig", cwd=cwd)
+    assert out.returncode == 3 and "no display" in out.stderr
+
+
+def run_model(cwd: Path) -> None:
+    out = _cli("model", cwd=cwd)
+    assert out.returncode == 0 and "hover thrust" in out.stdout and "% of" in out.stdout
+
+
+RUNS: dict[str, Callable[[Path], None]] = {
+    "bash scripts/run.sh": run_scripts_run,
+    "samavatar validate": run_validate,
+    "samavatar validate --fast": run_validate,
+    "samavatar validate --json": run_validate_json,
+    "samavatar validate --sweep": run_validate_sweep,
+    "samavatar teleop --scene rig": run_teleop_rig,
+    "samavatar teleop --host 0.0.0.0 --cert c.pem --key k.pem": run_teleop_lan,
+    "samavatar teleop --record runs/session.jsonl": run_record_and_replay,
+    "samavatar replay runs/session.jsonl --url ws://127.0.0.1:8765/ws": run_record_and_replay,
+    "samavatar teleop --scale 0.5 --arm-task pose": run_teleop_scale_pose,
+    "samavatar tasks run all --seed 3": run_tasks_all,
+    "samavatar tasks run power --video runs/power.mp4": run_tasks_video,
+    "samavatar tasks run debris --operator none": run_tasks_none,
+    "samavatar tasks sweep all --seeds 0-9": run_tasks_sweep,
+    "samavatar teleop --scene power": run_teleop_task("power"),
+    "samavatar sim --scene rig --duration 10": run_sim,
+    "samavatar sim --scene rig --duration 10 --json": run_sim_json,
+    "samavatar sim --scene crane --log runs/crane.mcap": run_sim_log,
+    "samavatar sim --generator springs": run_sim_springs,
+    "samavatar sim --export DIR": run_sim_export,
+    "samavatar view --scene rig": run_view,
+    "samavatar model": run_model,
+}
+SKIPPED = {  # commands of the README that a test of its own runs
+    "bash scripts/test.sh": "CI's own command (.ci/run): it runs this suite",
+}
+
+
+def _runners() -> Iterator[tuple[str, Callable[[Path], None]]]:
+    seen: set[Callable[[Path], None]] = set()
+    for cmd, fn in RUNS.items():
+        if fn not in seen:
+            seen.add(fn)
+            yield cmd, fn
+
+
+def test_every_readme_command_exists_and_has_a_run() -> None:
+    commands = readme_commands()
+    assert len(commands) >= 20
+    parser = build_parser()
+    for cmd in commands:
+        if cmd.startswith("samavatar "):
+            parser.parse_args(cmd.split()[1:])  # an option the README names must exist (SystemExit if not)
+        if cmd.startswith(("samavatar ", "bash ")):
+            assert cmd in RUNS or cmd in SKIPPED, f"README command without a test: {cmd}"
+    for cmd in RUNS:
+        assert cmd in commands or cmd == "bash scripts/run.sh --fast", f"RUNS names a command the README lacks: {cmd}"
+
+
+def test_teleop_starts_every_task_scene(tmp_path: Path) -> None:
+    for name in ("debris", "retrieval", "reconnection", "securing"):  # power: its own README line
+        run_teleop_task(name)(tmp_path)
+
+
+@pytest.mark.parametrize(("cmd", "run"), list(_runners()), ids=[c for c, _ in _runners()])
+def test_readme_command(cmd: str, run: Callable[[Path], None], tmp_path: Path) -> None:
+    run(tmp_path)
