@@ -101,7 +101,7 @@ def _telemetry(url: str, ssl: Any = None, hello: bool = False) -> dict[str, Any]
 
     from samavatar.teleop.protocol import encode
 
-    with connect(url, ssl=ssl) as ws:
+    with connect(url, ssl=ssl, open_timeout=30.0) as ws:  # a loaded 2-core machine can be slow to start
         if hello:
             ws.send(encode("hello", role="operator", client="readme test"))
         t0 = time.time()

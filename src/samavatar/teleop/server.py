@@ -223,6 +223,7 @@ class RobotSide:
                 self._last_late_wall = time.perf_counter()
                 if delay < -0.5:  # far behind: resynchronise rather than run fast to catch up
                     next_t = time.perf_counter()
+                time.sleep(0)  # behind, but let the link's thread have the interpreter for a moment
 
     def stop(self) -> None:
         self._stop.set()
