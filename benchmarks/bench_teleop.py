@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shutil
 import time
 from typing import Any
 
@@ -30,18 +29,8 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 import numpy as np
 
+from samavatar.teleop.headless import CHROMIUM, HEADLESS_ARGS
 from samavatar.teleop.server import RobotSide, TeleopServer, VideoConfig
-
-CHROMIUM_ARGS = [
-    "--headless=new",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 
 
 def _pct(xs: list[float], q: float) -> float | None:
@@ -51,9 +40,8 @@ def _pct(xs: list[float], q: float) -> float | None:
 def with_page(server: TeleopServer, seconds: float) -> dict[str, Any]:
     from playwright.sync_api import sync_playwright
 
-    chromium = shutil.which("chromium") or "/usr/bin/chromium"
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=chromium, args=CHROMIUM_ARGS)
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=list(HEADLESS_ARGS))
         page = browser.new_page()
         page.goto(server.url)
         page.wait_for_function("window.samavatar && window.samavatar.role === 'operator'", timeout=30000)

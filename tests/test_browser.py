@@ -14,7 +14,6 @@ e-stops, A + X held resets and arms.
 
 from __future__ import annotations
 
-import shutil
 import ssl
 import subprocess
 import time
@@ -27,22 +26,11 @@ from typing import Any
 import numpy as np
 import pytest
 
+from samavatar.teleop.headless import CHROMIUM, HEADLESS_ARGS, WEBGL_ARGS
 from samavatar.teleop.server import RobotSide, TeleopServer, VideoConfig
 
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 IWER = Path(__file__).parent / "browser" / "node_modules" / "iwer" / "build" / "iwer.min.js"
-ARGS = [
-    "--headless=new",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--use-gl=swiftshader",
-    "--enable-unsafe-swiftshader",
-]
+ARGS = [*HEADLESS_ARGS, *WEBGL_ARGS]
 VIDEO = VideoConfig(width=320, height=180, fps=6.0)
 
 
@@ -239,7 +227,6 @@ def test_off_loopback_over_https_with_the_token(tmp_path: Path, browser: Any) ->
         requests: dict[str, int] = {}
         page = context.new_page()
         page.on("response", lambda r: requests.__setitem__(r.url.split("?")[0].rsplit("/", 1)[-1], r.status))
-        page = page  # the same page, now with the token
         page.goto(s.url)
         page.wait_for_function("window.samavatar && window.samavatar.role === 'operator'", timeout=15000)
         assert requests.get("app.js") == 200 and requests.get("style.css") == 200, requests
@@ -334,14 +321,6 @@ def test_webxr_each_eye_sees_its_camera_and_the_controllers_drive(server: Teleop
     rows = slice(int(shot["h"] * (1.0 - hud[1]) / 2.0) + 2, shot["h"] - 2)  # below the HUD
     eyes = [_eye(shot, i)[rows] for i in (0, 1)]
     refs = [_ref(shot, i)[rows] for i in (0, 1)]
-    import os
-
-    if os.environ.get("XR_DEBUG"):
-        from PIL import Image
-
-        for i in (0, 1):
-            Image.fromarray(_eye(shot, i).astype(np.uint8)).save(f"/tmp/xr_eye{i}.png")
-            Image.fromarray(_ref(shot, i).astype(np.uint8)).save(f"/tmp/xr_ref{i}.png")
     for i in (0, 1):
         assert eyes[i].mean() > 20.0, f"eye {i} is black"
         own = float(np.abs(eyes[i] - refs[i]).mean())

@@ -118,6 +118,9 @@ def test_reset_holds_where_the_robot_is_now() -> None:
     stack.supervisor.estop(0.5)
     cmd = stack.tick(state(0.51, 1.45, 0.3), None)
     assert cmd.autopilot.thrust_fraction == 0.0
+    blind = state(1.9, 1.42, 0.25)
+    blind.mocap_valid = False
+    assert not stack.reset_estop(blind) and stack.supervisor.mode == "estop"  # no pose to hold at: stays stopped
     assert stack.reset_estop(state(2.0, 1.42, 0.25))  # it fell 8 cm and turned while stopped
     assert stack.supervisor.mode == "hold"
     assert stack.planner.ref.z_m == pytest.approx(1.42) and stack.planner.ref.psi_rad == pytest.approx(0.25)

@@ -302,9 +302,9 @@ def test_telemetry_says_what_the_operator_must_know(server: TeleopServer) -> Non
         for key in ("lag_ticks", "warnings", "neck_rad", "hand_targets_B", "armed", "mode_cause", "video"):
             assert key in t, key
         assert len(t["hand_targets_B"]) == 2 and len(t["neck_rad"]) == 2
-        far = (0.2, 1.0, -1.3)  # drag the right controller a metre forward: beyond the arm's reach
-        for i in range(40):
-            ws.send(_input(i, right_p=(0.2, 1.0, -0.3 - 1.0 * min(i, 10) / 10) if i < 40 else far))
+        assert "workspace_right" not in t["warnings"]
+        for i in range(40):  # drag the right controller a metre forward: beyond the arm's reach
+            ws.send(_input(i, right_p=(0.2, 1.0, -0.3 - 1.0 * min(i, 10) / 10)))
             time.sleep(0.02)
         assert "workspace_right" in _telemetry(ws)["warnings"]
         server.robot._last_late_wall = time.perf_counter()  # as the loop does when a tick ends late

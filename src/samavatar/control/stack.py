@@ -59,8 +59,9 @@ class OnboardStack:
     def reset_estop(self, state: RobotState, why: str = "e-stop reset") -> bool:
         """Leave the e-stop into a disarmed hold, holding where the robot is now (not where it
         was before the stop: altitude, heading, arms and head from the measured state).
-        Returns False (and changes nothing) if the robot is not in e-stop."""
-        if self.supervisor.mode != "estop":
+        Returns False (and changes nothing) if the robot is not in e-stop or has no valid
+        motion-capture pose to hold at."""
+        if self.supervisor.mode != "estop" or not state.mocap_valid:  # no pose to hold at: stay stopped
             return False
         self._take_references(state)
         return self.supervisor.reset(state.t_s, why)

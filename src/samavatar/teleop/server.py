@@ -152,7 +152,6 @@ class RobotSide:
         self.ticks = 0
         self._last_late_wall = -1e9
         self._last_saturated_t = -1e9
-        self._sat_count = 0
         # a task scene's referee (samavatar.tasks.monitor.TaskMonitor), stepped after every tick
         self.on_step: Callable[[], None] | None = None
         self.task_status: Callable[[], dict[str, Any]] | None = None
@@ -199,7 +198,6 @@ class RobotSide:
                 self._input_wall = None
             if self.stack.base.saturated and self.stack.supervisor.mode in ("flying", "hold"):
                 self._last_saturated_t = self.sim.time
-                self._sat_count += 1
             self.state = self.sim.step(cmd)
             self.ticks += 1
             self.mapper.sync_targets(self.stack.planner.ref.hand_targets_B, self._palm_orientations())
@@ -295,7 +293,6 @@ class VideoState:
 
     fps: float
     render_ms: float = 0.0
-    frames: int = 0
     degraded: bool = False
     note: str = ""
     error: str = ""
@@ -342,7 +339,6 @@ class TeleopServer:
         self.bound_port: int | None = None
         self._stop_future: asyncio.Future[None] | None = None
         self._events_sent = len(robot.stack.supervisor.events)
-        self._task_events_sent = 0
 
     # ------------------------------------------------------------------- URLs
 
@@ -484,7 +480,11 @@ class TeleopServer:
                 elif msg.type == "reset":
                     if not self.robot.reset(f"e-stop reset by {who}"):
                         await ws.send(
-                            encode("error", code="not_in_estop", text="reset leaves an e-stop; there is none")
+                            encode(
+                                "error",
+                                code="not_in_estop",
+                                text="reset leaves an e-stop: there is none, or no motion-capture pose to hold at",
+                            )
                         )
                 elif msg.type == "arm" and not self.robot.arm(f"armed by {who}"):
                     await ws.send(
@@ -586,7 +586,6 @@ class TeleopServer:
                         log.warning("video stopped: %s", exc)
                         return
                     self._frame_seq += 1
-                    vs.frames += 1
                     header = {
                         "seq": self._frame_seq,
                         "t_capture_s": t_capture,

@@ -477,6 +477,6 @@ const HUD_RECT = [-0.55, 0.42, 0.55, 0.86];
 window.samavatarHudRect = HUD_RECT;
 
 showState();
-for (const id of ["estop"]) $(id).hidden = false;
+$("estop").hidden = false; // the script runs: the e-stop works
 connect();
 setupXrButton();
