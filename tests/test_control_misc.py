@@ -72,8 +72,9 @@ def test_supervisor_modes_and_watchdog() -> None:
     s.arm(0.0)
     assert s.update(0.1) == "flying"
     s.intent_received(0.2)
-    assert s.update(0.69) == "flying"
-    assert s.update(0.71) == "hold"  # 0.5 s after the last intent
+    timeout = s.p.watchdog_timeout_s
+    assert s.update(0.19 + timeout) == "flying"
+    assert s.update(0.21 + timeout) == "hold"  # the watchdog's timeout after the last intent
     s.intent_received(0.8)
     assert s.update(0.81) == "flying"
     s.link_lost(0.9)

@@ -52,6 +52,8 @@ def _cmd_sim(args: argparse.Namespace) -> int:
             print(path)
         return 0
     sim = Simulator(args.scene, generator=args.generator, seed=args.seed)
+    for fault in args.fault:
+        sim.inject(fault)
     controller = hold_controller_for(sim)
     log, wall = run(
         sim,
@@ -60,7 +62,7 @@ def _cmd_sim(args: argparse.Namespace) -> int:
         log_path=args.log,
         progress=not args.json and not args.quiet,
         label=f"sim {args.scene}",
-        meta={"seed": args.seed, "controller": "hold"},
+        meta={"seed": args.seed, "controller": "hold", "faults": [f.describe() for f in args.fault]},
     )
     summary = hover_summary(log, sim, wall, args.duration)
     if args.log:
@@ -195,11 +197,14 @@ def _cmd_teleop(args: argparse.Namespace) -> int:
     _default_gl_backend()
     from samavatar.teleop.server import TeleopServer, VideoConfig
 
-    if not 1 <= args.port <= 65535 and args.port != 0:
-        raise ValueError(f"--port must be in 1..65535 (0: any free port), got {args.port}")
     video = VideoConfig(args.video_width, args.video_height, args.fps, enabled=not args.no_video)
+    robot = robot_side_for(args.scene, seed=args.seed, scale=args.scale, arm_task=args.arm_task)
+    for fault in args.fault:
+        robot.sim.inject(fault)
+    if args.log:
+        robot.start_log(Path(args.log), {"scene": args.scene, "seed": args.seed})
     server = TeleopServer(
-        robot_side_for(args.scene, seed=args.seed, scale=args.scale, arm_task=args.arm_task),
+        robot,
         args.host,
         args.port,
         certfile=args.cert,
@@ -251,11 +256,24 @@ def _cmd_tasks(args: argparse.Namespace) -> int:
             path = Path(args.video)
             video = path if len(names) == 1 else path.with_name(f"{path.stem}_{name}{path.suffix or '.mp4'}")
         r = run_task(
-            name, seed=args.seed, operator=args.operator, timeout_s=args.timeout, video=video, video_camera=args.camera
+            name,
+            seed=args.seed,
+            operator=args.operator,
+            timeout_s=args.timeout,
+            video=video,
+            video_camera=args.camera,
+            faults=args.fault,
+            log=None
+            if args.log is None
+            else (
+                Path(args.log) if len(names) == 1 else Path(args.log).with_name(f"{Path(args.log).stem}_{name}.mcap")
+            ),
         )
         results[name] = r
         if not args.json:
             extra = f"  ({r['note']})" if "note" in r else ""
+            if r.get("faults_seen"):
+                extra += "  faults seen: " + ", ".join(f"{c} at {t:.2f} s" for c, t in r["faults_seen"].items())
             print(
                 f"{name:13s} {'SUCCESS' if r['success'] else 'fail   '}  {r['duration_s']:6.1f} s  "
                 f"peak tilt {r['peak_tilt_deg']:5.2f} deg  peak hand contact {r['peak_hand_contact_n']:6.1f} N  "
@@ -268,6 +286,37 @@ def _cmd_tasks(args: argparse.Namespace) -> int:
     if failed and not args.json:
         print(f"failed: {', '.join(failed)}", file=sys.stderr)
     return 1 if failed else 0
+
+
+def _cmd_faults_list(args: argparse.Namespace) -> int:
+    from samavatar.sim.faults import FAULT_KINDS
+
+    print("KIND[:TARGET][@START[+DURATION]][=MAGNITUDE], e.g. rotor_out:2@1.5, tether_slack@2=0.03")
+    for kind, (what, target, mag, unit) in FAULT_KINDS.items():
+        extra = f"; magnitude {mag:g} {unit}" if mag == mag else ""
+        tgt = f"; target: {target}" if target != "-" else ""
+        print(f"  {kind:18s} {what}{tgt}{extra}")
+    return 0
+
+
+def _cmd_faults_run(args: argparse.Namespace) -> int:
+    from samavatar.experiments.faults import run_all, table
+
+    names: list[str] = []
+    for n in args.names:
+        if n not in ("all", "none", *FAULT_NAMES):
+            raise ValueError(f"fault must be all, none or one of {', '.join(FAULT_NAMES)}; got {n!r}")
+        for m in FAULT_NAMES if n == "all" else [n]:
+            if m not in names:
+                names.append(m)
+    results = run_all(names, seed=args.seed, after_s=args.after, progress=not args.json)
+    print(json.dumps(results) if args.json else table(results))
+    bad = [n for n, r in results.items() if n != "none" and not (r["detected"] and r["survived"])]
+    if "none" in results and results["none"]["false_alarms"]:
+        bad.append("none (false alarms)")
+    if bad and not args.json:
+        print(f"missed or not survived: {', '.join(bad)}", file=sys.stderr)
+    return 1 if bad else 0
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -322,6 +371,11 @@ class _Help(argparse.ArgumentDefaultsHelpFormatter):
 
 
 TASK_NAMES = ["debris", "retrieval", "reconnection", "securing", "power"]
+FAULT_NAMES = [
+    "rotor_out", "rotor_stuck", "esc_degraded", "tether_slack", "tether_cut", "counterweight_stop",
+    "mocap_frozen", "mocap_dropped", "mocap_jump", "gyro_nan", "gyro_stuck", "encoder_nan", "encoder_stuck",
+    "ahrs_bias", "finger_caught", "arm_motor_stalled", "link_lost", "link_delayed", "link_flooded",
+]  # fmt: skip
 
 
 def _positive_float(text: str) -> float:
@@ -334,6 +388,53 @@ def _positive_float(text: str) -> float:
     if not (math.isfinite(v) and v > 0.0):
         raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
     return v
+
+
+def float_in(lo: float, hi: float, *, open_lo: bool = False) -> Any:
+    """An argparse type: a number in [lo, hi] (or (lo, hi] with open_lo), said in the error."""
+    import math
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+        if not math.isfinite(v) or v > hi or v < lo or (open_lo and v == lo):
+            bracket = "(" if open_lo else "["
+            raise argparse.ArgumentTypeError(f"must be in {bracket}{lo:g}, {hi:g}], got {text!r}")
+        return v
+
+    parse.__name__ = "number"
+    return parse
+
+
+def int_in(lo: int, hi: int) -> Any:
+    """An argparse type: a whole number in [lo, hi], said in the error."""
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"must be in {lo}..{hi}, got {text!r}")
+        return v
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def _fault_spec(text: str) -> Any:
+    from samavatar.sim.faults import Fault, FaultError
+
+    try:
+        return Fault.parse(text)
+    except FaultError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+SEED = int_in(0, 2**32 - 1)
+DAY_S = 86400.0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -361,8 +462,8 @@ def build_parser() -> argparse.ArgumentParser:
     scenes = ["rig", "crane", "free"]
     p = add("sim", "run the simulator with a simple hold controller and print a summary")
     p.add_argument("--scene", choices=scenes, default="rig", help="the test rig, a crane's tether, or no tether")
-    p.add_argument("--duration", type=_positive_float, default=10.0, help="simulated seconds")
-    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
+    p.add_argument("--duration", type=float_in(0.0, DAY_S, open_lo=True), default=10.0, help="simulated seconds")
+    p.add_argument("--seed", type=SEED, default=0, help="seed of the sensor noise")
     p.add_argument(
         "--generator",
         choices=["counterweight", "springs"],
@@ -373,18 +474,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--export", metavar="DIR", default=None, help="write the MJCF files to DIR and exit")
+    p.add_argument(
+        "--fault",
+        action="append",
+        type=_fault_spec,
+        default=[],
+        metavar="SPEC",
+        help="inject a fault, KIND[:TARGET][@START[+DURATION]][=MAGNITUDE] (repeatable; `samavatar faults list`)",
+    )
     p.set_defaults(func=_cmd_sim)
 
     p = add("validate", "the paper's control-validation experiment: DJI only vs proposed")
     p.add_argument("--fast", action="store_true", help="a 4x faster, shorter sequence (what the tests run)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (both runs share it)")
+    p.add_argument("--seed", type=SEED, default=0, help="seed of the sensor noise (both runs share it)")
     p.add_argument("--out", default="runs/validation", help="where the figure, JSON, table and logs go")
     p.add_argument("--no-output", action="store_true", help="write no files")
     p.add_argument(
         "--sweep", action="store_true", help="model-error study: the controller's mass, CoM and b_Phi off by +-error"
     )
-    p.add_argument("--error", type=float, default=0.2, help="relative model error of the sweep, in (0, 1)")
+    p.add_argument(
+        "--error", type=float_in(0.0, 0.9, open_lo=True), default=0.2, help="relative model error of the sweep"
+    )
     p.set_defaults(func=_cmd_validate)
 
     p = add("teleop", "serve the operator station: simulator in real time, web page, WebSocket")
@@ -392,18 +503,25 @@ def build_parser() -> argparse.ArgumentParser:
         "--scene", choices=[*scenes, *TASK_NAMES], default="rig", help="a scene, or one of the five tasks (in the rig)"
     )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (other than loopback: a token is required)")
-    p.add_argument("--port", type=int, default=8765, help="TCP port (0: any free one)")
+    p.add_argument("--port", type=int_in(0, 65535), default=8765, help="TCP port (0: any free one)")
     p.add_argument("--cert", default=None, help="TLS certificate (PEM); with --key serves HTTPS/WSS")
     p.add_argument("--key", default=None, help="TLS private key (PEM)")
     p.add_argument("--record", default=None, help="record the operator's messages to this file (JSON lines)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise and of a task scene's layout")
-    p.add_argument("--video-width", type=int, default=480, help="per-eye image width (16:9 with the height)")
-    p.add_argument("--video-height", type=int, default=270, help="per-eye image height")
-    p.add_argument("--fps", type=float, default=10.0, help="video frames per second (it gives way if the CPU cannot)")
+    p.add_argument("--seed", type=SEED, default=0, help="seed of the sensor noise and of a task scene's layout")
+    p.add_argument(
+        "--video-width", type=int_in(16, 2560), default=480, help="per-eye image width (16:9 with the height)"
+    )
+    p.add_argument("--video-height", type=int_in(16, 1440), default=270, help="per-eye image height")
+    p.add_argument(
+        "--fps",
+        type=float_in(0.0, 60.0, open_lo=True),
+        default=10.0,
+        help="video frames per second (it gives way if the CPU cannot)",
+    )
     p.add_argument("--no-video", action="store_true", help="send no video (telemetry only)")
     p.add_argument(
         "--scale",
-        type=_positive_float,
+        type=float_in(0.1, 10.0),
         default=1.0,
         help="hand motion scale, robot reach / operator reach (0.47 / your arm length)",
     )
@@ -413,12 +531,23 @@ def build_parser() -> argparse.ArgumentParser:
         default="position",
         help="what the arms follow: the palm position (the paper's CLIK) or position and orientation",
     )
+    p.add_argument(
+        "--fault",
+        action="append",
+        type=_fault_spec,
+        default=[],
+        metavar="SPEC",
+        help="inject a fault into the world, its start in seconds after the server starts (repeatable)",
+    )
+    p.add_argument("--log", default=None, help="write every signal at 100 Hz to this MCAP file")
     p.set_defaults(func=_cmd_teleop)
 
     p = add("replay", "send a recorded operator session to a running `samavatar teleop`")
     p.add_argument("file", help="a session recorded with `samavatar teleop --record`")
     p.add_argument("--url", default="ws://127.0.0.1:8765/ws", help="the server's WebSocket URL (with ?token=)")
-    p.add_argument("--speed", type=_positive_float, default=1.0, help="playback speed (2: twice as fast)")
+    p.add_argument(
+        "--speed", type=float_in(0.0, 100.0, open_lo=True), default=1.0, help="playback speed (2: twice as fast)"
+    )
     p.add_argument("--insecure", action="store_true", help="accept a self-signed TLS certificate")
     p.set_defaults(func=_cmd_replay)
 
@@ -426,22 +555,53 @@ def build_parser() -> argparse.ArgumentParser:
     tsub = p.add_subparsers(dest="tasks_command", required=True)
     p = add("run", "run one task or all, with the scripted operator (or none); exits 1 if a task fails", tsub)
     p.add_argument("name", nargs="?", default="all", choices=["all", *TASK_NAMES], help="which task")
-    p.add_argument("--seed", type=int, default=0, help="seed of the scene's layout and the sensor noise")
+    p.add_argument("--seed", type=SEED, default=0, help="seed of the scene's layout and the sensor noise")
     p.add_argument("--operator", choices=["scripted", "none"], default="scripted", help="who acts")
-    p.add_argument("--timeout", type=_positive_float, default=60.0, help="simulated seconds per task")
+    p.add_argument(
+        "--timeout", type=float_in(0.0, DAY_S, open_lo=True), default=60.0, help="simulated seconds per task"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object keyed by task")
     p.add_argument("--video", metavar="PATH", help="write an MP4 of each task (with 'all': PATH_task.mp4)")
     p.add_argument("--camera", choices=["chase", "head"], default="chase", help="the video's camera")
+    p.add_argument(
+        "--fault",
+        action="append",
+        type=_fault_spec,
+        default=[],
+        metavar="SPEC",
+        help="inject a fault into the world, its start counted from the task's start (repeatable)",
+    )
+    p.add_argument(
+        "--log",
+        metavar="PATH",
+        default=None,
+        help="write every signal at 100 Hz to this MCAP file (with 'all': PATH_task.mcap)",
+    )
     p.set_defaults(func=_cmd_tasks, command="tasks")
     p = add("sweep", "run tasks over many seeds: success rate and worst figures per task", tsub)
     p.add_argument("name", nargs="?", default="all", choices=["all", *TASK_NAMES], help="which task")
     p.add_argument("--seeds", default="0-9", help="which seeds, e.g. 0-9 or 0,2,5-7")
     p.add_argument("--operator", choices=["scripted", "none"], default="scripted", help="who acts")
-    p.add_argument("--timeout", type=_positive_float, default=60.0, help="simulated seconds per task")
-    p.add_argument("--jobs", type=int, default=None, help="processes in parallel (None: one per CPU)")
+    p.add_argument(
+        "--timeout", type=float_in(0.0, DAY_S, open_lo=True), default=60.0, help="simulated seconds per task"
+    )
+    p.add_argument("--jobs", type=int_in(1, 1024), default=None, help="processes in parallel (None: one per CPU)")
     p.add_argument("--json", action="store_true", help="print one JSON object keyed by task")
     p.add_argument("--quiet", action="store_true", help="no line per finished run")
     p.set_defaults(func=_cmd_tasks_sweep, command="tasks")
+
+    p = add("faults", "inject faults into the flying robot: detected, survived, and what the stack did")
+    fsub = p.add_subparsers(dest="faults_command", required=True)
+    p = add("list", "the fault kinds, their targets and magnitudes", fsub)
+    p.set_defaults(func=_cmd_faults_list, command="faults")
+    p = add("run", "run faults one at a time in the rig; exits 1 if one is missed or not survived", fsub)
+    p.add_argument(
+        "names", nargs="+", metavar="NAME", help=f"all, none (no fault), or any of: {', '.join(FAULT_NAMES)}"
+    )
+    p.add_argument("--seed", type=SEED, default=0, help="seed of the sensor noise")
+    p.add_argument("--after", type=float_in(0.5, 60.0), default=3.0, help="seconds simulated after the fault begins")
+    p.add_argument("--json", action="store_true", help="print one JSON object keyed by fault name")
+    p.set_defaults(func=_cmd_faults_run, command="faults")
 
     p = add("view", "open MuJoCo's interactive viewer on a scene (needs a display)")
     p.add_argument("--scene", choices=scenes, default="rig", help="which scene")

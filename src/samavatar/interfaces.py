@@ -25,6 +25,7 @@ class AutopilotCommand:
     roll, pitch: horizontal angles [rad] (HORIZONTAL_ANGLE) or body angular rates [rad/s]
       (HORIZONTAL_ANGULAR_RATE), as ``horizontal_mode`` says.
     yaw_rate: body yaw rate [rad/s] (YAW_RATE).
+    motors_off: the rotors stop whatever the rest says.
     """
 
     thrust_fraction: float = 0.0
@@ -32,6 +33,7 @@ class AutopilotCommand:
     pitch: float = 0.0
     yaw_rate: float = 0.0
     horizontal_mode: HorizontalMode = "angle"
+    motors_off: bool = False  # stop the rotors (the SDK's kill switch): e-stop and idle
 
 
 @dataclass
@@ -60,7 +62,12 @@ class RobotState:
     q_motors_rad: Array  # (14,) left arm motors (6), right arm motors (6), neck motors (2)
     hand_closure: Array  # (2,)
     tether_tension_n: float  # load cell on the tether
-    mocap_valid: bool = True
+    mocap_valid: bool = True  # the motion-capture system's own tracking flag
+    mocap_age_s: float = 0.0  # how old the pose sample is (now - its capture time)
+    # DJI telemetry (not every backend has it: None = not available)
+    ahrs_euler_rad: Array | None = None  # (3,) the autopilot's own attitude estimate
+    rotor_speed_frac: Array | None = None  # (n,) ESC: rotor speed / its maximum
+    rotor_cmd_frac: Array | None = None  # (n,) ESC: the throttle the autopilot asks of each rotor
 
     @property
     def R_WB(self) -> Array:

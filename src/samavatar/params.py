@@ -917,7 +917,9 @@ class PlannerParams:
 
 @dataclass(frozen=True)
 class SupervisorParams:
-    watchdog_timeout_s: float = 0.5  # no fresh reference for this long: hold
+    # No fresh operator intent for this long: hold. The page sends at 50 Hz, so this is 20
+    # messages in a row lost; it also bounds how long a dead link flies its last command.
+    watchdog_timeout_s: float = 0.4
     control_rate_hz: float = 100.0
 
     def __post_init__(self) -> None:
@@ -926,11 +928,101 @@ class SupervisorParams:
 
 
 @dataclass(frozen=True)
+class HealthParams:
+    """What the onboard health monitor calls a fault (samavatar.control.health).
+
+    Each bound is a physical limit of the robot on its rig or a multiple of a sensor's own
+    spread, so a healthy robot never trips it and a fault does within a few ticks.
+    """
+
+    # Motion capture: the Optitrack sample is delivered 5 ms late at 120 Hz; older than this
+    # (four periods missed) it is stale.
+    mocap_max_age_s: float = 0.04
+    # A real pose always carries noise (0.3 mm, 0.02 deg): this many identical samples in a
+    # row mean a frozen tracker.
+    mocap_frozen_samples: int = 4
+    # The rig confines O' to a 17 cm x 9.4 cm cylinder; the robot cannot move faster than this,
+    # so a sample further from the last good one than speed x time (+ a 5 mm noise floor) jumped.
+    mocap_max_speed_m_s: float = 1.0
+    mocap_jump_floor_m: float = 0.005
+    mocap_max_turn_rad_s: float = 3.0  # body rates above ~170 deg/s do not happen on the rig
+    # Where the pose may be at all: the lab's volume around the rig (|x|, |y| < 5 m, z in 0..5 m).
+    workspace_min_W: tuple[float, float, float] = (-5.0, -5.0, 0.0)
+    workspace_max_W: tuple[float, float, float] = (5.0, 5.0, 5.0)
+    # Gyro: the A3's IMU range is +-300 deg/s; identical 3-axis readings this many ticks in a
+    # row (its 0.003 rad/s noise never repeats) mean a stuck sensor.
+    gyro_max_rad_s: float = 5.2
+    gyro_stuck_ticks: int = 3
+    # Joint encoders: within the joint limits plus this margin; a reading that has not
+    # changed for this many ticks while the motor side moved by more than stuck_motion is
+    # stuck: 3 counts of a 14-bit magnetic encoder (qbmove cubes), so that a reading that
+    # rightly repeats at a crawl is not taken for a stuck one.
+    encoder_margin_rad: float = 0.3
+    encoder_stuck_ticks: int = 5
+    encoder_stuck_motion_rad: float = 3 * 2.0 * math.pi / 16384
+    # Arm motors: a motor further than this from its reference, and not moving toward it,
+    # for this many ticks is stalled (the servo lag in normal motion stays under ~0.016 rad;
+    # a servo at its speed cap lags more, but moves).
+    motor_stall_error_rad: float = 0.03
+    motor_stall_ticks: int = 5
+    # SoftHand: the measured closure this far from the commanded one and not moving for this
+    # many ticks: a finger is caught.
+    hand_stuck_error: float = 0.05
+    hand_stuck_ticks: int = 5
+    # ESC telemetry (rotor speed as a fraction of its maximum, against the throttle the
+    # autopilot asks of it; thrust ~ speed^2): a loaded rotor under out_ratio of the speed
+    # its throttle asks is out (under 0.8: degraded); one over stuck_speed and faster than
+    # its throttle asks by stuck_margin is stuck at full (a 50 ms rotor lag after a throttle
+    # cut from 0.5 to 0.27 of full thrust leaves a healthy rotor 0.19 ahead, at 0.71).
+    rotor_out_ratio: float = 0.35
+    rotor_stuck_speed: float = 0.9
+    rotor_stuck_margin: float = 0.25
+    rotor_min_median: float = 0.2  # below this the rotors idle and nothing can be said
+    rotor_ticks: int = 3
+    # Tether load cell vs the compensation's nominal force F_t. In normal work the
+    # counterweight accelerates under 0.7 m/s^2 [paper], i.e. +-10.5 N on 15 kg; beyond
+    # slack_fraction x F_t below it the rope is slack; beyond overload_n above it the
+    # counterweight is at a stop and the rope pulls rigidly.
+    tether_slack_fraction: float = 0.5
+    tether_overload_n: float = 40.0
+    tether_ticks: int = 3
+    tether_cut_after_s: float = 1.0  # slack for this long: treated as cut
+    # Altitude: the PD law lags a ramp by b1 v / k1 (under 9 cm at the 0.1 m/s climb limit) but
+    # then moves; further than this from its reference and slower than this for this many
+    # ticks, something holds the robot (a jammed counterweight, an end stop, a snag).
+    altitude_blocked_error_m: float = 0.025
+    altitude_blocked_speed_m_s: float = 0.01
+    altitude_blocked_ticks: int = 30
+    # AHRS (the autopilot's attitude, DJI telemetry) vs motion capture, roll and pitch: the two
+    # agree within ~0.1 deg; more than this apart, the AHRS is biased.
+    ahrs_max_offset_rad: float = math.radians(1.5)
+    ahrs_ticks: int = 3
+    # Operator input: an intent older than this when the tick uses it is stale and dropped.
+    max_intent_age_s: float = 0.15
+    # Consecutive exceptions inside a tick before holding is given up for an e-stop.
+    max_tick_errors: int = 5
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name.startswith("workspace_"):
+                _vec3(f"health.{f.name}", v)
+            elif isinstance(v, int):
+                if v < 1:
+                    raise ParameterError(f"health.{f.name} must be >= 1, got {v}")
+            else:
+                _positive(f"health.{f.name}", v)
+        if any(lo >= hi for lo, hi in zip(self.workspace_min_W, self.workspace_max_W, strict=True)):
+            raise ParameterError("health.workspace_min_W must be below health.workspace_max_W on every axis")
+
+
+@dataclass(frozen=True)
 class ControlParams:
     base: BaseControlParams = field(default_factory=BaseControlParams)
     clik: ClikParams = field(default_factory=ClikParams)
     planner: PlannerParams = field(default_factory=PlannerParams)
     supervisor: SupervisorParams = field(default_factory=SupervisorParams)
+    health: HealthParams = field(default_factory=HealthParams)
 
 
 DEFAULT_CONTROL = ControlParams()

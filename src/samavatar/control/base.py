@@ -99,13 +99,19 @@ class BaseController:
         self.last_feedforward_B = np.zeros(3)
         self.last_com_B = np.zeros(3)
         self.saturated = False  # the last command was clipped to the autopilot's limits
+        # the tether force the altitude law cancels; None: the model's F_t. The stack sets it
+        # from the load cell when the rope is slack, cut or pulls rigidly.
+        self.tether_force_n: float | None = None
+        # a known moment to cancel on top of the law (roll, pitch) [N m]: a stuck rotor's
+        self.moment_ff_B = np.zeros(2)
 
     # -------------------------------------------------------------- altitude / yaw
 
     def thrust_n(self, state: RobotState, ref: BaseReferences) -> float:
         m, p = self.mass_kg, self.p
         z, dz = float(state.p_W[2]), float(state.v_W[2])
-        return m * self.model.robot.g - self.model.tether_force_n + m * (-p.b1 * dz - p.k1 * (z - ref.z_m))
+        f_t = self.model.tether_force_n if self.tether_force_n is None else self.tether_force_n
+        return m * self.model.robot.g - f_t + m * (-p.b1 * dz - p.k1 * (z - ref.z_m))
 
     def yaw_rate(self, state: RobotState, ref: BaseReferences) -> float:
         err = math.remainder(float(state.euler_rad[2]) - ref.psi_rad, 2.0 * math.pi)
@@ -129,6 +135,7 @@ class BaseController:
         pd = np.zeros(3)
         pd[:2] = -self._B2 * w[:2] - self._K2 * err[:2]
         M_d = ff + I @ pd
+        M_d[:2] += self.moment_ff_B
         rates = M_d[:2] / self._b + w[:2]
         lim = self.p.max_tilt_rate_cmd_rad_s
         self.last_feedforward_B = ff

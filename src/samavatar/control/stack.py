@@ -1,11 +1,26 @@
-"""The whole onboard stack in one tick: supervisor, planner, base outer loop, arms, head, hands.
+"""The whole onboard stack in one tick: health, supervisor, planner, base outer loop, arms, head, hands.
 
 ``OnboardStack.tick(state, intent)`` is what the onboard computer runs every control
 period: numpy only, no I/O. It returns the :class:`~samavatar.interfaces.Command` for the
 autopilot, the arm motors, the neck and the hands.
+
+It never raises and never lets a bad number out:
+
+1. the :class:`~samavatar.control.health.HealthMonitor` validates every field of the state
+   and names each fault; the controllers only see its safe copy;
+2. an operator intent older than ``health.max_intent_age_s`` (or with no valid time) is
+   dropped;
+3. faults keep the supervisor in hold and pick a reaction (see :data:`REACTIONS`);
+4. an exception inside the tick becomes a hold command and an event; after
+   ``health.max_tick_errors`` in a row, an e-stop;
+5. the command is checked last: a non-finite value is replaced by the hold value and
+   counted in :attr:`OnboardStack.blocked`, a finite one outside the autopilot's limits is
+   clipped to them.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -13,6 +28,7 @@ from samavatar.control.arm import ArmClik, ArmTask
 from samavatar.control.base import BaseController, BaseMode, BaseReferences, ControllerModel
 from samavatar.control.hand import HandCommand
 from samavatar.control.head import HeadIK
+from samavatar.control.health import Health, HealthMonitor, number, vector
 from samavatar.control.planner import OperatorIntent, Planner
 from samavatar.control.supervisor import Supervisor
 from samavatar.geometry import Array
@@ -38,6 +54,29 @@ class OnboardStack:
         self.hands = HandCommand(params.planner.max_closure_rate_1_s)
         self.planner = Planner(robot, params.planner)
         self.supervisor = Supervisor(params.supervisor)
+        self.health = HealthMonitor(robot, model.tether_force_n, params.health)
+        self.model = model
+        self.n_rotors = robot.airframe.n_rotors
+        self.rotor_max_n = robot.airframe.rotor_max_thrust_n
+        self.events: list[tuple[float, str]] = []  # reactions, tick errors, blocked commands
+        self.errors_in_a_row = 0
+        self.tick_errors = 0
+        self.blocked = 0  # non-finite command fields replaced before they left the stack
+        self.stale_intents = 0
+        self._stale_run = 0
+        self.last_health: Health | None = None
+        self.reactions: dict[str, str] = {}  # active fault code -> what the stack does about it
+        # the thrust that holds the robot still in the controller's model, and the mean of what
+        # the altitude loop added to it lately (the model's error, learned slowly)
+        self._hover = min(max((self.base.mass_kg * robot.g - model.tether_force_n) / model.max_thrust_n, 0.0), 1.0)
+        self._hover_bias = 0.0
+        self._hold_thrust = self._hover
+        self._tether_ff_until = -math.inf
+        self._frozen_arms: list[Array | None] = [None, None]  # motor refs of an arm no longer driven
+        self._last_motors = np.zeros(12)
+        self._last_closure = np.zeros(2)
+        self._last_t = 0.0
+        self._tether_lp: float | None = None
         self.mounts = [mount_transform(robot.left_arm_mount), mount_transform(robot.right_arm_mount)]
         self._mounts_inv = [np.linalg.inv(T) for T in self.mounts]
 
@@ -48,11 +87,13 @@ class OnboardStack:
             self.supervisor.arm(state.t_s)
 
     def _take_references(self, state: RobotState) -> None:
-        if not state.mocap_valid:
-            raise ValueError("no motion-capture pose yet: cannot take the references")
+        if state.mocap_valid is not True or vector(state.p_W, 3) is None or vector(state.q_lb, 12) is None:
+            raise ValueError("no valid motion-capture pose and joint reading yet: cannot take the references")
         q = state.q_lb
         for side in range(2):
             self.arms[side].reset(q[5 * side : 5 * side + 5])
+            self._frozen_arms[side] = None
+        self._last_motors = np.concatenate([self.arms[0].motors(), self.arms[1].motors()])
         palms = np.array([self._palm_B(side) for side in range(2)])
         self.planner.reset(float(state.p_W[2]), float(state.euler_rad[2]), palms, np.array(self.head.view(q[10:12])))
 
@@ -61,10 +102,13 @@ class OnboardStack:
         was before the stop: altitude, heading, arms and head from the measured state).
         Returns False (and changes nothing) if the robot is not in e-stop or has no valid
         motion-capture pose to hold at."""
-        if self.supervisor.mode != "estop" or not state.mocap_valid:  # no pose to hold at: stay stopped
+        if self.supervisor.mode != "estop":
             return False
-        self._take_references(state)
-        return self.supervisor.reset(state.t_s, why)
+        safe = self.health.check(state, self._last_motors, self._last_closure)
+        if not safe.mocap_ok:  # no pose to hold at: stay stopped
+            return False
+        self._take_references(safe.state)
+        return self.supervisor.reset(safe.state.t_s, why)
 
     def palm_orientation_B(self, side: int) -> Array:
         """Orientation of the palm reference (the CLIK's q_ad) in the body frame."""
@@ -74,44 +118,297 @@ class OnboardStack:
         T = self.mounts[side]
         return np.array(T[:3, :3] @ self.arms[side].palm() + T[:3, 3])
 
+    # ------------------------------------------------------------------ the tick
+
     def tick(self, state: RobotState, intent: OperatorIntent | None) -> Command:
+        """One control period. Never raises; the command it returns is always finite."""
+        try:
+            cmd = self._tick(state, intent)
+            self.errors_in_a_row = 0
+        except Exception as exc:  # the loop that flies must not die: hold, say so, go on
+            cmd = self._on_error(exc)
+        return self._guard(cmd)
+
+    def _on_error(self, exc: BaseException) -> Command:
+        t = self._last_t
+        self.tick_errors += 1
+        self.errors_in_a_row += 1
+        what = f"{type(exc).__name__}: {exc}"[:200]
         sup = self.supervisor
+        if self.errors_in_a_row >= self.params.health.max_tick_errors and sup.mode != "estop":
+            self.events.append((t, f"tick_error: {what}; {self.errors_in_a_row} in a row: e-stop"))
+            sup.estop(t, f"{self.errors_in_a_row} tick errors in a row")
+        elif self.errors_in_a_row == 1:
+            self.events.append((t, f"tick_error: {what}; hold"))
+            sup.inhibit(t, ("tick_error",))
+        if sup.mode in ("idle", "estop"):
+            return self._stopped()
+        return self._hold_command()
+
+    def _stopped(self) -> Command:
+        """Rotors off, arms where their references are, hands as they are."""
+        arms = [self._frozen_arms[s] if self._frozen_arms[s] is not None else self.arms[s].motors() for s in range(2)]
+        return Command(
+            AutopilotCommand(0.0, 0.0, 0.0, 0.0, "angle", motors_off=True),
+            arms[0],
+            arms[1],
+            None,
+            self.hands.closure.copy(),
+        )
+
+    def _hold_command(self, offset: Array | None = None) -> Command:
+        """Level on the autopilot's own attitude loop, thrust where it held lately, arms frozen."""
+        off = np.zeros(2) if offset is None else offset
+        ap = AutopilotCommand(self._hold_thrust, float(off[0]), float(off[1]), 0.0, "angle")
+        return Command(ap, self._last_motors[:6].copy(), self._last_motors[6:].copy(), None, self._last_closure.copy())
+
+    def _fresh_intent(self, intent: OperatorIntent | None, t: float, h: Health) -> OperatorIntent | None:
+        if intent is None:
+            return None
+        ti = number(getattr(intent, "t_s", None))
+        if ti is None or t - ti > self.params.health.max_intent_age_s or ti > t + 0.05:
+            self.stale_intents += 1
+            self._stale_run += 1
+            if self._stale_run >= 3:
+                h.active.setdefault("link_delayed", t)
+            return None
+        self._stale_run = 0
+        return intent
+
+    def _hold_reasons(self, h: Health) -> tuple[str, ...]:
+        """Faults that keep the robot in hold (a biased AHRS or a caught finger alone do not)."""
+        return tuple(c for c in h.active if not c.startswith(("ahrs_bias", "hand_stuck", "link_delayed")))
+
+    def _update_reactions(self, h: Health, t: float) -> None:
+        now = {}
+        for code in h.active:
+            now[code] = self.reactions.get(code) or reaction_for(code)
+            if code not in self.reactions:
+                self.events.append((t, f"{code}: {now[code]}"))
+        self.reactions = now
+
+    def _tick(self, state: RobotState, intent: OperatorIntent | None) -> Command:
+        sup = self.supervisor
+        self.health.z_ref = self.planner.ref.z_m
+        h = self.health.check(state, self._last_motors, self._last_closure)
+        self.last_health = h
+        s = h.state
+        t = s.t_s
+        self._last_t = t
+        intent = self._fresh_intent(intent, t, h)
         if intent is not None:
-            sup.intent_received(intent.t_s)
-        mode = sup.update(state.t_s)
-        if mode in ("idle", "estop"):
-            return Command(
-                AutopilotCommand(0.0, 0.0, 0.0, 0.0, "angle"),
-                self.arms[0].motors(),
-                self.arms[1].motors(),
-                None,
-                self.hands.closure.copy(),
+            sup.intent_received(float(intent.t_s))
+        self._update_reactions(h, t)
+        sup.inhibit(t, self._hold_reasons(h))
+        mode = sup.update(t)
+
+        # arms and hands that can no longer be trusted are not driven
+        for side in range(2):
+            if not h.arms_ok[side] and self._frozen_arms[side] is None:
+                self._frozen_arms[side] = s.q_motors_rad[6 * side : 6 * side + 6].copy()
+            elif h.arms_ok[side] and self._frozen_arms[side] is not None:
+                self.arms[side].reset(s.q_lb[5 * side : 5 * side + 5])  # take up from where the arm is
+                self._frozen_arms[side] = None
+            if not h.hands_ok[side]:
+                self.hands.closure[side] = float(s.hand_closure[side])
+        if h.mocap_recovered:  # blind a while: hold where the robot is now, not where it was
+            self.planner.ref.z_m = min(
+                max(float(s.p_W[2]), self.planner.z0 - self.params.planner.altitude_band_m),
+                self.planner.z0 + self.params.planner.altitude_band_m,
             )
+            self.planner.ref.psi_rad = float(s.euler_rad[2])
+
+        if mode in ("idle", "estop"):
+            return self._stopped()
         if mode == "hold" or intent is None:
-            held = OperatorIntent(state.t_s)  # rates zero, targets kept
+            held = OperatorIntent(t)  # rates zero, targets kept
             ref = self.planner.update(held, self.dt)
             ref.arm_joint_targets = None
             moving_arms = False
             closure_target = None  # keep the grasp
         else:
             ref = self.planner.update(intent, self.dt)
-            moving_arms = True
+            moving_arms = h.mocap_ok
             closure_target = intent.hand_closure
-        base_ref = BaseReferences(ref.z_m, ref.psi_rad, 0.0, 0.0, ref.yaw_rate_rad_s if mode == "flying" else 0.0)
-        ap = self.base(state, base_ref)
+        if h.tether == "overload":  # the rope will not pay out: do not push down on it
+            self.planner.ref.z_m = min(self.planner.ref.z_m, float(s.p_W[2]))
+        if "altitude_blocked" in h.active and h.mocap_ok:  # stop pushing against whatever holds it
+            self.planner.ref.z_m = float(s.p_W[2])
+        ap = self._base_command(h, mode)
         if moving_arms:
-            if ref.arm_joint_targets is not None:
-                for side in range(2):
-                    self.arms[side].reset(ref.arm_joint_targets[5 * side : 5 * side + 5])
-            else:
-                for side in range(2):
-                    T_inv = self._mounts_inv[side]
-                    x_d = T_inv[:3, :3] @ ref.hand_targets_B[side] + T_inv[:3, 3]
-                    R_d = None
-                    if self.arms[side].task == "pose":
-                        R_B = ref.hand_orientations_B[side] if ref.hand_orientations_B is not None else None
-                        R_d = T_inv[:3, :3] @ (R_B if R_B is not None else self.palm_orientation_B(side))
-                    self.arms[side].step(x_d, R_d)
-        head_q = self.head.joints(float(ref.head_yaw_pitch_rad[0]), float(ref.head_yaw_pitch_rad[1]))
+            self._drive_arms()
+        if h.head_ok:
+            head_q: Array | None = self.head.joints(float(ref.head_yaw_pitch_rad[0]), float(ref.head_yaw_pitch_rad[1]))
+        else:
+            head_q = None  # the neck keeps its last reference
         closure = self.hands.step(closure_target, self.dt)
-        return Command(ap, self.arms[0].motors(), self.arms[1].motors(), head_q, closure)
+        for side in range(2):
+            if not h.hands_ok[side]:
+                closure[side] = self.hands.closure[side] = float(s.hand_closure[side])
+        arms = [self._frozen_arms[k] if self._frozen_arms[k] is not None else self.arms[k].motors() for k in range(2)]
+        return Command(ap, arms[0], arms[1], head_q, closure)
+
+    def _base_command(self, h: Health, mode: str) -> AutopilotCommand:
+        s = h.state
+        base_ref = BaseReferences(
+            self.planner.ref.z_m,
+            self.planner.ref.psi_rad,
+            0.0,
+            0.0,
+            self.planner.ref.yaw_rate_rad_s if mode == "flying" else 0.0,
+        )
+        off = h.ahrs_offset_rad
+        if not h.mocap_ok:
+            return AutopilotCommand(self._hold_thrust, float(off[0]), float(off[1]), 0.0, "angle")
+        # the tether: the model's F_t, or the load cell when the rope no longer behaves
+        if h.tether in ("slack", "cut", "overload"):
+            self._tether_ff_until = s.t_s + TETHER_SETTLE_S
+        if s.t_s < self._tether_ff_until and h.tether != "invalid":
+            x = h.tether_n
+            self._tether_lp = x if self._tether_lp is None else self._tether_lp + 0.7 * (x - self._tether_lp)
+            self.base.tether_force_n = self._tether_lp
+        else:
+            self._tether_lp = None
+            self.base.tether_force_n = None
+        self.base.moment_ff_B = self._stuck_rotor_moment(h)
+        if not h.gyro_ok:  # level on the autopilot's own loop, altitude and heading on motion capture
+            frac = self.base.thrust_n(s, base_ref) / self.model.max_thrust_n
+            ap = AutopilotCommand(
+                min(max(frac, 0.0), 1.0), float(off[0]), float(off[1]), self.base.yaw_rate(s, base_ref), "angle"
+            )
+        else:
+            ap = self.base(s, base_ref)
+            if ap.horizontal_mode == "angle":
+                ap.roll += float(off[0])
+                ap.pitch += float(off[1])
+        n, lost = self.n_rotors, h.rotors_out
+        if lost and n > lost:  # the rotors left carry the lost ones' share of the collective
+            ap.thrust_fraction = min(1.0, ap.thrust_fraction * n / (n - lost))
+        # (a stuck rotor is not subtracted from the collective: the rotors opposite it need
+        # thrust to cancel its moment, so the robot climbs to the rig's stop, level)
+        if h.tether == "ok" and not lost and math.isfinite(ap.thrust_fraction):
+            self._hover_bias += 0.005 * (ap.thrust_fraction - self._hover - self._hover_bias)  # ~2 s
+            self._hold_thrust = min(max(self._hover + self._hover_bias, 0.0), 1.0)
+        return ap
+
+    def _stuck_rotor_moment(self, h: Health) -> Array:
+        """Minus the roll/pitch moment of stuck rotors' thrust beyond their share (the controller's
+        copy of the hex-X layout: rotors at 30 + 60 k deg, radius from its airframe figures). The
+        autopilot cannot move a stuck rotor, so it realises only (n - 1) / n of a moment it is
+        asked for: the feedforward is scaled up by n / (n - 1)."""
+        if not h.rotors_stuck:
+            return np.zeros(2)
+        n, r = self.n_rotors, self.model.robot.airframe.rotor_radius_m
+        share = self._hold_thrust * self.model.max_thrust_n / n
+        m = np.zeros(2)
+        for code in h.active:
+            if code.startswith("rotor_stuck_"):
+                k = int(code.rsplit("_", 1)[1])
+                az = math.radians(30.0) + 2.0 * math.pi * k / n
+                excess = self.rotor_max_n - share
+                m -= excess * np.array([r * math.sin(az), -r * math.cos(az)])
+        return m * 1.5
+
+    def _drive_arms(self) -> None:
+        r = self.planner.ref
+        if r.arm_joint_targets is not None:
+            for side in range(2):
+                if self._frozen_arms[side] is None:
+                    self.arms[side].reset(r.arm_joint_targets[5 * side : 5 * side + 5])
+            return
+        for side in range(2):
+            if self._frozen_arms[side] is not None:
+                continue
+            T_inv = self._mounts_inv[side]
+            x_d = T_inv[:3, :3] @ r.hand_targets_B[side] + T_inv[:3, 3]
+            R_d = None
+            if self.arms[side].task == "pose":
+                R_B = r.hand_orientations_B[side] if r.hand_orientations_B is not None else None
+                R_d = T_inv[:3, :3] @ (R_B if R_B is not None else self.palm_orientation_B(side))
+            self.arms[side].step(x_d, R_d)
+
+    # ----------------------------------------------------------- last line of defence
+
+    def _guard(self, cmd: Command) -> Command:
+        """Nothing non-finite leaves the stack; finite values are clipped to the autopilot's limits."""
+        ap = cmd.autopilot
+        bad: list[str] = []
+        if ap.horizontal_mode not in ("angle", "rate"):
+            bad.append("horizontal_mode")
+            ap.horizontal_mode = "angle"
+            ap.roll = ap.pitch = 0.0
+        lim = TILT_LIMIT_RAD if ap.horizontal_mode == "angle" else self.params.base.max_tilt_rate_cmd_rad_s
+
+        def clip(name: str, v: object, lo: float, hi: float, safe: float) -> float:
+            x = number(v)
+            if x is None:
+                bad.append(name)
+                return safe
+            return min(max(x, lo), hi)
+
+        ap.thrust_fraction = clip("thrust_fraction", ap.thrust_fraction, 0.0, 1.0, self._hold_thrust)
+        ap.roll = clip("roll", ap.roll, -lim, lim, 0.0)
+        ap.pitch = clip("pitch", ap.pitch, -lim, lim, 0.0)
+        ap.yaw_rate = clip("yaw_rate", ap.yaw_rate, -YAW_RATE_LIMIT_RAD_S, YAW_RATE_LIMIT_RAD_S, 0.0)
+        ap.motors_off = ap.motors_off is True
+        for k, name in enumerate(("left_arm_motors_rad", "right_arm_motors_rad")):
+            v = getattr(cmd, name)
+            if v is None:
+                continue
+            good = vector(v, 6)
+            if good is None:
+                bad.append(name)
+                good = self._last_motors[6 * k : 6 * k + 6].copy()
+            setattr(cmd, name, good)
+            self._last_motors[6 * k : 6 * k + 6] = good
+        if cmd.head_rad is not None:
+            head = vector(cmd.head_rad, 2)
+            if head is None:
+                bad.append("head_rad")
+            cmd.head_rad = None if head is None else np.clip(head, self.head.q_min, self.head.q_max)
+        if cmd.hand_closure is not None:
+            hands = vector(cmd.hand_closure, 2)
+            if hands is None:
+                bad.append("hand_closure")
+                hands = self._last_closure.copy()
+            cmd.hand_closure = np.clip(hands, 0.0, 1.0)
+            self._last_closure = cmd.hand_closure.copy()
+        if bad:
+            self.blocked += 1
+            self.events.append((self._last_t, f"command_blocked: non-finite {', '.join(bad)} replaced"))
+            del self.events[:-1000]
+        return cmd
+
+
+# After a slack rope the counterweight falls, catches the rope and swings for a while: the
+# altitude law keeps cancelling the load cell's force (not the model's) this long after.
+TETHER_SETTLE_S = 2.0
+TILT_LIMIT_RAD = math.radians(35.0)  # DJI onboard SDK horizontal angle limit
+YAW_RATE_LIMIT_RAD_S = math.radians(150.0)  # DJI onboard SDK yaw rate limit
+
+REACTIONS: dict[str, str] = {
+    "mocap": "hold: level on the autopilot's AHRS (angle mode), thrust frozen at hover, arms frozen",
+    "gyro": "hold: level on the autopilot's own attitude loop (angle mode), altitude and heading on motion capture",
+    "encoder_head": "the neck keeps its last reference",
+    "encoder": "hold; that arm is no longer driven; the CoM model takes the motors' encoders",
+    "motor_stalled": "hold; that arm is no longer driven",
+    "hand_stuck": "that hand is no longer driven (its grasp stays as it is)",
+    "rotor_out": "hold on the rotors left (thrust scaled up for the lost one); land requested",
+    "rotor_degraded": "hold; land requested",
+    "rotor_stuck": "hold; land requested",
+    "tether_slack": "hold on thrust alone: the altitude law cancels the load-cell force, not the model's",
+    "tether_cut": "hold on thrust alone: the altitude law cancels the load-cell force, not the model's",
+    "tether_overload": "hold where it is: no descent against the rigid rope; load-cell feedforward",
+    "tether_invalid": "the altitude law keeps the model's tether force",
+    "altitude_blocked": "hold at the height it is at: the altitude reference stops pushing",
+    "ahrs_bias": "angle commands corrected by the AHRS offset (rate mode does not use it)",
+    "link_delayed": "stale operator input dropped; hold when none is fresh",
+    "tick_error": "hold (e-stop if it repeats)",
+}
+
+
+def reaction_for(code: str) -> str:
+    for prefix in sorted(REACTIONS, key=len, reverse=True):
+        if code.startswith(prefix):
+            return REACTIONS[prefix]
+    return "hold"

@@ -2,7 +2,8 @@
 
     idle    -> flying   arm()
     flying  -> hold     no fresh operator intent for ``watchdog_timeout_s`` (or a dropped link)
-    hold    -> flying   a fresh intent arrives, if the robot is armed
+    flying  -> hold     a fault the health monitor reports (``inhibit``)
+    hold    -> flying   a fresh intent arrives, if the robot is armed and no fault inhibits it
     any     -> estop    estop(); latched until reset()
     estop   -> hold     reset(): disarmed, references taken from where the robot is now
     hold    -> flying   arm() after a reset, then a fresh intent (intents from before are stale)
@@ -32,6 +33,7 @@ class Supervisor:
         self.last_intent_t: float | None = None
         self.stale_before: float | None = None  # intents from before a lost link or a reset are stale for good
         self.events: list[tuple[float, str]] = []
+        self.inhibited: tuple[str, ...] = ()  # faults that keep the robot in hold
 
     def _to(self, mode: Mode, t: float, why: str) -> None:
         if mode != self.mode:
@@ -84,10 +86,19 @@ class Supervisor:
         if self.mode == "flying":
             self._to("hold", t, "link lost")
 
+    def inhibit(self, t: float, reasons: tuple[str, ...]) -> None:
+        """Faults that keep the robot in hold while they last (empty: none). Flying drops to
+        hold at once; hold returns to flying only when they have cleared (and input is fresh)."""
+        if reasons and self.mode == "flying":
+            self._to("hold", t, "fault: " + ", ".join(reasons))
+        elif not reasons and self.inhibited and self.mode == "hold":
+            self._note(t, "faults cleared: " + ", ".join(self.inhibited))
+        self.inhibited = reasons
+
     def update(self, t: float) -> Mode:
         fresh = self.last_intent_t is not None and t - self.last_intent_t <= self.p.watchdog_timeout_s
         if self.mode == "flying" and not fresh:
             self._to("hold", t, f"no operator intent for {self.p.watchdog_timeout_s:.2f} s")
-        elif self.mode == "hold" and fresh and self.armed:
+        elif self.mode == "hold" and fresh and self.armed and not self.inhibited:
             self._to("flying", t, "operator intent resumed")
         return self.mode

@@ -92,6 +92,7 @@ class DJIAutopilot:
                 "yaw_rate", cmd.yaw_rate, -p.max_yaw_rate_cmd_rad_s, p.max_yaw_rate_cmd_rad_s, last.yaw_rate
             ),
             horizontal_mode=mode,
+            motors_off=cmd.motors_off is True,
         )
         self.command = flown
         self._last_valid = flown
@@ -102,6 +103,10 @@ class DJIAutopilot:
     def update(self, R_WB: Array, w_B: Array) -> Array:
         """One inner-loop tick: attitude from the AHRS, rates from the gyro -> rotor thrusts (n,)."""
         c, p = self.command, self.params
+        if c.motors_off:
+            self._thrust_n = 0.0
+            self.saturated = False
+            return np.zeros(self.A.shape[1])
         wx, wy, wz = float(w_B[0]), float(w_B[1]), float(w_B[2])
         if c.horizontal_mode == "angle":
             # roll and pitch of R = Rz Ry Rx (scalar maths: this runs at the inner-loop rate)

@@ -3,8 +3,9 @@
 Every control period the controller gets the sensor state and returns a command; the
 simulator runs the physics (a whole number of fixed steps) with it. Every signal is kept
 in memory (a :class:`RunLog` with its own time axis) and, when a path is given, streamed
-to an MCAP file (JSON messages with a JSON schema, one channel), which Foxglove, the
-``mcap`` CLI and :func:`read_log` open. A run is deterministic for a seed.
+to an MCAP file (JSON messages with a JSON schema, one channel, in small chunks flushed as
+they fill so that a crash loses at most ~0.4 s), which Foxglove, the ``mcap`` CLI and
+:func:`read_log` open. A run is deterministic for a seed.
 """
 
 from __future__ import annotations
@@ -90,46 +91,102 @@ class RunLog:
         return RunLog({k: v[sel] for k, v in self.data.items()}, dict(self.meta))
 
 
-class _McapSink:
+class McapSink:
+    """Streams tick rows to an MCAP file that survives a crash: small chunks (``CHUNK_BYTES``
+    of rows, ~0.4 s at 100 Hz), each flushed to the operating system as soon as it is
+    complete, so a killed process loses at most the chunk it was filling; :func:`read_log`
+    reads such a truncated file up to its last whole chunk."""
+
+    CHUNK_BYTES = 64 * 1024
+
     def __init__(self, path: Path, meta: dict[str, Any]) -> None:
         from mcap.writer import Writer
 
         path.parent.mkdir(parents=True, exist_ok=True)
         self._file: IO[bytes] = path.open("wb")
-        self._w = Writer(self._file)
+        self._w = Writer(self._file, chunk_size=self.CHUNK_BYTES)
         self._w.start(profile="", library="samavatar")
         schema = self._w.register_schema("samavatar.sim.tick", "jsonschema", json.dumps(_SCHEMA).encode())
         self._ch = self._w.register_channel(TOPIC, "json", schema)
         self._w.add_metadata("run", {k: json.dumps(v) for k, v in meta.items()})
+        self._file.flush()
         self._seq = 0
+        self.closed = False
 
     def write(self, row: dict[str, Any], t_s: float) -> None:
         ns = round(t_s * 1e9)
-        self._w.add_message(self._ch, ns, json.dumps(row).encode(), ns, self._seq)
+        data = {k: (np.asarray(v).tolist() if SIGNALS[k] > 1 else float(v)) for k, v in row.items()}
+        self._w.add_message(self._ch, ns, json.dumps(data).encode(), ns, self._seq)
         self._seq += 1
+        self._file.flush()  # a no-op until the writer has emitted a whole chunk
 
     def close(self) -> None:
-        self._w.finish()  # type: ignore[no-untyped-call]
-        self._file.close()
+        if not self.closed:
+            self.closed = True
+            self._w.finish()  # type: ignore[no-untyped-call]
+            self._file.close()
 
 
 def read_log(path: str | Path) -> RunLog:
-    """Read an MCAP log written by :func:`run` back into a :class:`RunLog`."""
-    from mcap.reader import make_reader
+    """Read an MCAP log written by :func:`run` (or a teleop / task run) back into a :class:`RunLog`.
+
+    A file cut short (the writer was killed) is read up to its last whole chunk; the log's
+    ``meta["truncated"]`` then says so."""
+    from mcap.records import Channel, Message, Metadata
+    from mcap.stream_reader import StreamReader
 
     rows: dict[str, list[Any]] = {k: [] for k in SIGNALS}
     meta: dict[str, Any] = {}
+    topic_ids: set[int] = set()
+    truncated = False
     with Path(path).open("rb") as f:
-        reader = make_reader(f)
-        for record in reader.iter_metadata():
-            if record.name == "run":
-                meta = {k: json.loads(v) for k, v in record.metadata.items()}
-        for _schema, channel, message in reader.iter_messages(topics=[TOPIC]):
-            del channel
-            row = json.loads(message.data)
-            for k in SIGNALS:
-                rows[k].append(row[k])
-    return RunLog({k: np.array(v, dtype=float) for k, v in rows.items()}, meta)
+        try:
+            for record in StreamReader(f, record_size_limit=1 << 28).records:
+                if isinstance(record, Metadata) and record.name == "run":
+                    meta = {k: json.loads(v) for k, v in record.metadata.items()}
+                elif isinstance(record, Channel) and record.topic == TOPIC:
+                    topic_ids.add(record.id)
+                elif isinstance(record, Message) and record.channel_id in topic_ids:
+                    row = json.loads(record.data)
+                    for k in SIGNALS:
+                        rows[k].append(row[k])
+        except Exception:  # the end of a file cut short: keep every whole record before it
+            truncated = True
+    if truncated:
+        meta["truncated"] = True
+    n = min(len(v) for v in rows.values())
+    return RunLog({k: np.array(v[:n], dtype=float) for k, v in rows.items()}, meta)
+
+
+def tick_row(sim: Simulator, state: RobotState) -> dict[str, Any]:
+    """One row of :data:`SIGNALS`: the world's truth, what the sensors said, what was commanded."""
+    tr = sim.truth()
+    ap = sim.autopilot.command
+    return {
+        "t_s": tr.t_s,
+        "p_W": tr.p_W,
+        "euler_rad": tr.euler_rad,
+        "v_W": tr.v_W,
+        "w_B": tr.w_B,
+        "p_meas_W": state.p_W,
+        "euler_meas_rad": state.euler_rad,
+        "tether_tension_n": tr.tether_tension_n,
+        "tether_meas_n": state.tether_tension_n,
+        "thrust_n": tr.thrust_n,
+        "rotor_thrust_n": tr.rotor_thrust_n,
+        "generator_pos_m": tr.generator_pos_m,
+        "generator_vel_m_s": tr.generator_vel_m_s,
+        "radial_m": tr.radial_m,
+        "q_lb": tr.q_lb,
+        "q_motors_rad": state.q_motors_rad,
+        "hand_closure": state.hand_closure,
+        "cmd_thrust_fraction": ap.thrust_fraction,
+        "cmd_roll": ap.roll,
+        "cmd_pitch": ap.pitch,
+        "cmd_yaw_rate": ap.yaw_rate,
+        "cmd_rate_mode": 1.0 if ap.horizontal_mode == "rate" else 0.0,
+        "autopilot_saturated": 1.0 if sim.autopilot.saturated else 0.0,
+    }
 
 
 class _Progress:
@@ -184,7 +241,7 @@ def run(
     n = round(duration_s / sim.control_dt)
     buf = {k: np.zeros((n, w)) if w > 1 else np.zeros(n) for k, w in SIGNALS.items()}
     info = {"scene": sim.scene, "control_dt_s": sim.control_dt, "physics_dt_s": sim.dt, **(meta or {})}
-    sink = _McapSink(Path(log_path), info) if log_path is not None else None
+    sink = McapSink(Path(log_path), info) if log_path is not None else None
     bar = _Progress(n, label, progress)
     state = sim.state()
     t0 = time.perf_counter()
@@ -194,41 +251,12 @@ def run(
                 on_tick(sim, i)
             cmd = controller(state)
             state = sim.step(cmd)
-            tr = sim.truth()
-            ap = sim.autopilot.command
-            row: dict[str, Any] = {
-                "t_s": tr.t_s,
-                "p_W": tr.p_W,
-                "euler_rad": tr.euler_rad,
-                "v_W": tr.v_W,
-                "w_B": tr.w_B,
-                "p_meas_W": state.p_W,
-                "euler_meas_rad": state.euler_rad,
-                "tether_tension_n": tr.tether_tension_n,
-                "tether_meas_n": state.tether_tension_n,
-                "thrust_n": tr.thrust_n,
-                "rotor_thrust_n": tr.rotor_thrust_n,
-                "generator_pos_m": tr.generator_pos_m,
-                "generator_vel_m_s": tr.generator_vel_m_s,
-                "radial_m": tr.radial_m,
-                "q_lb": tr.q_lb,
-                "q_motors_rad": state.q_motors_rad,
-                "hand_closure": state.hand_closure,
-                "cmd_thrust_fraction": ap.thrust_fraction,
-                "cmd_roll": ap.roll,
-                "cmd_pitch": ap.pitch,
-                "cmd_yaw_rate": ap.yaw_rate,
-                "cmd_rate_mode": 1.0 if ap.horizontal_mode == "rate" else 0.0,
-                "autopilot_saturated": 1.0 if sim.autopilot.saturated else 0.0,
-            }
+            row = tick_row(sim, state)
             for k, v in row.items():
                 buf[k][i] = v
             if sink is not None:
-                sink.write(
-                    {k: (np.asarray(v).tolist() if SIGNALS[k] > 1 else float(v)) for k, v in row.items()},
-                    tr.t_s,
-                )
-            bar.update(i + 1, tr.t_s)
+                sink.write(row, row["t_s"])
+            bar.update(i + 1, row["t_s"])
     finally:
         if sink is not None:
             sink.close()

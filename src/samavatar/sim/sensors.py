@@ -42,6 +42,11 @@ class MotionCapture:
         self.next_sample_t = t
 
     @property
+    def delivered_t(self) -> float:
+        """Capture time of the newest delivered sample."""
+        return self._delivered_t
+
+    @property
     def valid(self) -> bool:
         """Whether at least one sample has been delivered."""
         return self._have

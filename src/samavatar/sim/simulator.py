@@ -7,7 +7,8 @@ Inside one control period the physics runs at a fixed step while, on their own c
   each motor's speed, first-order lag), and the elastic joints follow F q_m,
 - the hands close or open toward their commanded closure at the SoftHand's speed,
 - motion capture samples the body pose (delivered with latency and noise),
-- scheduled pushes are applied and the crane's suspension point follows its trajectory.
+- scheduled pushes are applied and the crane's suspension point follows its trajectory,
+- scheduled faults (:mod:`samavatar.sim.faults`) act where the real ones would.
 
 Bad commands (wrong shape, non-finite values) are rejected, counted in
 :attr:`Simulator.rejections` and replaced by the last good ones: the run goes on.
@@ -19,6 +20,7 @@ import math
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -28,6 +30,7 @@ from samavatar.geometry import Array, euler_from_rotation, rotation_from_quat
 from samavatar.interfaces import Command, RobotState
 from samavatar.params import DEFAULT_SIM, POSES, RobotParams, SimParams
 from samavatar.sim.autopilot import DJIAutopilot
+from samavatar.sim.faults import LINK_KINDS, Fault, FaultSet
 from samavatar.sim.mjcf import GeneratorKind, SceneName, rotor_layout
 from samavatar.sim.sensors import MotionCapture, noisy
 from samavatar.sim.world import World, build_world
@@ -133,6 +136,13 @@ class Simulator:
         self._renderer: mujoco.Renderer | None = None
         self._renderer_size = (0, 0)
         self._snapshot: mujoco.MjData | None = None
+        self.faults = FaultSet()
+        n = self.robot.airframe.n_rotors
+        self._rotor_throttle = np.zeros(n)  # what the autopilot asked of each rotor [N]
+        self._rotor_gain = np.ones(n)
+        self._rotor_fixed = np.full(n, np.nan)  # a stuck rotor's thrust [N], nan: free
+        self._ahrs_bias_rad = 0.0
+        self._frozen: dict[str, Any] = {}
         self.reset(seed)
 
     # ------------------------------------------------------------------ set-up
@@ -141,6 +151,7 @@ class Simulator:
         """Back to the ``hover`` keyframe; the seed fixes every random number of the run."""
         mujoco.mj_resetDataKeyframe(self.model, self.data, self._key)
         self.rng = np.random.default_rng(seed)
+        self._rng_telemetry = np.random.default_rng([seed, 1])  # DJI telemetry: its own stream
         self.mocap = MotionCapture(self.sim.sensors, self.rng)
         self.autopilot.reset()
         self._set_motors_for(np.array(POSES["home"]))
@@ -150,6 +161,8 @@ class Simulator:
         self._pushes = []
         self._pushing = False
         self._step = 0
+        self._restore_faults()
+        self.faults.clear()
         if self.ids.crane_mocap >= 0 and self.suspension is not None:
             self.data.mocap_pos[self.ids.crane_mocap] = np.asarray(self.suspension(0.0), dtype=float)
         # hover thrust as the starting command, so that a run starts in equilibrium
@@ -234,6 +247,99 @@ class Simulator:
             Push(b, np.asarray(force_W, dtype=float), np.asarray(point_local, dtype=float), t0, t0 + duration_s)
         )
 
+    # ------------------------------------------------------------------- faults
+
+    def inject(self, fault: Fault | str) -> Fault:
+        """Schedule a fault (a :class:`Fault` or its text form, e.g. ``"rotor_out:2@1.5"``);
+        its start is in simulation time. Link faults belong to the operator link, not here."""
+        f = Fault.parse(fault) if isinstance(fault, str) else fault
+        if f.kind in LINK_KINDS:
+            raise ValueError(f"{f.kind} is a fault of the operator link: give it to LinkFaults, not the simulator")
+        if f.kind in ("tether_slack", "tether_cut", "counterweight_stop") and self.ids.tether_tendon < 0:
+            raise ValueError(f"{f.kind}: scene {self.scene!r} has no tether")
+        if f.kind == "counterweight_stop" and self.ids.generator_qpos < 0:
+            raise ValueError(f"{f.kind}: scene {self.scene!r} has no counterweight")
+        self.faults.add(f)
+        return f
+
+    def _restore_faults(self) -> None:
+        m, ids = self.model, self.ids
+        self._rotor_gain[:] = 1.0
+        self._rotor_fixed[:] = np.nan
+        self._ahrs_bias_rad = 0.0
+        self._frozen = {}
+        rope = self.faults.saved.pop(-2, None)
+        if rope is not None:
+            m.tendon_range[ids.tether_tendon, 1], m.tendon_limited[ids.tether_tendon] = rope
+        saved = self.faults.saved.get(-1)
+        if saved is not None and ids.generator_body >= 0:
+            jnt = int(m.body_jntadr[ids.generator_body])
+            m.jnt_range[jnt] = saved
+        self.faults.saved.pop(-1, None)
+
+    def _update_faults(self) -> None:
+        """Apply the faults active now to the world (once per control period)."""
+        fs, t = self.faults, self.time
+        if not fs.faults:
+            return
+        m, ids = self.model, self.ids
+        n = len(self._rotor_gain)
+        self._rotor_gain[:] = 1.0
+        self._rotor_fixed[:] = np.nan
+        for k in range(n):
+            if fs.any(t, "rotor_out", k):
+                self._rotor_gain[k] = 0.0
+            elif (f := fs.any(t, "esc_degraded", k)) is not None:
+                self._rotor_gain[k] = f.value
+            if fs.any(t, "rotor_stuck", k):
+                self._rotor_fixed[k] = self.robot.airframe.rotor_max_thrust_n
+        bias = fs.any(t, "ahrs_bias")
+        self._ahrs_bias_rad = math.radians(bias.value) if bias is not None else 0.0
+        if ids.tether_tendon >= 0:
+            rope = [f for f in fs.faults if f.kind in ("tether_slack", "tether_cut") and f.active(t)]
+            tt = ids.tether_tendon
+            if rope and -2 not in fs.saved:
+                fs.saved[-2] = (float(m.tendon_range[tt, 1]), int(m.tendon_limited[tt]))
+            if -2 in fs.saved:
+                length0, limited0 = fs.saved[-2]
+                m.tendon_range[tt, 1] = length0 + sum(f.value for f in rope if f.kind == "tether_slack")
+                m.tendon_limited[tt] = 0 if any(f.kind == "tether_cut" for f in rope) else limited0
+                if not rope:
+                    del fs.saved[-2]
+        if ids.generator_body >= 0:
+            jnt = int(m.body_jntadr[ids.generator_body])
+            jam = fs.any(t, "counterweight_stop")
+            if jam is not None and -1 not in fs.saved:
+                fs.saved[-1] = m.jnt_range[jnt].copy()
+                q = float(self.data.qpos[ids.generator_qpos])
+                m.jnt_range[jnt] = [q - 0.001, q + 0.001]  # jammed where it is: the rope is rigid
+            elif jam is None and -1 in fs.saved:
+                m.jnt_range[jnt] = fs.saved.pop(-1)
+        # sensor faults hold what the sensor said when they began
+        for kind in ("mocap_frozen", "gyro_stuck", "encoder_stuck", "finger_caught", "arm_motor_stalled"):
+            for f in fs.active(t, kind):
+                key = f"{kind}:{f.target}"
+                if key not in self._frozen:
+                    self._frozen[key] = self._sensor_value(kind, f.target)
+        for key in list(self._frozen):
+            kind, target = key.split(":")
+            if fs.any(t, kind, int(target)) is None:
+                del self._frozen[key]
+
+    def _sensor_value(self, kind: str, target: int) -> Any:
+        d, ids = self.data, self.ids
+        if kind == "mocap_frozen":
+            p, q, _ = self.mocap.read(self.time)
+            return p, q
+        if kind == "gyro_stuck":
+            return d.sensordata[ids.gyro_adr : ids.gyro_adr + 3].copy()
+        if kind == "encoder_stuck":
+            q_lb = np.concatenate([d.qpos[ids.arm_qpos], d.qpos[ids.head_qpos]])
+            return float(q_lb[target])
+        if kind == "finger_caught":
+            return float(self.hand_closure[target])
+        return float(self.servos.q[target])  # arm_motor_stalled
+
     # ---------------------------------------------------------------- commands
 
     def _vector(self, name: str, value: ArrayLike | None, n: int) -> Array | None:
@@ -280,6 +386,13 @@ class Simulator:
         if self.hand_closure[0] != self.hand_target[0] or self.hand_closure[1] != self.hand_target[1]:
             step = self.k_bus * self.dt / self.robot.hand.closure_time_s
             self.hand_closure += np.clip(self.hand_target - self.hand_closure, -step, step)
+        if self._frozen:
+            for key, value in self._frozen.items():
+                kind, target = key.split(":")
+                if kind == "finger_caught":
+                    self.hand_closure[int(target)] = value
+                elif kind == "arm_motor_stalled":
+                    self.servos.q[int(target)] = value
         self._apply_servos()
 
     def _autopilot_tick(self) -> None:
@@ -292,7 +405,14 @@ class Simulator:
             # small-angle perturbation of the estimate: R (I + S(a))
             R = R + R @ np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
             w = w + n[3:] * s.ahrs_gyro_noise_rad_s
-        d.ctrl[ids.rotor_act] = self.autopilot.update(R, w)
+        if self._ahrs_bias_rad:
+            c, sn = math.cos(self._ahrs_bias_rad), math.sin(self._ahrs_bias_rad)
+            R = R @ np.array([[1.0, 0.0, 0.0], [0.0, c, -sn], [0.0, sn, c]])  # it believes it rolled by the bias
+        f = self.autopilot.update(R, w)
+        self._rotor_throttle = f
+        if self.faults.faults:
+            f = np.where(np.isnan(self._rotor_fixed), f * self._rotor_gain, self._rotor_fixed)
+        d.ctrl[ids.rotor_act] = f
 
     def _sample_mocap(self) -> None:
         d, b = self.data, self.ids.base_qpos
@@ -355,6 +475,7 @@ class Simulator:
         """Apply a command and run one control period; returns what the sensors then say."""
         if command is not None:
             self.apply_command(command)
+        self._update_faults()
         self.advance(self.k_control)
         return self.state()
 
@@ -363,11 +484,42 @@ class Simulator:
     def state(self) -> RobotState:
         d, ids, s = self.data, self.ids, self.sim.sensors
         p, q, v = self.mocap.read(self.time)
+        age = self.time - self.mocap.delivered_t
         w = noisy(self.rng, d.sensordata[ids.gyro_adr : ids.gyro_adr + 3], s.gyro_noise_rad_s)
         q_lb = np.concatenate([d.qpos[ids.arm_qpos], d.qpos[ids.head_qpos]])
         dq_lb = np.concatenate([d.qvel[ids.arm_qvel], d.qvel[ids.head_qvel]])
         motors = self.servos.q.copy()
         tension = self.tether_tension()
+        b = ids.base_qpos
+        R = rotation_from_quat(d.qpos[b + 3 : b + 7])
+        if self._ahrs_bias_rad:
+            c, sn = math.cos(self._ahrs_bias_rad), math.sin(self._ahrs_bias_rad)
+            R = R @ np.array([[1.0, 0.0, 0.0], [0.0, c, -sn], [0.0, sn, c]])
+        ahrs = euler_from_rotation(R) + self._rng_telemetry.normal(0.0, s.ahrs_attitude_noise_rad, 3)
+        rotor_max = self.robot.airframe.rotor_max_thrust_n
+        speed = np.sqrt(np.clip(d.actuator_force[ids.rotor_act] / rotor_max, 0.0, 1.0))
+        valid = True
+        q_lb = noisy(self.rng, q_lb, s.joint_encoder_noise_rad)
+        if self.faults.faults:
+            t, fs = self.time, self.faults
+            for key, value in self._frozen.items():
+                kind, target = key.split(":")
+                if kind == "mocap_frozen":
+                    p, q = value[0].copy(), value[1].copy()
+                    v = np.zeros(3)
+                    age = self.time - self.mocap.delivered_t  # it keeps publishing, with fresh stamps
+                elif kind == "gyro_stuck":
+                    w = value.copy()
+                elif kind == "encoder_stuck":
+                    q_lb[int(target)] = value
+            if fs.any(t, "mocap_dropped"):
+                valid = False
+            if (jump := fs.any(t, "mocap_jump")) is not None:
+                p = p + np.array([jump.value, 0.0, 0.0])
+            if fs.any(t, "gyro_nan"):
+                w = np.full(3, np.nan)
+            for f in fs.active(t, "encoder_nan"):
+                q_lb[f.target] = np.nan
         return RobotState(
             t_s=self.time,
             p_W=p,
@@ -375,11 +527,16 @@ class Simulator:
             quat_WB=q,
             euler_rad=euler_from_rotation(rotation_from_quat(q)),
             w_B=w,
-            q_lb=noisy(self.rng, q_lb, s.joint_encoder_noise_rad),
+            q_lb=q_lb,
             dq_lb=dq_lb,
             q_motors_rad=motors,
             hand_closure=self.hand_closure.copy(),
             tether_tension_n=float(tension + self.rng.normal(0.0, s.tether_load_cell_noise_n)) if tension else 0.0,
+            mocap_valid=valid,
+            mocap_age_s=age,
+            ahrs_euler_rad=ahrs,
+            rotor_speed_frac=speed,
+            rotor_cmd_frac=np.clip(self._rotor_throttle / rotor_max, 0.0, 1.0),
         )
 
     def _load_cell(self, tension: float) -> float:

@@ -12,10 +12,12 @@ worst figures.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from samavatar.sim.faults import Fault
 from samavatar.sim.video import VideoRecorder
 from samavatar.tasks.monitor import TaskMonitor
 from samavatar.tasks.scenes import TASKS, build
@@ -31,14 +33,22 @@ def run_task(
     timeout_s: float = 60.0,
     video: str | Path | None = None,
     video_camera: str = "chase",
+    faults: Sequence[Fault] = (),
+    log: str | Path | None = None,
 ) -> dict[str, Any]:
-    """Run one task; with ``video`` an MP4 of it from the chase camera (or the robot's head) is written there."""
+    """Run one task; with ``video`` an MP4 of it from the chase camera (or the robot's head) is written there.
+    ``faults`` are injected into the world (their start times count from the task's start); what the
+    onboard stack's health monitor saw is reported under ``faults_seen``."""
     if task not in TASKS:
         raise ValueError(f"task must be one of {', '.join(TASKS)}; got {task!r}")
     if operator not in ("scripted", "none"):
         raise ValueError(f"operator must be 'scripted' or 'none', got {operator!r}")
     layout = build(task, seed)
     robot = RobotSide("rig", seed=seed, props_xml=layout.props_xml, arm_task="pose", extra_xml=layout.extra_xml)
+    for f in faults:
+        robot.sim.inject(replace(f, start_s=f.start_s + robot.sim.time))
+    if log is not None:
+        robot.start_log(Path(log), {"task": task, "seed": seed, "operator": operator})
     op = LocalOperator(robot)
     monitor = TaskMonitor(robot.sim, layout)
     recorder = VideoRecorder(robot.sim, video, video_camera) if video is not None else None
@@ -65,6 +75,7 @@ def run_task(
     finally:
         if recorder is not None:
             recorder.close()  # a readable file even if the run stopped early
+        robot.close_log()
     if recorder is not None:
         result["video"] = {"path": str(recorder.path), "frames": recorder.frames}
     result.update(
@@ -75,6 +86,10 @@ def run_task(
         mujoco_warnings=robot.sim.warnings(),
         **monitor.metrics(),
     )
+    if faults:
+        result["faults"] = [f.describe() for f in faults]
+    health = robot.stack.health
+    result["faults_seen"] = {code: round(t - t0, 3) for code, t in health.first_seen.items()}
     return result
 
 

@@ -50,6 +50,7 @@ import numpy as np
 from samavatar.control.arm import ArmTask
 from samavatar.control.base import ControllerModel
 from samavatar.control.stack import OnboardStack
+from samavatar.sim.loop import McapSink, tick_row
 from samavatar.sim.mjcf import SceneName
 from samavatar.sim.simulator import Simulator
 from samavatar.teleop.mapping import TeleopMapper
@@ -155,6 +156,19 @@ class RobotSide:
         # a task scene's referee (samavatar.tasks.monitor.TaskMonitor), stepped after every tick
         self.on_step: Callable[[], None] | None = None
         self.task_status: Callable[[], dict[str, Any]] | None = None
+        self._sink: McapSink | None = None
+
+    def start_log(self, path: Path, meta: dict[str, Any] | None = None) -> None:
+        """Stream every tick (truth, sensors, commands) to an MCAP file that survives a crash."""
+        info = {"scene": self.sim.scene, "control_dt_s": self.sim.control_dt, "physics_dt_s": self.sim.dt}
+        with self.lock:
+            self._sink = McapSink(path, {**info, **(meta or {})})
+
+    def close_log(self) -> None:
+        with self.lock:
+            if self._sink is not None:
+                self._sink.close()
+                self._sink = None
 
     # ------------------------------------------------------------ operator side
 
@@ -200,6 +214,12 @@ class RobotSide:
                 self._last_saturated_t = self.sim.time
             self.state = self.sim.step(cmd)
             self.ticks += 1
+            if self._sink is not None:
+                try:
+                    self._sink.write(tick_row(self.sim, self.state), self.sim.time)
+                except (OSError, ValueError) as exc:  # a full disk stops the log, not the robot
+                    log.warning("log stopped: %s", exc)
+                    self._sink = None
             self.mapper.sync_targets(self.stack.planner.ref.hand_targets_B, self._palm_orientations())
             if self.on_step is not None:
                 self.on_step()
@@ -686,5 +706,6 @@ class TeleopServer:
             t.join(timeout=5.0)
         if self.recorder is not None:
             self.recorder.close()
+        self.robot.close_log()
         with self.robot.lock:
             self.robot.sim.close()

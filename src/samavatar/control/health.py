@@ -1,0 +1,498 @@
+"""Every sensor sample validated before use, and a health monitor that names each fault it sees.
+
+:meth:`HealthMonitor.check` runs first in every onboard tick. It takes the raw
+:class:`~samavatar.interfaces.RobotState` (whatever a driver or the network delivered:
+any field may be missing, of the wrong shape, non-finite, out of range, stale or stuck)
+and returns a :class:`Health`:
+
+- ``state``: a copy that is safe to compute with (every field finite and of its shape;
+  a bad field replaced by its last good value or by what another sensor says),
+- which subsystems may be trusted this tick (pose, gyro, each arm, each hand, each rotor,
+  the tether),
+- ``active``: the faults seen now, by stable code, with when each was first seen.
+
+Codes (the operator page words them):
+
+=====================  ====================================================================
+mocap_dropped          the motion-capture system says it lost the body
+mocap_invalid          pose non-finite, not a unit quaternion, or outside the lab
+mocap_stale            the newest pose is older than ``mocap_max_age_s``
+mocap_frozen           identical poses tick after tick (a real pose always carries noise)
+mocap_jump             the pose moved further than the robot can move in the time
+gyro_invalid           non-finite or beyond the IMU's range
+gyro_stuck             identical readings tick after tick
+encoder_<part>         a joint or motor reading of the left/right arm or the head is bad
+                       (non-finite, outside its limits, or stuck while its motor moves)
+motor_stalled_<arm>    an arm motor does not follow its reference
+hand_stuck_<hand>      a SoftHand does not close or open as commanded (a finger caught)
+rotor_out_<k>          ESC telemetry: rotor k spins far slower than its throttle asks
+rotor_degraded_<k>     ESC telemetry: rotor k gives clearly less than its throttle asks
+rotor_stuck_<k>        ESC telemetry: rotor k at full speed with a throttle below it
+tether_slack           the load cell reads far under the compensation force
+tether_cut             slack for longer than ``tether_cut_after_s``
+tether_overload        far over it: the counterweight is at a stop, the rope pulls rigidly
+altitude_blocked       the altitude stays away from its reference and does not move (a jammed
+                       counterweight, an end stop, a snag)
+tether_invalid         the load cell reading is non-finite
+ahrs_bias              the autopilot's roll/pitch disagree with motion capture
+=====================  ====================================================================
+
+numpy only; no I/O.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from samavatar.geometry import Array, euler_from_rotation, rotation_from_quat
+from samavatar.interfaces import RobotState
+from samavatar.params import DEFAULT_CONTROL, HealthParams, RobotParams
+from samavatar.tendons import tendon_matrix
+
+PARTS = ("left", "right", "head")
+
+
+def vector(value: object, n: int) -> Array | None:
+    """``value`` as a finite float vector of length n, or None."""
+    if value is None:
+        return None
+    try:
+        v = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        return None
+    if v.shape != (n,) or not np.all(np.isfinite(v)):
+        return None
+    return v
+
+
+def _raw(value: object, n: int) -> Array | None:
+    """``value`` as a float vector of length n (entries may be non-finite), or None."""
+    if value is None:
+        return None
+    try:
+        v = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        return None
+    return v if v.shape == (n,) else None
+
+
+def number(value: object) -> float | None:
+    """``value`` as a finite float, or None (bools are not numbers here)."""
+    if isinstance(value, bool):
+        return None
+    try:
+        x = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None
+
+
+@dataclass
+class Health:
+    """What may be trusted this tick, and a state that is safe to compute with."""
+
+    state: RobotState
+    mocap_ok: bool = True
+    gyro_ok: bool = True
+    arms_ok: list[bool] = field(default_factory=lambda: [True, True])
+    head_ok: bool = True
+    hands_ok: list[bool] = field(default_factory=lambda: [True, True])
+    rotors_out: int = 0
+    rotors_stuck: int = 0
+    tether: str = "ok"  # ok, slack, cut, overload, invalid, none (untethered)
+    tether_n: float = 0.0  # the load cell's reading if valid, else the model's force
+    ahrs_offset_rad: Array = field(default_factory=lambda: np.zeros(2))
+    mocap_recovered: bool = False  # the pose is good again after a fault: re-take the references
+    active: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def attitude_ok(self) -> bool:
+        return self.mocap_ok and self.gyro_ok
+
+
+class _Run:
+    """A condition that must hold ``n`` ticks in a row."""
+
+    __slots__ = ("count", "n")
+
+    def __init__(self, n: int) -> None:
+        self.n, self.count = n, 0
+
+    def __call__(self, cond: bool) -> bool:
+        self.count = self.count + 1 if cond else 0
+        return self.count >= self.n
+
+
+class HealthMonitor:
+    def __init__(
+        self,
+        robot: RobotParams,
+        tether_force_n: float,
+        params: HealthParams = DEFAULT_CONTROL.health,
+    ) -> None:
+        self.p = params
+        self.robot = robot
+        self.tether_force_n = float(tether_force_n)
+        self.F = tendon_matrix(robot.arm.tendons.ratio)
+        arm = robot.arm.chain
+        m = params.encoder_margin_rad
+        lo = np.array(list(arm.q_min_rad) * 2 + list(robot.head.chain.q_min_rad)) - m
+        hi = np.array(list(arm.q_max_rad) * 2 + list(robot.head.chain.q_max_rad)) + m
+        self.q_lo, self.q_hi = lo, hi
+        self.ws_lo = np.array(params.workspace_min_W)
+        self.ws_hi = np.array(params.workspace_max_W)
+        self.active: dict[str, float] = {}
+        self.first_seen: dict[str, float] = {}
+        self.events: list[tuple[float, str]] = []
+        self.reset()
+
+    def reset(self) -> None:
+        p = self.p
+        self._good: RobotState | None = None
+        self._good_t = -math.inf
+        self._last_p: Array | None = None
+        self._last_q: Array | None = None
+        self._frozen = _Run(p.mocap_frozen_samples)
+        self._last_w: Array | None = None
+        self._gyro_stuck = _Run(p.gyro_stuck_ticks)
+        self._last_qlb: Array | None = None
+        self._last_motor_side: Array | None = None
+        self._enc_runs = np.zeros(12, dtype=int)
+        self._enc_motion = np.zeros(12)
+        self._last_motors: Array | None = None
+        self._stall = [_Run(p.motor_stall_ticks) for _ in range(2)]
+        self._last_closure: Array | None = None
+        self._hand_stuck = [_Run(p.hand_stuck_ticks) for _ in range(2)]
+        self._rotor_out = _Run(p.rotor_ticks)
+        self._rotor_stuck = _Run(p.rotor_ticks)
+        self._rotor_weak = _Run(2 * p.rotor_ticks)
+        self._slack = _Run(p.tether_ticks)
+        self._overload = _Run(p.tether_ticks)
+        self._slack_since: float | None = None
+        self._ahrs = _Run(p.ahrs_ticks)
+        self._blocked = _Run(p.altitude_blocked_ticks)
+        self._vz: float | None = None
+        self._blocked_until = -math.inf
+        self.z_ref: float | None = None  # the stack's altitude reference, set before each check
+        self._ahrs_offset = np.zeros(2)
+        self._mocap_was_ok = True
+        self._latched: set[str] = set()  # faults that stay until reset (a cut rope does not heal)
+
+    # --------------------------------------------------------------- reporting
+
+    def _raise(self, t: float, code: str, detail: str, now: dict[str, float]) -> None:
+        if code not in self.active:
+            self.events.append((t, f"{code}: {detail}"))
+            self.first_seen.setdefault(code, t)
+        now[code] = self.active.get(code, t)
+
+    # ------------------------------------------------------------------ checks
+
+    def check(
+        self,
+        state: RobotState,
+        motor_refs: Array | None = None,
+        closure_cmd: Array | None = None,
+    ) -> Health:
+        """Validate one state. ``motor_refs`` (12,) and ``closure_cmd`` (2,) are what the stack
+        commanded last tick (to tell a stalled motor or a caught finger from a slow one)."""
+        p = self.p
+        now: dict[str, float] = {}
+        t = number(getattr(state, "t_s", None))
+        t_s = t if t is not None else (self._good.t_s if self._good is not None else 0.0)
+        good = self._good
+        safe = RobotState(
+            t_s=t_s,
+            p_W=good.p_W.copy() if good else np.zeros(3),
+            v_W=np.zeros(3),
+            quat_WB=good.quat_WB.copy() if good else np.array([1.0, 0.0, 0.0, 0.0]),
+            euler_rad=good.euler_rad.copy() if good else np.zeros(3),
+            w_B=np.zeros(3),
+            q_lb=good.q_lb.copy() if good else np.zeros(12),
+            dq_lb=np.zeros(12),
+            q_motors_rad=good.q_motors_rad.copy() if good else np.zeros(14),
+            hand_closure=good.hand_closure.copy() if good else np.zeros(2),
+            tether_tension_n=self.tether_force_n,
+            mocap_valid=False,
+            mocap_age_s=0.0,
+        )
+        h = Health(safe)
+
+        # ---- motion capture
+        pos = vector(getattr(state, "p_W", None), 3)
+        quat = vector(getattr(state, "quat_WB", None), 4)
+        vel = vector(getattr(state, "v_W", None), 3)
+        valid_flag = getattr(state, "mocap_valid", False)
+        age = number(getattr(state, "mocap_age_s", 0.0))
+        mocap_ok = True
+        if valid_flag is not True:
+            self._raise(t_s, "mocap_dropped", "the motion-capture system lost the body", now)
+            mocap_ok = False
+        elif (
+            t is None
+            or pos is None
+            or quat is None
+            or abs(float(np.linalg.norm(quat)) - 1.0) > 0.05
+            or np.any(pos < self.ws_lo)
+            or np.any(pos > self.ws_hi)
+        ):
+            self._raise(t_s, "mocap_invalid", "pose non-finite, not a rotation, or outside the lab", now)
+            mocap_ok = False
+        elif age is None or age < 0.0 or age > p.mocap_max_age_s:
+            self._raise(t_s, "mocap_stale", f"newest pose {age} s old (at most {p.mocap_max_age_s} s)", now)
+            mocap_ok = False
+        else:
+            same = (
+                self._last_p is not None
+                and self._last_q is not None
+                and np.array_equal(pos, self._last_p)
+                and np.array_equal(quat, self._last_q)
+            )
+            self._last_p, self._last_q = pos.copy(), quat.copy()
+            if self._frozen(same):
+                self._raise(t_s, "mocap_frozen", f"{self._frozen.count} identical poses in a row", now)
+                mocap_ok = False
+            elif good is not None:
+                dt = max(t_s - self._good_t, 0.0)
+                step = float(np.linalg.norm(pos - good.p_W))
+                turn = 2.0 * math.acos(min(1.0, abs(float(quat @ good.quat_WB)) / float(np.linalg.norm(quat))))
+                if (
+                    step > p.mocap_jump_floor_m + p.mocap_max_speed_m_s * dt
+                    or turn > 0.05 + p.mocap_max_turn_rad_s * dt
+                ):
+                    self._raise(t_s, "mocap_jump", f"moved {step * 100:.1f} cm / {math.degrees(turn):.1f} deg", now)
+                    mocap_ok = False
+        if mocap_ok and pos is not None and quat is not None:
+            q = quat / np.linalg.norm(quat)
+            safe.p_W, safe.quat_WB = pos.copy(), q
+            safe.euler_rad = euler_from_rotation(rotation_from_quat(q))
+            safe.v_W = vel if vel is not None else np.zeros(3)
+            safe.mocap_valid = True
+            safe.mocap_age_s = float(age or 0.0)
+        h.mocap_ok = mocap_ok
+        h.mocap_recovered = mocap_ok and not self._mocap_was_ok
+        self._mocap_was_ok = mocap_ok
+
+        # ---- gyro
+        w = vector(getattr(state, "w_B", None), 3)
+        if w is None or float(np.max(np.abs(w))) > p.gyro_max_rad_s:
+            self._raise(t_s, "gyro_invalid", "gyro sample non-finite or beyond the IMU's range", now)
+            h.gyro_ok = False
+            self._gyro_stuck(False)
+        else:
+            same = self._last_w is not None and np.array_equal(w, self._last_w)
+            self._last_w = w.copy()
+            if self._gyro_stuck(same):
+                self._raise(t_s, "gyro_stuck", f"{self._gyro_stuck.count} identical gyro samples", now)
+                h.gyro_ok = False
+            else:
+                safe.w_B = w
+
+        # ---- joints and motors
+        self._check_joints(state, h, now, t_s, motor_refs)
+
+        # ---- hands
+        closure = vector(getattr(state, "hand_closure", None), 2)
+        cmd_c = vector(closure_cmd, 2)
+        for side, name in enumerate(("left", "right")):
+            if closure is None or not -0.05 <= closure[side] <= 1.05:
+                h.hands_ok[side] = False
+                self._raise(t_s, f"hand_stuck_{name}", "closure reading non-finite or outside [0, 1]", now)
+                continue
+            moving = self._last_closure is not None and abs(closure[side] - self._last_closure[side]) > 1e-6
+            off = cmd_c is not None and abs(cmd_c[side] - closure[side]) > p.hand_stuck_error
+            if self._hand_stuck[side](off and not moving) and cmd_c is not None:
+                h.hands_ok[side] = False
+                what = f"closure stays at {closure[side]:.2f}, commanded {cmd_c[side]:.2f}"
+                self._raise(t_s, f"hand_stuck_{name}", what, now)
+        if closure is not None:
+            safe.hand_closure = np.clip(closure, 0.0, 1.0)
+            self._last_closure = closure.copy()
+
+        # ---- rotors (ESC telemetry)
+        self._check_rotors(state, h, now, t_s)
+
+        # ---- tether load cell
+        self._check_tether(state, h, now, t_s)
+
+        # ---- the altitude does not follow its reference (a jammed counterweight, a stop, a snag)
+        if self.z_ref is not None and mocap_ok and self._good is not None:
+            dz = self.z_ref - float(safe.p_W[2])
+            vz = float(safe.p_W[2] - self._good.p_W[2]) / max(t_s - self._good_t, 1e-3)
+            self._vz = vz if self._vz is None else self._vz + 0.05 * (vz - self._vz)  # ~0.2 s: under the pose noise
+            blocked = abs(dz) > p.altitude_blocked_error_m and abs(self._vz) < p.altitude_blocked_speed_m_s
+            if self._blocked(blocked):
+                where = "below" if dz > 0 else "above"
+                self._raise(
+                    t_s, "altitude_blocked", f"{100 * abs(dz):.1f} cm {where} its reference and not moving", now
+                )
+                self._blocked_until = t_s + 2.0  # stays named a while: the stack stops pushing, so it clears
+            elif t_s < self._blocked_until and "altitude_blocked" in self.active:
+                now["altitude_blocked"] = self.active["altitude_blocked"]
+
+        # ---- AHRS against motion capture
+        ahrs = vector(getattr(state, "ahrs_euler_rad", None), 3)
+        if ahrs is not None and mocap_ok:
+            off = ahrs[:2] - safe.euler_rad[:2]
+            off = (off + math.pi) % (2.0 * math.pi) - math.pi
+            if self._ahrs(float(np.max(np.abs(off))) > p.ahrs_max_offset_rad):
+                self._ahrs_offset += 0.2 * (off - self._ahrs_offset)
+                self._raise(t_s, "ahrs_bias", f"AHRS off by {np.degrees(off).round(1).tolist()} deg", now)
+            else:
+                self._ahrs_offset[:] = 0.0 if self._ahrs.count == 0 else self._ahrs_offset
+        elif "ahrs_bias" in self.active:
+            now["ahrs_bias"] = self.active["ahrs_bias"]  # cannot tell without a pose: keep the last offset
+        h.ahrs_offset_rad = self._ahrs_offset.copy() if ("ahrs_bias" in now) else np.zeros(2)
+
+        for code in self._latched:
+            if code not in now:
+                now[code] = self.active.get(code, t_s)
+        for code in self.active:
+            if code not in now:
+                self.events.append((t_s, f"{code} cleared"))
+        self.active = now
+        h.active = dict(now)
+        if mocap_ok:
+            self._good = RobotState(
+                t_s,
+                safe.p_W.copy(),
+                safe.v_W.copy(),
+                safe.quat_WB.copy(),
+                safe.euler_rad.copy(),
+                safe.w_B.copy(),
+                safe.q_lb.copy(),
+                safe.dq_lb.copy(),
+                safe.q_motors_rad.copy(),
+                safe.hand_closure.copy(),
+                safe.tether_tension_n,
+            )
+            self._good_t = t_s
+        elif self._good is not None:  # keep the joints and hands current even when blind
+            self._good.q_lb = safe.q_lb.copy()
+            self._good.q_motors_rad = safe.q_motors_rad.copy()
+            self._good.hand_closure = safe.hand_closure.copy()
+        return h
+
+    def _check_joints(
+        self, state: RobotState, h: Health, now: dict[str, float], t_s: float, motor_refs: Array | None
+    ) -> None:
+        p, safe = self.p, h.state
+        q = _raw(getattr(state, "q_lb", None), 12)  # per joint: one bad reading spoils only its part
+        dq = vector(getattr(state, "dq_lb", None), 12)
+        qm = vector(getattr(state, "q_motors_rad", None), 14)
+        # what the motors say the joints are (no load): F q_m for the arms, the neck motors directly
+        motor_side = None
+        if qm is not None:
+            motor_side = np.concatenate([self.F @ qm[0:6], self.F @ qm[6:12], qm[12:14]])
+        bad = np.zeros(12, dtype=bool)
+        if q is None:
+            bad[:] = True
+        else:
+            with np.errstate(invalid="ignore"):
+                bad |= ~np.isfinite(q) | (q < self.q_lo) | (q > self.q_hi)
+            if self._last_qlb is not None and motor_side is not None and self._last_motor_side is not None:
+                same = q == self._last_qlb
+                self._enc_runs = np.where(same, self._enc_runs + 1, 0)
+                self._enc_motion = np.where(same, self._enc_motion + np.abs(motor_side - self._last_motor_side), 0.0)
+                bad |= (self._enc_runs >= p.encoder_stuck_ticks) & (self._enc_motion > p.encoder_stuck_motion_rad)
+            self._last_qlb = q.copy()
+        self._last_motor_side = motor_side.copy() if motor_side is not None else None
+        parts = (slice(0, 5), slice(5, 10), slice(10, 12))
+        motor_parts = (slice(0, 6), slice(6, 12), slice(12, 14))
+        for k, name in enumerate(PARTS):
+            sl = parts[k]
+            part_bad = bool(np.any(bad[sl])) or qm is None
+            if part_bad:
+                what = f"the {name} arm" if k < 2 else "the head"
+                self._raise(
+                    t_s,
+                    f"encoder_{name}",
+                    f"a joint or motor reading of {what} is non-finite, outside its limits or stuck",
+                    now,
+                )
+                if k < 2:
+                    h.arms_ok[k] = False
+                else:
+                    h.head_ok = False
+                if motor_side is not None:  # the motors' own encoders stand in for the joints
+                    safe.q_lb[sl] = np.clip(motor_side[sl], self.q_lo[sl], self.q_hi[sl])
+            elif q is not None:
+                safe.q_lb[sl] = q[sl]
+                if dq is not None:
+                    safe.dq_lb[sl] = dq[sl]
+            if qm is not None:
+                safe.q_motors_rad[motor_parts[k]] = qm[motor_parts[k]]
+        # stalled arm motors: far from the reference and not moving
+        refs = vector(motor_refs, 12)
+        if qm is not None and refs is not None:
+            moved = np.abs(qm[:12] - self._last_motors) if self._last_motors is not None else np.full(12, np.inf)
+            for side, name in enumerate(("left", "right")):
+                sl = slice(6 * side, 6 * side + 6)
+                stuck = bool(np.any((np.abs(refs[sl] - qm[sl]) > p.motor_stall_error_rad) & (moved[sl] < 1e-5)))
+                if self._stall[side](stuck):
+                    h.arms_ok[side] = False
+                    self._raise(t_s, f"motor_stalled_{name}", "an arm motor does not follow its reference", now)
+        if qm is not None:
+            self._last_motors = qm[:12].copy()
+
+    def _check_rotors(self, state: RobotState, h: Health, now: dict[str, float], t_s: float) -> None:
+        p = self.p
+        n = self.robot.airframe.n_rotors
+        speed = vector(getattr(state, "rotor_speed_frac", None), n)
+        cmd = vector(getattr(state, "rotor_cmd_frac", None), n)
+        if speed is None or cmd is None:
+            return
+        expected = np.sqrt(np.clip(cmd, 0.0, 1.0))  # thrust ~ speed^2
+        loaded = expected > math.sqrt(p.rotor_min_median)
+        ratio = np.where(loaded, speed / np.maximum(expected, 1e-9), 1.0)
+        out = loaded & (ratio < p.rotor_out_ratio)
+        weak = loaded & (ratio < 0.8) & ~out
+        stuck = (speed > p.rotor_stuck_speed) & (speed > expected + p.rotor_stuck_margin)
+        if self._rotor_out(bool(out.any())):
+            for k in np.flatnonzero(out):
+                self._raise(
+                    t_s, f"rotor_out_{k}", f"rotor {k} at {speed[k]:.2f} of full speed, throttle {cmd[k]:.2f}", now
+                )
+            h.rotors_out = int(out.sum())
+        if self._rotor_weak(bool(weak.any())):
+            for k in np.flatnonzero(weak):
+                self._raise(t_s, f"rotor_degraded_{k}", f"rotor {k} gives {ratio[k]:.2f} of its throttle", now)
+        if self._rotor_stuck(bool(stuck.any())):
+            for k in np.flatnonzero(stuck):
+                self._raise(t_s, f"rotor_stuck_{k}", f"rotor {k} at full speed, throttle {cmd[k]:.2f}", now)
+            h.rotors_stuck = int(stuck.sum())
+
+    def _check_tether(self, state: RobotState, h: Health, now: dict[str, float], t_s: float) -> None:
+        p = self.p
+        f_t = self.tether_force_n
+        if f_t <= 0.0:
+            h.tether, h.tether_n = "none", 0.0
+            return
+        x = number(getattr(state, "tether_tension_n", None))
+        if x is None or x < -1.0:
+            self._raise(t_s, "tether_invalid", "load-cell reading non-finite or negative", now)
+            h.tether, h.tether_n = "invalid", f_t
+            return
+        h.tether_n = x
+        h.state.tether_tension_n = x
+        slack = self._slack(x < p.tether_slack_fraction * f_t)
+        if slack:
+            if self._slack_since is None:
+                self._slack_since = t_s
+            if t_s - self._slack_since >= p.tether_cut_after_s or "tether_cut" in self._latched:
+                self._raise(t_s, "tether_cut", f"no rope force for {t_s - self._slack_since:.1f} s", now)
+                self._latched.add("tether_cut")
+                h.tether = "cut"
+            else:
+                self._raise(t_s, "tether_slack", f"rope force {x:.0f} N, nominal {f_t:.0f} N", now)
+                h.tether = "slack"
+        else:
+            self._slack_since = None
+            if "tether_cut" in self._latched:
+                h.tether = "cut"
+            elif self._overload(x > f_t + p.tether_overload_n):
+                self._raise(t_s, "tether_overload", f"rope force {x:.0f} N, nominal {f_t:.0f} N", now)
+                h.tether = "overload"
