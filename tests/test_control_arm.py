@@ -127,11 +127,14 @@ def test_stack_pose_task_follows_an_orientation_target() -> None:
     from samavatar.control.stack import OnboardStack
     from samavatar.geometry import rotation_from_quat
     from samavatar.interfaces import zeros_state
+    from samavatar.tendons import joints_from_motors
 
     state = zeros_state()
     state.q_lb = np.array(POSES["home"])
     state.p_W[2] = 1.5
-    stack = OnboardStack(ControllerModel.nominal(), "proposed", arm_task="pose")
+    model = ControllerModel.nominal()
+    state.tether_tension_n = model.tether_force_n  # the load cell reads the compensation's force
+    stack = OnboardStack(model, "proposed", arm_task="pose")
     stack.start(state)
     palms = stack.planner.ref.hand_targets_B.copy()
     R0 = stack.palm_orientation_B(0)
@@ -141,9 +144,16 @@ def test_stack_pose_task_follows_an_orientation_target() -> None:
     R_goal = rotation_from_quat(q) @ R0
     orientations = np.array([R_goal, stack.palm_orientation_B(1)])
     q5_start = stack.arms[0].q[4]
+    rng = np.random.default_rng(0)
     for i in range(300):
         state.t_s = i * 0.01
-        stack.tick(state, OperatorIntent(state.t_s, hand_targets_B=palms, hand_orientations_B=orientations))
+        state.w_B = rng.normal(0.0, 0.003, 3)  # a real gyro's noise (an exact repeat means a stuck one)
+        cmd = stack.tick(state, OperatorIntent(state.t_s, hand_targets_B=palms, hand_orientations_B=orientations))
+        # ideal servos and stiff joints: the motors at their references, the joints at F q_m
+        state.q_motors_rad[:12] = np.concatenate([cmd.left_arm_motors_rad, cmd.right_arm_motors_rad])
+        state.q_lb[:10] = np.concatenate(
+            [joints_from_motors(cmd.left_arm_motors_rad), joints_from_motors(cmd.right_arm_motors_rad)]
+        )
     R_end = stack.palm_orientation_B(0)
     assert np.linalg.norm(orientation_error(R_end, R_goal)) < 0.02
     assert abs(abs(stack.arms[0].q[4] - q5_start) - a) < 0.05

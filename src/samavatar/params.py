@@ -938,9 +938,6 @@ class HealthParams:
     # Motion capture: the Optitrack sample is delivered 5 ms late at 120 Hz; older than this
     # (four periods missed) it is stale.
     mocap_max_age_s: float = 0.04
-    # A real pose always carries noise (0.3 mm, 0.02 deg): this many identical samples in a
-    # row mean a frozen tracker.
-    mocap_frozen_samples: int = 4
     # The rig confines O' to a 17 cm x 9.4 cm cylinder; the robot cannot move faster than this,
     # so a sample further from the last good one than speed x time (+ a 5 mm noise floor) jumped.
     mocap_max_speed_m_s: float = 1.0
@@ -997,8 +994,6 @@ class HealthParams:
     # agree within ~0.1 deg; more than this apart, the AHRS is biased.
     ahrs_max_offset_rad: float = math.radians(1.5)
     ahrs_ticks: int = 3
-    # Operator input: an intent older than this when the tick uses it is stale and dropped.
-    max_intent_age_s: float = 0.15
     # Consecutive exceptions inside a tick before holding is given up for an e-stop.
     max_tick_errors: int = 5
 

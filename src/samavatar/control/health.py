@@ -16,8 +16,7 @@ Codes (the operator page words them):
 =====================  ====================================================================
 mocap_dropped          the motion-capture system says it lost the body
 mocap_invalid          pose non-finite, not a unit quaternion, or outside the lab
-mocap_stale            the newest pose is older than ``mocap_max_age_s``
-mocap_frozen           identical poses tick after tick (a real pose always carries noise)
+mocap_stale            the newest pose is older than ``mocap_max_age_s`` (the stream froze)
 mocap_jump             the pose moved further than the robot can move in the time
 gyro_invalid           non-finite or beyond the IMU's range
 gyro_stuck             identical readings tick after tick
@@ -153,9 +152,6 @@ class HealthMonitor:
         p = self.p
         self._good: RobotState | None = None
         self._good_t = -math.inf
-        self._last_p: Array | None = None
-        self._last_q: Array | None = None
-        self._frozen = _Run(p.mocap_frozen_samples)
         self._last_w: Array | None = None
         self._gyro_stuck = _Run(p.gyro_stuck_ticks)
         self._last_qlb: Array | None = None
@@ -242,29 +238,16 @@ class HealthMonitor:
             self._raise(t_s, "mocap_invalid", "pose non-finite, not a rotation, or outside the lab", now)
             mocap_ok = False
         elif age is None or age < 0.0 or age > p.mocap_max_age_s:
+            # the stream stopped (a frozen tracker, a dropped network): its newest pose ages
             self._raise(t_s, "mocap_stale", f"newest pose {age} s old (at most {p.mocap_max_age_s} s)", now)
             mocap_ok = False
-        else:
-            same = (
-                self._last_p is not None
-                and self._last_q is not None
-                and np.array_equal(pos, self._last_p)
-                and np.array_equal(quat, self._last_q)
-            )
-            self._last_p, self._last_q = pos.copy(), quat.copy()
-            if self._frozen(same):
-                self._raise(t_s, "mocap_frozen", f"{self._frozen.count} identical poses in a row", now)
+        elif good is not None:
+            dt = max(t_s - self._good_t, 0.0)
+            step = float(np.linalg.norm(pos - good.p_W))
+            turn = 2.0 * math.acos(min(1.0, abs(float(quat @ good.quat_WB)) / float(np.linalg.norm(quat))))
+            if step > p.mocap_jump_floor_m + p.mocap_max_speed_m_s * dt or turn > 0.05 + p.mocap_max_turn_rad_s * dt:
+                self._raise(t_s, "mocap_jump", f"moved {step * 100:.1f} cm / {math.degrees(turn):.1f} deg", now)
                 mocap_ok = False
-            elif good is not None:
-                dt = max(t_s - self._good_t, 0.0)
-                step = float(np.linalg.norm(pos - good.p_W))
-                turn = 2.0 * math.acos(min(1.0, abs(float(quat @ good.quat_WB)) / float(np.linalg.norm(quat))))
-                if (
-                    step > p.mocap_jump_floor_m + p.mocap_max_speed_m_s * dt
-                    or turn > 0.05 + p.mocap_max_turn_rad_s * dt
-                ):
-                    self._raise(t_s, "mocap_jump", f"moved {step * 100:.1f} cm / {math.degrees(turn):.1f} deg", now)
-                    mocap_ok = False
         if mocap_ok and pos is not None and quat is not None:
             q = quat / np.linalg.norm(quat)
             safe.p_W, safe.quat_WB = pos.copy(), q

@@ -48,9 +48,22 @@ class InputGate:
     def admit(self, now_s: float, sent_s: float | None = None) -> bool:
         """Whether to pass on a message arriving at ``now_s`` (receiver's clock), sent at
         ``sent_s`` (sender's clock; None: no staleness check)."""
+        return self.fresh(now_s, sent_s) and self.take(now_s)
+
+    def take(self, now_s: float) -> bool:
+        """The rate limit alone (a token, if there is one): cheap enough to run before a
+        message is even parsed, so that a flood is shed faster than it can arrive."""
         if self._t_last is not None:
             self._tokens = min(self.burst, self._tokens + (now_s - self._t_last) * self.rate_hz)
         self._t_last = now_s
+        if self._tokens < 1.0:
+            return self._drop("rate_limited", now_s)
+        self._tokens -= 1.0
+        self.admitted += 1
+        return True
+
+    def fresh(self, now_s: float, sent_s: float | None) -> bool:
+        """The staleness bound alone."""
         if sent_s is not None:
             if not math.isfinite(sent_s):
                 return self._drop("stale", now_s)
@@ -63,10 +76,6 @@ class InputGate:
                 self._offset_t = now_s
             if diff - self._offset > self.max_age_s:
                 return self._drop("stale", now_s)
-        if self._tokens < 1.0:
-            return self._drop("rate_limited", now_s)
-        self._tokens -= 1.0
-        self.admitted += 1
         return True
 
     def recent(self, why: str, now_s: float, window_s: float = 1.0) -> bool:

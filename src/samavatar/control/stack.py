@@ -8,8 +8,9 @@ It never raises and never lets a bad number out:
 
 1. the :class:`~samavatar.control.health.HealthMonitor` validates every field of the state
    and names each fault; the controllers only see its safe copy;
-2. an operator intent older than ``health.max_intent_age_s`` (or with no valid time) is
-   dropped;
+2. an operator intent older than the watchdog's timeout (or with no valid time) is dropped:
+   it never counts as fresh (how late a message may arrive is the link's bound, see
+   :class:`~samavatar.control.link.InputGate`);
 3. faults keep the supervisor in hold and pick a reaction (see :data:`REACTIONS`);
 4. an exception inside the tick becomes a hold command and an event; after
    ``health.max_tick_errors`` in a row, an e-stop;
@@ -166,7 +167,7 @@ class OnboardStack:
         if intent is None:
             return None
         ti = number(getattr(intent, "t_s", None))
-        if ti is None or t - ti > self.params.health.max_intent_age_s or ti > t + 0.05:
+        if ti is None or t - ti > self.params.supervisor.watchdog_timeout_s or ti > t + 0.05:
             self.stale_intents += 1
             self._stale_run += 1
             if self._stale_run >= 3:

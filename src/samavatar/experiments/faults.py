@@ -55,7 +55,7 @@ def scenarios(start_s: float) -> dict[str, Scenario]:
         "counterweight_stop": Scenario(
             Fault("counterweight_stop", t), ("tether_overload", "tether_slack", "altitude_blocked")
         ),
-        "mocap_frozen": Scenario(Fault("mocap_frozen", t, 1.0), ("mocap_frozen",)),
+        "mocap_frozen": Scenario(Fault("mocap_frozen", t, 1.0), ("mocap_stale",)),
         "mocap_dropped": Scenario(Fault("mocap_dropped", t, 1.0), ("mocap_dropped",)),
         "mocap_jump": Scenario(Fault("mocap_jump", t, 0.5), ("mocap_jump",)),
         "gyro_nan": Scenario(Fault("gyro_nan", t), ("gyro_invalid",)),
@@ -141,6 +141,8 @@ def run_one(name: str, *, seed: int = 0, warmup_s: float = 1.5, after_s: float =
         now = set(stack.last_health.active) if stack.last_health is not None else set()
         if gate.flooded(t):
             now.add("link_flooded")
+        if gate.delayed(t):
+            now.add("link_delayed")
         sup_events = stack.supervisor.events[events_seen:]
         events_seen = len(stack.supervisor.events)
         if any("no operator intent" in e for _, e in sup_events):

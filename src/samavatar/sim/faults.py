@@ -32,7 +32,7 @@ FAULT_KINDS: dict[str, tuple[str, str, float, str]] = {
     ),
     "tether_cut": ("the rope parts", "-", math.nan, ""),
     "counterweight_stop": ("the counterweight jams at an end stop: the rope is rigid", "-", math.nan, ""),
-    "mocap_frozen": ("the tracker repeats its last pose (fresh time stamps)", "-", math.nan, ""),
+    "mocap_frozen": ("the tracker's stream freezes: its last pose, ageing", "-", math.nan, ""),
     "mocap_dropped": ("the tracker loses the body (its valid flag drops)", "-", math.nan, ""),
     "mocap_jump": ("the pose jumps by this much along x (a marker swap)", "-", 0.10, "m"),
     "gyro_nan": ("the gyro reads NaN", "-", math.nan, ""),

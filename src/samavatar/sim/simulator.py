@@ -330,7 +330,7 @@ class Simulator:
         d, ids = self.data, self.ids
         if kind == "mocap_frozen":
             p, q, _ = self.mocap.read(self.time)
-            return p, q
+            return p, q, self.mocap.delivered_t
         if kind == "gyro_stuck":
             return d.sensordata[ids.gyro_adr : ids.gyro_adr + 3].copy()
         if kind == "encoder_stuck":
@@ -505,9 +505,9 @@ class Simulator:
             for key, value in self._frozen.items():
                 kind, target = key.split(":")
                 if kind == "mocap_frozen":
-                    p, q = value[0].copy(), value[1].copy()
+                    p, q, stamp = value[0].copy(), value[1].copy(), value[2]
                     v = np.zeros(3)
-                    age = self.time - self.mocap.delivered_t  # it keeps publishing, with fresh stamps
+                    age = self.time - stamp  # the last pose it sent, ageing
                 elif kind == "gyro_stuck":
                     w = value.copy()
                 elif kind == "encoder_stuck":

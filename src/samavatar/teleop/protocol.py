@@ -11,17 +11,21 @@ Operator -> robot
     reset      {}                       (leave the e-stop into hold, disarmed: it does not fly)
     arm        {}                       (after a reset: the next operator input flies the robot)
     recenter   {}                       (the current headset and controller poses become neutral)
+    release    {}                       (give the lease back: the next waiting operator gets it)
     ping       {t_client_ms}
 Robot -> operator
     welcome    {session, role, version, control_rate_hz, video: {width, height, fps}}
     telemetry  {t_s, mode, armed: bool, mode_cause, attitude_deg [3], altitude_m, tether_n,
                 thrust_fraction, hands [2], hand_targets_B [2][3], neck_rad [2],
                 input_seq, input_to_command_ms, lease: bool, lease_free: bool,
-                rejected: int (this connection's), lag_ticks: int, warnings: [str],
+                rejected: int (this connection's), lag_ticks: int, warnings: [str] (stable codes:
+                loop_late, autopilot_saturated, workspace_left/right, video_degraded, land_requested,
+                input_rate_limited, input_stale, and the onboard health monitor's fault codes),
+                faults: {code: t_s} (what the health monitor names now, since when),
                 video: {width, height, fps, degraded: bool, note},
                 task: {name, success: bool, events [[t_s, name]]} in a task scene}
     pong       {t_client_ms, t_robot_s}
-    event      {text, about?: "mode", t_s?}   (mode changes carry about "mode" and their robot time)
+    event      {text, about?: "mode" | "fault" | "lease", t_s?}   (mode changes and faults carry their robot time)
     error      {code, text}
 
 Pose: {p: [x, y, z] metres, q: [w, x, y, z]} in the operator's OpenXR reference space (y up,
@@ -43,8 +47,8 @@ VERSION = 1
 MAX_MESSAGE_BYTES = 4096  # operator messages are small: a full input message is ~600 bytes
 MAX_POSITION_M = 10.0  # a tracked pose further than this from the origin is not a real one
 
-OperatorType = Literal["hello", "input", "estop", "reset", "arm", "recenter", "ping"]
-_OPERATOR_TYPES = ("hello", "input", "estop", "reset", "arm", "recenter", "ping")
+OperatorType = Literal["hello", "input", "estop", "reset", "arm", "recenter", "release", "ping"]
+_OPERATOR_TYPES = ("hello", "input", "estop", "reset", "arm", "recenter", "release", "ping")
 
 
 class ProtocolError(ValueError):

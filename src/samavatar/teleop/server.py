@@ -49,6 +49,7 @@ import numpy as np
 
 from samavatar.control.arm import ArmTask
 from samavatar.control.base import ControllerModel
+from samavatar.control.link import InputGate
 from samavatar.control.stack import OnboardStack
 from samavatar.sim.loop import McapSink, tick_row
 from samavatar.sim.mjcf import SceneName
@@ -70,6 +71,10 @@ ZED_ASPECT = 16.0 / 9.0  # a ZED Mini image (HD720: 1280 x 720); the eye cameras
 LATE_WINDOW_S = 2.0  # a late control tick within this long shows as a warning
 SATURATION_WINDOW_S = 1.0  # an autopilot command clipped within this long shows as a warning
 SWITCH_INTERVAL_S = 0.0005  # the robot thread waits at most this long for the interpreter lock
+MAX_QUEUED_EVENTS = 64  # replies and events waiting for one slow client
+SEND_TIMEOUT_S = 5.0  # a client that takes longer than this to take one message is cut off
+CLOSE_TIMEOUT_S = 1.0  # the closing handshake of one connection waits at most this long
+LEASE_TIMEOUT_S = 2.0  # an operator silent this long loses the lease (the robot holds after 0.4 s)
 
 
 @dataclass(frozen=True)
@@ -151,6 +156,7 @@ class RobotSide:
         self._stop = threading.Event()
         self.lag_ticks = 0
         self.ticks = 0
+        self.loop_errors = 0
         self._last_late_wall = -1e9
         self._last_saturated_t = -1e9
         # a task scene's referee (samavatar.tasks.monitor.TaskMonitor), stepped after every tick
@@ -231,7 +237,12 @@ class RobotSide:
         period = self.sim.control_dt
         next_t = time.perf_counter()
         while not self._stop.is_set():
-            self.tick()
+            try:
+                self.tick()
+            except Exception:  # the onboard stack never raises; this is the world or the link: go on
+                self.loop_errors += 1
+                if self.loop_errors <= 10 or self.loop_errors % 1000 == 0:
+                    log.exception("robot loop error %d", self.loop_errors)
             next_t += period
             delay = next_t - time.perf_counter()
             if delay > 0:
@@ -262,7 +273,16 @@ class RobotSide:
         for side, name in enumerate(("left", "right")):
             if self.stack.planner.clamped[side] and self.mapper.clutch[side].held:
                 out.append(f"workspace_{name}")
+        faults = self.faults()
+        out += list(faults)
+        if any(c.startswith("rotor_") for c in faults):
+            out.append("land_requested")
         return out
+
+    def faults(self) -> dict[str, float]:
+        """What the onboard health monitor names now, with when each was first seen."""
+        h = self.stack.last_health
+        return dict(h.active) if h is not None else {}
 
     def telemetry(
         self, lease: bool, rejected: int, extra: dict[str, Any] | None = None, more_warnings: tuple[str, ...] = ()
@@ -290,6 +310,7 @@ class RobotSide:
                 rejected=rejected,
                 lag_ticks=self.lag_ticks,
                 warnings=self.warnings() + list(more_warnings),
+                faults={k: round(v, 3) for k, v in self.faults().items()},
                 **(extra or {}),
                 **({"task": self.task_status()} if self.task_status is not None else {}),
             )
@@ -297,7 +318,12 @@ class RobotSide:
 
 @dataclass
 class _Client:
-    """One WebSocket connection: its role and what it got wrong."""
+    """One WebSocket connection: its role, what it got wrong, and what waits to be sent to it.
+
+    Sending goes through a small outbox with one sender task per connection, so a client that
+    reads slowly or not at all only ever delays itself: its replies and events queue (at most
+    ``MAX_QUEUED_EVENTS``, the oldest dropped), its telemetry and video frame are each the
+    newest only (an older one not yet sent is replaced, never queued)."""
 
     ws: Any
     name: str
@@ -305,6 +331,30 @@ class _Client:
     client: str = ""
     rejected: int = 0
     rejections: dict[str, int] = field(default_factory=dict)
+    waiting: bool = False  # asked for the lease while it was taken: gets it when it comes free
+    last_heard: float = field(default_factory=time.monotonic)
+    gate: InputGate = field(default_factory=InputGate)
+    events: deque[str] = field(default_factory=lambda: deque(maxlen=MAX_QUEUED_EVENTS))
+    telemetry: str | None = None
+    frame: bytes | None = None
+    dropped_frames: int = 0
+    wake: asyncio.Event = field(default_factory=asyncio.Event)
+    sender: asyncio.Task[None] | None = None
+    last_gate_warning: float = 0.0
+
+    def post(self, text: str) -> None:
+        self.events.append(text)
+        self.wake.set()
+
+    def post_telemetry(self, text: str) -> None:
+        self.telemetry = text
+        self.wake.set()
+
+    def post_frame(self, frame: bytes) -> None:
+        if self.frame is not None:
+            self.dropped_frames += 1
+        self.frame = frame
+        self.wake.set()
 
 
 @dataclass
@@ -331,8 +381,12 @@ class TeleopServer:
         video: VideoConfig = VideoConfig(),
         record: Path | None = None,
         telemetry_hz: float = 20.0,
+        allowed_origins: tuple[str, ...] = (),
+        allowed_hosts: tuple[str, ...] = (),
     ) -> None:
         self.robot = robot
+        self.allowed_origins = set(allowed_origins)
+        self.allowed_hosts = {h.lower() for h in allowed_hosts}
         self.host, self.port = host, port
         needs_token = host not in LOOPBACK
         self.token = token if token is not None else (secrets.token_urlsafe(18) if needs_token else None)
@@ -359,6 +413,7 @@ class TeleopServer:
         self.bound_port: int | None = None
         self._stop_future: asyncio.Future[None] | None = None
         self._events_sent = len(robot.stack.supervisor.events)
+        self._stack_events_sent = len(robot.stack.events)
 
     # ------------------------------------------------------------------- URLs
 
@@ -408,10 +463,57 @@ class TeleopServer:
 
     # ----------------------------------------------------------------- HTTP
 
+    def _host_allowed(self, host_header: str | None) -> bool:
+        """Whether the Host header names this server (an IP address, localhost, this machine's
+        name, or one given with ``allowed_hosts``): a page whose DNS name was rebound to this
+        address still carries its own name and is refused."""
+        if not host_header:
+            return False
+        host = urlparse(f"//{host_header}").hostname
+        if host is None:
+            return False
+        import ipaddress
+        import socket
+
+        try:
+            ipaddress.ip_address(host)
+            return True
+        except ValueError:
+            pass
+        names = {"localhost", self.host.lower(), socket.gethostname().lower(), *self.allowed_hosts}
+        with contextlib.suppress(OSError):
+            names.add(socket.getfqdn().lower())
+        names |= {f"{n}.local" for n in list(names) if "." not in n}
+        return host.lower() in names
+
+    def _origin_allowed(self, origin: str, host_header: str) -> bool:
+        """Same origin as the page (scheme and host:port of this server), or one of ``allowed_origins``."""
+        if origin in self.allowed_origins:
+            return True
+        u = urlparse(origin)
+        scheme = "https" if self.ssl else "http"
+        return u.scheme == scheme and u.netloc.lower() == host_header.lower() and not u.path.strip("/")
+
     def _process_request(self, connection: Any, request: Any) -> Any:
         from websockets.datastructures import Headers
         from websockets.http11 import Response
 
+        def refuse(status: int, reason: str, text: str) -> Any:
+            log.warning("refused %s %s: %s", request.path.split("?")[0], status, text)
+            return Response(status, reason, Headers([("Content-Type", "text/plain")]), text.encode())
+
+        method = getattr(request, "method", "GET")
+        if method not in ("GET", "HEAD"):
+            r = refuse(405, "Method Not Allowed", f"method {method} not allowed: this server only answers GET and HEAD")
+            r.headers["Allow"] = "GET, HEAD"
+            return r
+        host = request.headers.get("Host")
+        if not self._host_allowed(host):
+            return refuse(403, "Forbidden", f"host {host!r} is not this server")
+        if urlparse(request.path).path == "/ws":
+            origin = request.headers.get("Origin")
+            if origin is not None and not self._origin_allowed(origin, host or ""):
+                return refuse(403, "Forbidden", f"cross-origin WebSocket from {origin!r} refused")
         status = self._authorised(request.path, request.headers)
         if status:
             reason = "Unauthorized" if status == 401 else "Forbidden"
@@ -419,6 +521,8 @@ class TeleopServer:
             return Response(status, reason, Headers([("Content-Type", "text/plain")]), text.encode())
         path = urlparse(request.path).path
         if path == "/ws":
+            if method != "GET":
+                return refuse(405, "Method Not Allowed", "the WebSocket handshake is a GET")
             return None  # go on with the WebSocket handshake
         if path in STATIC:
             name, ctype = STATIC[path]
@@ -426,6 +530,9 @@ class TeleopServer:
             headers = [("Content-Type", ctype), ("Cache-Control", "no-store"), ("X-Content-Type-Options", "nosniff")]
             if self.token is not None and self._given_token(request.path, request.headers)[1] != "cookie":
                 headers.append(self._cookie_header())  # the page's own requests then carry the token
+            if method == "HEAD":
+                headers.append(("Content-Length", str(len(body))))
+                return Response(200, "OK", Headers(headers), b"")
             return Response(200, "OK", Headers(headers), body)
         return Response(404, "Not Found", Headers([("Content-Type", "text/plain")]), b"not found")
 
@@ -448,58 +555,151 @@ class TeleopServer:
             video={"width": self.video.width, "height": self.video.height, "fps": fps},
         )
 
+    async def _sender(self, c: _Client) -> None:
+        """The only place that writes to this connection: events first, then the newest
+        telemetry, then the newest frame. A client that will not take one within
+        ``SEND_TIMEOUT_S`` is cut off."""
+        ws = c.ws
+        try:
+            while True:
+                await c.wake.wait()
+                c.wake.clear()
+                while c.events or c.telemetry is not None or c.frame is not None:
+                    if c.events:
+                        data: str | bytes = c.events.popleft()
+                    elif c.telemetry is not None:
+                        data, c.telemetry = c.telemetry, None
+                    else:
+                        assert c.frame is not None
+                        data, c.frame = c.frame, None
+                    await asyncio.wait_for(ws.send(data), SEND_TIMEOUT_S)
+        except TimeoutError:
+            log.warning("%s takes no messages (%.0f s): cut off", c.name, SEND_TIMEOUT_S)
+            transport = getattr(ws, "transport", None)
+            if transport is not None:
+                transport.abort()
+        except asyncio.CancelledError:
+            raise
+        except Exception:  # the connection is gone: its handler cleans up
+            return
+
+    def _give_lease(self, c: _Client, why: str) -> None:
+        self.lease_holder = c.ws
+        c.role, c.waiting = "operator", False
+        c.last_heard = time.monotonic()
+        log.info("%s holds the lease (%s)", c.name, why)
+        c.post(encode("event", text=f"you hold the lease: you are in control ({why})", about="lease"))
+        c.post(self._welcome("operator"))
+
+    def _free_lease(self, why: str) -> None:
+        """The lease holder is gone, gave it back or fell silent: hold, and pass it on."""
+        old = self.clients.get(self.lease_holder) if self.lease_holder is not None else None
+        self.lease_holder = None
+        self.robot.link_lost()
+        if old is not None:
+            old.role = "watcher"
+            old.post(encode("event", text=f"you no longer hold the lease: {why}", about="lease"))
+            old.post(self._welcome("watcher"))
+        log.info("lease free: %s", why)
+        for c in list(self.clients.values()):
+            if c.waiting and c is not old:
+                self._give_lease(c, f"passed on: {why}")
+                return
+
+    def _check_lease(self) -> None:
+        holder = self.clients.get(self.lease_holder) if self.lease_holder is not None else None
+        if holder is not None and time.monotonic() - holder.last_heard > LEASE_TIMEOUT_S:
+            self._free_lease(f"{holder.name} silent for {LEASE_TIMEOUT_S:.0f} s")
+
+    def _gate_input(self, c: _Client, t_client_ms: float | None) -> bool:
+        """Rate limit (``t_client_ms`` None, before parsing) or staleness (after) of one
+        connection's input (:class:`InputGate`)."""
+        now = time.monotonic()
+        if t_client_ms is None:
+            ok, why = c.gate.take(now), "rate_limited"
+        else:
+            ok, why = c.gate.fresh(now, t_client_ms / 1000.0), "stale_input"
+        if ok:
+            return True
+        self._reject(c, why)
+        if now - c.last_gate_warning > 1.0:  # one reply a second, not one per dropped message
+            c.last_gate_warning = now
+            text = (
+                f"input over {c.gate.rate_hz:.0f} messages/s dropped"
+                if why == "rate_limited"
+                else f"input older than {1000 * c.gate.max_age_s:.0f} ms dropped"
+            )
+            c.post(encode("error", code=why, text=text))
+        return False
+
     async def _handler(self, ws: Any) -> None:
         self._n_clients += 1
         c = _Client(ws, f"client {self._n_clients}")
         self.clients[ws] = c
+        c.sender = asyncio.create_task(self._sender(c))
         try:
-            await ws.send(self._welcome(c.role))
+            c.post(self._welcome(c.role))
             async for raw in ws:
+                if ws is self.lease_holder and isinstance(raw, str) and '"input"' in raw and '"estop"' not in raw:
+                    # over the rate: shed before parsing, so a flood is dropped faster than it arrives
+                    c.last_heard = time.monotonic()
+                    if not self._gate_input(c, None):
+                        continue
                 try:
                     msg = parse_operator_message(raw)
                 except ProtocolError as exc:
                     self._reject(c, exc.code)
-                    await ws.send(encode("error", code=exc.code, text=exc.text))
+                    c.post(encode("error", code=exc.code, text=exc.text))
                     continue
+                c.last_heard = time.monotonic()
                 t_robot = self.robot.sim.time
                 who = f"{c.name} ({c.client or 'unnamed'}, {c.role})"
                 if msg.type == "hello":
                     c.client = msg.client
                     if msg.role == "operator":
                         if self.lease_holder is None or self.lease_holder is ws:
-                            self.lease_holder = ws
-                            c.role = "operator"
-                            log.info("%s holds the lease", c.name)
-                            await ws.send(encode("event", text="you hold the lease: you are in control"))
-                        else:
-                            await ws.send(
-                                encode(
-                                    "error", code="lease_taken", text="another operator is in control; you are watching"
-                                )
+                            self._give_lease(c, "asked for it")
+                            continue
+                        c.waiting = True
+                        c.post(
+                            encode(
+                                "error",
+                                code="lease_taken",
+                                text="another operator is in control; you are watching, and get the lease when it "
+                                "comes free",
                             )
-                    await ws.send(self._welcome(c.role))
+                        )
+                    else:
+                        c.waiting = False
+                    c.post(self._welcome(c.role))
                     continue
                 if msg.type == "ping":
-                    await ws.send(encode("pong", t_client_ms=msg.t_client_ms, t_robot_s=t_robot))
+                    c.post(encode("pong", t_client_ms=msg.t_client_ms, t_robot_s=t_robot))
                     continue
                 if msg.type == "estop":  # anyone may stop the robot
                     self.robot.estop(f"emergency stop from {who}")
                     self._record(t_robot, raw)
-                    await self._broadcast(encode("event", text=f"EMERGENCY STOP from {c.name}"))
+                    self._broadcast(encode("event", text=f"EMERGENCY STOP from {c.name}"))
                     continue
                 if ws is not self.lease_holder:
                     self._reject(c, "not_operator")
-                    await ws.send(encode("error", code="not_operator", text="only the lease holder drives the robot"))
+                    c.post(encode("error", code="not_operator", text="only the lease holder drives the robot"))
+                    continue
+                if msg.type == "input" and msg.input is not None:
+                    if not self._gate_input(c, msg.input.t_client_ms):
+                        continue
+                    self._record(t_robot, raw)
+                    self.robot.on_input(msg.input)
                     continue
                 self._record(t_robot, raw)
-                if msg.type == "input" and msg.input is not None:
-                    self.robot.on_input(msg.input)
-                elif msg.type == "recenter":
+                if msg.type == "recenter":
                     with self.robot.lock:
                         self.robot.mapper.recenter()
+                elif msg.type == "release":
+                    self._free_lease(f"released by {c.name}")
                 elif msg.type == "reset":
                     if not self.robot.reset(f"e-stop reset by {who}"):
-                        await ws.send(
+                        c.post(
                             encode(
                                 "error",
                                 code="not_in_estop",
@@ -507,29 +707,28 @@ class TeleopServer:
                             )
                         )
                 elif msg.type == "arm" and not self.robot.arm(f"armed by {who}"):
-                    await ws.send(
-                        encode("error", code="cannot_arm", text="arm works in a disarmed hold (after a reset)")
-                    )
+                    c.post(encode("error", code="cannot_arm", text="arm works in a disarmed hold (after a reset)"))
         except Exception as exc:  # a broken connection must never take the robot down
             if exc.__class__.__name__ not in ("ConnectionClosedOK", "ConnectionClosedError", "ConnectionClosed"):
                 log.warning("connection ended: %r", exc)
         finally:
             self.clients.pop(ws, None)
+            if c.sender is not None:
+                c.sender.cancel()
             if ws is self.lease_holder:
-                self.lease_holder = None
-                log.info("%s left: lease free", c.name)
-                self.robot.link_lost()
+                self._free_lease(f"{c.name} left")
 
     def _record(self, t: float, raw: str | bytes) -> None:
         if self.recorder is not None and isinstance(raw, str):
             self.recorder.write(t, raw)
 
-    async def _broadcast(self, data: str | bytes) -> None:
-        for ws in list(self.clients):
-            try:
-                await ws.send(data)
-            except Exception:
-                continue
+    def _broadcast(self, text: str) -> None:
+        for c in list(self.clients.values()):
+            c.post(text)
+
+    def _post_frame(self, frame: bytes) -> None:
+        for c in list(self.clients.values()):
+            c.post_frame(frame)
 
     def _video_report(self) -> dict[str, Any]:
         v = self.video_state
@@ -542,15 +741,21 @@ class TeleopServer:
             "note": v.note or v.error,
         }
 
-    async def _forward_events(self) -> None:
-        """New mode changes (with their causes) and task events to every client and the log."""
-        sup = self.robot.stack.supervisor
+    def _forward_events(self) -> None:
+        """New mode changes (with their causes) and faults (with the reactions) to every client and the log."""
+        stack = self.robot.stack
         with self.robot.lock:
-            new = sup.events[self._events_sent :]
-            self._events_sent = len(sup.events)
+            new = stack.supervisor.events[self._events_sent :]
+            self._events_sent = len(stack.supervisor.events)
+            self._stack_events_sent = min(self._stack_events_sent, len(stack.events))
+            faults = stack.events[self._stack_events_sent :]
+            self._stack_events_sent = len(stack.events)
         for t, text in new:
             log.info("mode at %.2f s: %s", t, text)
-            await self._broadcast(encode("event", text=f"mode {text}", about="mode", t_s=round(t, 3)))
+            self._broadcast(encode("event", text=f"mode {text}", about="mode", t_s=round(t, 3)))
+        for t, text in faults[-16:]:
+            log.warning("fault at %.2f s: %s", t, text)
+            self._broadcast(encode("event", text=text, about="fault", t_s=round(t, 3)))
 
     async def _telemetry_loop(self) -> None:
         while True:
@@ -561,22 +766,26 @@ class TeleopServer:
                 log.exception("telemetry failed")
 
     async def _telemetry_once(self) -> None:
-        await self._forward_events()
+        self._check_lease()
+        self._forward_events()
         video = self._video_report()
-        warns = ("video_degraded",) if video["degraded"] or self.video_state.error else ()
+        warns: tuple[str, ...] = ("video_degraded",) if video["degraded"] or self.video_state.error else ()
         lease_free = self.lease_holder is None
+        now = time.monotonic()
         for ws, c in list(self.clients.items()):
-            try:
-                extra = {"video": video, "lease_free": lease_free}
-                await ws.send(self.robot.telemetry(ws is self.lease_holder, c.rejected, extra, warns))
-            except Exception:
-                continue
+            extra = {"video": video, "lease_free": lease_free}
+            mine = warns
+            if c.gate.flooded(now):
+                mine += ("input_rate_limited",)
+            if c.gate.delayed(now):
+                mine += ("input_stale",)
+            c.post_telemetry(self.robot.telemetry(ws is self.lease_holder, c.rejected, extra, mine))
 
     def _send_frame_threadsafe(self, frame: bytes) -> None:
         loop = self._loop
         if loop is not None and not loop.is_closed():
             with contextlib.suppress(RuntimeError):
-                asyncio.run_coroutine_threadsafe(self._broadcast(frame), loop)
+                loop.call_soon_threadsafe(self._post_frame, frame)
 
     def _video_loop(self) -> None:
         """Render, send, and give way: the robot loop comes first."""
@@ -650,8 +859,10 @@ class TeleopServer:
             self.port,
             process_request=self._process_request,
             ssl=self.ssl,
-            max_size=64 * 1024,
+            max_size=16 * 1024,  # operator messages are at most 4 KiB
+            max_queue=16,
             compression=None,
+            close_timeout=CLOSE_TIMEOUT_S,
         ) as server:
             self._server = server
             self.bound_port = int(next(iter(server.sockets)).getsockname()[1])
