@@ -210,3 +210,32 @@ def test_the_lease_passes_on_when_its_holder_goes_silent(server: TeleopServer) -
         assert _telemetry(b)["lease_free"]
         a.send(encode("hello", role="operator", client="a"))
         assert _messages(a, "welcome")["role"] == "operator"
+
+
+def test_replay_reads_its_socket_and_stops_cleanly(tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
+    """A 9 s replay into a server sending video all along goes through whole (a replay that
+    read nothing would be cut off after SEND_TIMEOUT_S once its buffers filled); into a server
+    that goes away it stops with an error saying how far it got."""
+    import logging
+
+    from samavatar.teleop.replay import ReplayError, replay
+    from tests.test_teleop_server import _input as input_msg
+
+    rec = tmp_path / "session.jsonl"
+    n = 450  # 9 s at 50 Hz
+    rec.write_text("".join(json.dumps({"t_s": 0.02 * i, "msg": input_msg(i)}) + "\n" for i in range(n)))
+    server = _start(VideoConfig(width=480, height=270, fps=10.0))
+    try:
+        stats: dict[str, int] = {}
+        with caplog.at_level(logging.WARNING, logger="samavatar.teleop"):
+            assert replay(rec, _url(server), stats=stats) == n
+        assert not [r for r in caplog.records if "cut off" in r.getMessage()]
+        assert stats["reconnections"] == 0
+        assert stats["received"] > 0.7 * 9.0 / server.telemetry_period  # it read the telemetry all along
+        url = _url(server)
+    finally:
+        server.shutdown()
+    with pytest.raises(ReplayError, match=r"not possible after 0 of 450 messages"):
+        replay(rec, url, retries=1)
+    with pytest.raises(ValueError, match="--url must look like"):
+        replay(rec, "http://127.0.0.1:8765/ws")

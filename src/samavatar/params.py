@@ -984,12 +984,16 @@ class HealthParams:
     tether_overload_n: float = 40.0
     tether_ticks: int = 3
     tether_cut_after_s: float = 1.0  # slack for this long: treated as cut
-    # Altitude: the PD law lags a ramp by b1 v / k1 (under 9 cm at the 0.1 m/s climb limit) but
-    # then moves; further than this from its reference and slower than this for this many
-    # ticks, something holds the robot (a jammed counterweight, an end stop, a snag).
-    altitude_blocked_error_m: float = 0.025
-    altitude_blocked_speed_m_s: float = 0.01
-    altitude_blocked_ticks: int = 30
+    # A rigid rope: over this window the altitude reference moved one way by more than rigid_ref
+    # (half of it in each half), the robot by less than rigid_motion, and the rope force the
+    # other way by more than rigid_force. With the counterweight's inertia the free robot's
+    # altitude loop is slow (k1 m / (m + m_c) ~ 1.7 /s^2), but after 1 s of a 4 cm/s ramp it
+    # has moved ~1 cm; a 4 cm reference move changes the thrust by m k1 0.04 ~ 2.7 N, which a
+    # rigid rope takes (the load cell's noise is 0.2 N) and a free counterweight does not.
+    tether_rigid_window_s: float = 1.0
+    tether_rigid_ref_m: float = 0.03
+    tether_rigid_motion_m: float = 0.004
+    tether_rigid_force_n: float = 1.0
     # AHRS (the autopilot's attitude, DJI telemetry) vs motion capture, roll and pitch: the two
     # agree within ~0.1 deg; more than this apart, the AHRS is biased.
     ahrs_max_offset_rad: float = math.radians(1.5)

@@ -30,8 +30,8 @@ rotor_stuck_<k>        ESC telemetry: rotor k at full speed with a throttle belo
 tether_slack           the load cell reads far under the compensation force
 tether_cut             slack for longer than ``tether_cut_after_s``
 tether_overload        far over it: the counterweight is at a stop, the rope pulls rigidly
-altitude_blocked       the altitude stays away from its reference and does not move (a jammed
-                       counterweight, an end stop, a snag)
+tether_rigid           the robot does not follow its altitude reference and the rope force
+                       moves with the thrust instead: the counterweight is jammed or at a stop
 tether_invalid         the load cell reading is non-finite
 ahrs_bias              the autopilot's roll/pitch disagree with motion capture
 =====================  ====================================================================
@@ -42,6 +42,7 @@ numpy only; no I/O.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -169,9 +170,8 @@ class HealthMonitor:
         self._overload = _Run(p.tether_ticks)
         self._slack_since: float | None = None
         self._ahrs = _Run(p.ahrs_ticks)
-        self._blocked = _Run(p.altitude_blocked_ticks)
-        self._vz: float | None = None
-        self._blocked_until = -math.inf
+        self._z_hist: deque[tuple[float, float, float, float]] = deque()
+        self._rigid_until = -math.inf
         self.z_ref: float | None = None  # the stack's altitude reference, set before each check
         self._ahrs_offset = np.zeros(2)
         self._mocap_was_ok = True
@@ -301,20 +301,45 @@ class HealthMonitor:
         # ---- tether load cell
         self._check_tether(state, h, now, t_s)
 
-        # ---- the altitude does not follow its reference (a jammed counterweight, a stop, a snag)
-        if self.z_ref is not None and mocap_ok and self._good is not None:
-            dz = self.z_ref - float(safe.p_W[2])
-            vz = float(safe.p_W[2] - self._good.p_W[2]) / max(t_s - self._good_t, 1e-3)
-            self._vz = vz if self._vz is None else self._vz + 0.05 * (vz - self._vz)  # ~0.2 s: under the pose noise
-            blocked = abs(dz) > p.altitude_blocked_error_m and abs(self._vz) < p.altitude_blocked_speed_m_s
-            if self._blocked(blocked):
-                where = "below" if dz > 0 else "above"
-                self._raise(
-                    t_s, "altitude_blocked", f"{100 * abs(dz):.1f} cm {where} its reference and not moving", now
+        # ---- a rigid rope (the counterweight jammed or at an end stop): over the last window the
+        # altitude reference moved one way, the robot did not move, and the rope force moved the
+        # other way with the thrust the altitude law took off or put on. Resting on a table or on
+        # the rig's own stop also keeps the robot still, but there the rope force stays (the
+        # counterweight is free): that is contact, not a fault. A steady offset alone (droop
+        # under a steady load, or an F_t model error) is not a fault either, and in steady state
+        # it cannot be told from a jam.
+        f_t = self.tether_force_n
+        if self.z_ref is not None and mocap_ok and f_t > 0.0 and h.tether in ("ok", "overload"):
+            z = float(safe.p_W[2])
+            self._z_hist.append((t_s, self.z_ref, z, h.tether_n))
+            while self._z_hist and self._z_hist[0][0] < t_s - p.tether_rigid_window_s:
+                self._z_hist.popleft()
+            t0, ref0, z0, f0 = self._z_hist[0]
+            d_ref, d_f = self.z_ref - ref0, h.tether_n - f0
+            rigid = (
+                t_s - t0 >= 0.9 * p.tether_rigid_window_s
+                and abs(d_ref) > p.tether_rigid_ref_m
+                and abs(z - z0) < p.tether_rigid_motion_m
+                and d_f * d_ref < 0.0
+                and abs(d_f) > p.tether_rigid_force_n
+            )
+            if rigid:  # the reference went one way all along, half of it in each half of the window
+                # (a free robot lags a fresh ramp a while; a turn makes it pause: neither is a jam)
+                refs = np.array([r for _, r, _, _ in self._z_hist])
+                half = refs[len(refs) // 2] - ref0
+                rigid = bool(np.all(np.diff(refs) * np.sign(d_ref) >= -1e-9)) and (
+                    abs(half) > 0.35 * abs(d_ref) and abs(d_ref - half) > 0.35 * abs(d_ref)
                 )
-                self._blocked_until = t_s + 2.0  # stays named a while: the stack stops pushing, so it clears
-            elif t_s < self._blocked_until and "altitude_blocked" in self.active:
-                now["altitude_blocked"] = self.active["altitude_blocked"]
+            if rigid:
+                what = (
+                    f"reference moved {100 * abs(d_ref):.1f} cm, robot {1000 * abs(z - z0):.0f} mm, rope {d_f:+.1f} N"
+                )
+                self._raise(t_s, "tether_rigid", what, now)
+                self._rigid_until = t_s + 2.0  # stays named a while: the stack stops pushing, so it clears
+            elif t_s < self._rigid_until and "tether_rigid" in self.active:
+                now["tether_rigid"] = self.active["tether_rigid"]
+        else:
+            self._z_hist.clear()
 
         # ---- AHRS against motion capture
         ahrs = vector(getattr(state, "ahrs_euler_rad", None), 3)

@@ -65,6 +65,7 @@ class OnboardStack:
         self.blocked = 0  # non-finite command fields replaced before they left the stack
         self.stale_intents = 0
         self._stale_run = 0
+        self._stale_t: float | None = None
         self.last_health: Health | None = None
         self.reactions: dict[str, str] = {}  # active fault code -> what the stack does about it
         # the thrust that holds the robot still in the controller's model, and the mean of what
@@ -168,12 +169,15 @@ class OnboardStack:
             return None
         ti = number(getattr(intent, "t_s", None))
         if ti is None or t - ti > self.params.supervisor.watchdog_timeout_s or ti > t + 0.05:
-            self.stale_intents += 1
-            self._stale_run += 1
+            if ti != self._stale_t:  # a message that arrived stale (not the last one, ageing: the watchdog's)
+                self._stale_t = ti
+                self.stale_intents += 1
+                self._stale_run += 1
             if self._stale_run >= 3:
                 h.active.setdefault("link_delayed", t)
             return None
         self._stale_run = 0
+        self._stale_t = None
         return intent
 
     def _hold_reasons(self, h: Health) -> tuple[str, ...]:
@@ -233,7 +237,7 @@ class OnboardStack:
             closure_target = intent.hand_closure
         if h.tether == "overload":  # the rope will not pay out: do not push down on it
             self.planner.ref.z_m = min(self.planner.ref.z_m, float(s.p_W[2]))
-        if "altitude_blocked" in h.active and h.mocap_ok:  # stop pushing against whatever holds it
+        if "tether_rigid" in h.active and h.mocap_ok:  # stop pushing against the rope
             self.planner.ref.z_m = float(s.p_W[2])
         ap = self._base_command(h, mode)
         if moving_arms:
@@ -401,7 +405,7 @@ REACTIONS: dict[str, str] = {
     "tether_cut": "hold on thrust alone: the altitude law cancels the load-cell force, not the model's",
     "tether_overload": "hold where it is: no descent against the rigid rope; load-cell feedforward",
     "tether_invalid": "the altitude law keeps the model's tether force",
-    "altitude_blocked": "hold at the height it is at: the altitude reference stops pushing",
+    "tether_rigid": "hold at the height it is at: the altitude reference stops pushing against the rope",
     "ahrs_bias": "angle commands corrected by the AHRS offset (rate mode does not use it)",
     "link_delayed": "stale operator input dropped; hold when none is fresh",
     "tick_error": "hold (e-stop if it repeats)",

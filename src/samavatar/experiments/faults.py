@@ -3,7 +3,7 @@
 Each run: the rig scene, the onboard stack (``proposed``), and a scripted operator sending
 intents at 50 Hz through the operator link (:class:`~samavatar.sim.faults.LinkFaults`) and
 an :class:`~samavatar.control.link.InputGate`: the hands trace slow circles, the left hand
-opens and closes, the altitude moves +-2 cm and dips 3.6 cm. After ``warmup_s`` the fault begins; the run
+opens and closes, the altitude moves +-2 cm and dips 6 cm (2-4 s). After ``warmup_s`` the fault begins; the run
 goes on for ``after_s``. What is measured, from the simulator's ground truth and the
 stack's own reports (the stack never sees the truth):
 
@@ -53,7 +53,7 @@ def scenarios(start_s: float) -> dict[str, Scenario]:
         "tether_slack": Scenario(Fault("tether_slack", t), ("tether_slack",)),
         "tether_cut": Scenario(Fault("tether_cut", t), ("tether_slack", "tether_cut")),
         "counterweight_stop": Scenario(
-            Fault("counterweight_stop", t), ("tether_overload", "tether_slack", "altitude_blocked")
+            Fault("counterweight_stop", t), ("tether_rigid", "tether_overload", "tether_slack")
         ),
         "mocap_frozen": Scenario(Fault("mocap_frozen", t, 1.0), ("mocap_stale",)),
         "mocap_dropped": Scenario(Fault("mocap_dropped", t, 1.0), ("mocap_dropped",)),
@@ -86,8 +86,8 @@ class ScriptedOperator:
         d = 0.04 * np.array([math.sin(w * t), math.cos(w * t) - 1.0, 0.0])
         hands = self.hands0 + np.array([d, d * np.array([1.0, -1.0, 1.0])])
         closure = np.array([0.3 + 0.3 * math.sin(2.0 * math.pi * t / 2.0), 0.0])
-        # a 3.6 cm dip and back at 2.0-3.2 s: a vertical move that a blocked altitude cannot make
-        dip = -0.06 if 2.0 <= t < 2.6 else (0.06 if 2.6 <= t < 3.2 else 0.0)
+        # a 6 cm dip and back at 2.0-4.0 s: a vertical move that a rigid rope does not allow
+        dip = -0.06 if 2.0 <= t < 3.0 else (0.06 if 3.0 <= t < 4.0 else 0.0)
         return OperatorIntent(t, 0.04 * math.sin(w * t) + dip, 0.0, hands, self.view.copy(), closure)
 
 
