@@ -390,3 +390,30 @@ def test_a_task_scene_shows_what_the_referee_sees(browser: Any) -> None:
         page.wait_for_function("document.getElementById('t-task').textContent.includes('switch_on')", timeout=5000)
     finally:
         s.shutdown()
+
+
+def test_the_page_names_a_fault_and_the_lease_can_be_released(browser: Any) -> None:
+    """Motion capture drops out 4 s in: the operator page says so in words, in red, with the
+    robot in HOLD; the release button gives the lease back."""
+    robot = RobotSide("rig")
+    robot.sim.inject("mocap_dropped@4.0+30")  # after the page is connected: it sees the event too
+    s = TeleopServer(robot, "127.0.0.1", 0, video=VideoConfig(enabled=False))
+    s.run_in_thread()
+    try:
+        page = _operator_page(browser.new_context(), s.url)
+        page.wait_for_function(
+            "document.getElementById('warnings').textContent.includes('MOTION CAPTURE lost the body')", timeout=15000
+        )
+        assert _banner(page)[0] == "HOLD"
+        colour = page.evaluate(
+            "getComputedStyle(document.querySelector(\"#warnings span[data-code='mocap_dropped']\")).backgroundColor"
+        )
+        assert colour == "rgb(163, 18, 26)"  # a severe warning: on red
+        page.wait_for_function("document.getElementById('log').textContent.includes('mocap_dropped')", timeout=5000)
+        page.click("#release")
+        assert _wait(lambda: s.lease_holder is None)
+        page.wait_for_selector("#take:not([hidden])", timeout=5000)  # free again: the page offers it
+        shot = page.screenshot()
+        assert len(shot) > 5000
+    finally:
+        s.shutdown()

@@ -311,6 +311,80 @@ def run_model(cwd: Path) -> None:
     assert out.returncode == 0 and "hover thrust" in out.stdout and "% of" in out.stdout
 
 
+def run_faults_list(cwd: Path) -> None:
+    out = _cli("faults", "list", cwd=cwd)
+    assert out.returncode == 0 and "rotor_out" in out.stdout and "link_flooded" in out.stdout
+
+
+def run_faults_all(cwd: Path) -> None:  # ~45 s of flights as written; the JSON form of the same command
+    out = _cli("faults", "run", "all", "--json", cwd=cwd, timeout=900)
+    assert out.returncode == 0, out.stderr
+    r = json.loads(out.stdout)
+    from samavatar.experiments.faults import FAULT_NAMES
+
+    assert list(r) == list(FAULT_NAMES)
+    for name, row in r.items():
+        assert row["detected"] and row["survived"] and row["unsafe_commands"] == 0, (name, row)
+        assert {"detect_s", "reaction", "max_tilt_deg", "max_radial_m"} <= set(row)
+        bound = 0.5 if name.startswith("link") else 0.3 if name.startswith(("rotor", "esc")) else None
+        if name.startswith(("mocap", "gyro", "encoder", "ahrs")):
+            bound = 0.1
+        if bound is not None:
+            assert row["detect_s"] <= bound, (name, row["detect_s"])
+
+
+def run_faults_none(cwd: Path) -> None:
+    out = _cli("faults", "run", "none", cwd=cwd)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "none" in out.stdout and "false alarms" not in out.stdout
+
+
+def run_sim_fault(cwd: Path) -> None:
+    s = json.loads(_cli("sim", "--duration", "6", "--fault", "rotor_out:2@3", "--json", cwd=cwd).stdout)
+    assert s["max_tilt_deg"] > 1.0  # the hold controller knows nothing of it: the robot tilts
+    bad = _cli("sim", "--fault", "rotor_out:9@3", cwd=cwd)
+    assert bad.returncode == 2 and "target must be in 0..5" in bad.stderr
+
+
+def run_tasks_fault(cwd: Path) -> None:
+    out = _cli(
+        "tasks",
+        "run",
+        "retrieval",
+        "--fault",
+        "finger_caught:0@2",
+        "--log",
+        "runs/retrieval.mcap",
+        "--timeout",
+        "10",
+        "--json",
+        cwd=cwd,
+    )
+    r = json.loads(out.stdout)["retrieval"]
+    assert "hand_stuck_left" in r["faults_seen"] and not r["success"]  # the left hand could not close
+    from samavatar.sim.loop import read_log
+
+    assert len(read_log(cwd / "runs/retrieval.mcap").t_s) >= 900
+
+
+def run_teleop_fault(cwd: Path) -> None:  # the fault 20 s in as written; 1 s in here
+    s = Served(["--fault", "mocap_dropped@1+2", "--log", "runs/teleop.mcap", "--port", "0", "--no-video"], cwd)
+    try:
+        t0 = time.time()
+        while time.time() - t0 < 20.0:
+            t = _telemetry(s.ws_url())
+            if "mocap_dropped" in t["faults"]:
+                assert t["mode"] == "hold" and "mocap_dropped" in t["warnings"]
+                break
+        else:
+            raise AssertionError("the page was never told")
+    finally:
+        s.stop()
+    from samavatar.sim.loop import read_log
+
+    assert len(read_log(cwd / "runs/teleop.mcap").t_s) > 100
+
+
 RUNS: dict[str, Callable[[Path], None]] = {
     "bash scripts/run.sh": run_scripts_run,
     "samavatar validate": run_validate,
@@ -327,6 +401,13 @@ RUNS: dict[str, Callable[[Path], None]] = {
     "samavatar tasks run debris --operator none": run_tasks_none,
     "samavatar tasks sweep all --seeds 0-9": run_tasks_sweep,
     "samavatar teleop --scene power": run_teleop_task("power"),
+    "samavatar faults list": run_faults_list,
+    "samavatar faults run all": run_faults_all,
+    "samavatar faults run all --json": run_faults_all,
+    "samavatar faults run none": run_faults_none,
+    "samavatar sim --duration 6 --fault rotor_out:2@3": run_sim_fault,
+    "samavatar tasks run retrieval --fault finger_caught:0@2 --log runs/retrieval.mcap": run_tasks_fault,
+    "samavatar teleop --fault mocap_dropped@20+2 --log runs/teleop.mcap": run_teleop_fault,
     "samavatar sim --scene rig --duration 10": run_sim,
     "samavatar sim --scene rig --duration 10 --json": run_sim_json,
     "samavatar sim --scene crane --log runs/crane.mcap": run_sim_log,

@@ -309,7 +309,10 @@ def _cmd_faults_run(args: argparse.Namespace) -> int:
         for m in FAULT_NAMES if n == "all" else [n]:
             if m not in names:
                 names.append(m)
-    results = run_all(names, seed=args.seed, after_s=args.after, progress=not args.json)
+    import os
+
+    jobs = args.jobs if args.jobs is not None else min(os.cpu_count() or 1, len(names))
+    results = run_all(names, seed=args.seed, after_s=args.after, progress=not args.json, jobs=jobs)
     print(json.dumps(results) if args.json else table(results))
     bad = [n for n, r in results.items() if n != "none" and not (r["detected"] and r["survived"])]
     if "none" in results and results["none"]["false_alarms"]:
@@ -601,6 +604,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=SEED, default=0, help="seed of the sensor noise")
     p.add_argument("--after", type=float_in(0.5, 60.0), default=3.0, help="seconds simulated after the fault begins")
     p.add_argument("--json", action="store_true", help="print one JSON object keyed by fault name")
+    p.add_argument("--jobs", type=int_in(1, 1024), default=None, help="processes in parallel (None: one per CPU)")
     p.set_defaults(func=_cmd_faults_run, command="faults")
 
     p = add("view", "open MuJoCo's interactive viewer on a scene (needs a display)")

@@ -8,10 +8,11 @@ the onboard stack, one per sender. It admits an input message only if
   the arrival times, so that no clock synchronisation is needed - is at most ``max_age_s``.
 
 The age estimate takes the smallest (arrival - sent) difference seen as the link's
-fixed offset, and lets it drift up slowly (``drift``) so that a sender's clock running
-slow is forgiven; a message that arrives later than that offset plus ``max_age_s`` waited
-somewhere (a queue, a congested link) and is dropped. Dropped messages are counted by
-cause; ``flooded`` and ``delayed`` say whether either happened within the last second.
+fixed offset, and lets it drift up slowly (``drift``, 100 ppm: crystal clocks keep within
+~50) so that a sender's clock running slow is forgiven; a message that arrives later than
+that offset plus ``max_age_s`` waited somewhere (a queue, a congested link) and is dropped.
+Dropped messages are counted by cause; ``flooded`` and ``delayed`` say whether either
+happened within the last second.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ class InputGate:
     rate_hz: float = 120.0  # the page sends at 50-90 Hz (a headset's frame rate)
     burst: float = 20.0
     max_age_s: float = 0.1
-    drift: float = 0.01  # s of offset forgiven per s
+    drift: float = 1e-4  # s of offset forgiven per s: a sender's clock may run 100 ppm slow
     dropped: dict[str, int] = field(default_factory=dict)
     admitted: int = 0
     last_drop: dict[str, float] = field(default_factory=dict)

@@ -91,6 +91,8 @@ class Supervisor:
         hold at once; hold returns to flying only when they have cleared (and input is fresh)."""
         if reasons and self.mode == "flying":
             self._to("hold", t, "fault: " + ", ".join(reasons))
+        elif reasons and self.mode == "hold" and set(reasons) - set(self.inhibited):
+            self._note(t, "fault: " + ", ".join(reasons))
         elif not reasons and self.inhibited and self.mode == "hold":
             self._note(t, "faults cleared: " + ", ".join(self.inhibited))
         self.inhibited = reasons

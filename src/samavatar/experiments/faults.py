@@ -205,14 +205,31 @@ def run_one(name: str, *, seed: int = 0, warmup_s: float = 1.5, after_s: float =
     }
 
 
-def run_all(names: list[str], *, seed: int = 0, after_s: float = 3.0, progress: bool = False) -> dict[str, Any]:
+def run_all(
+    names: list[str], *, seed: int = 0, after_s: float = 3.0, progress: bool = False, jobs: int = 1
+) -> dict[str, Any]:
+    """Run each fault's flight (``jobs`` processes in parallel); results in the order of ``names``."""
     out: dict[str, Any] = {}
     t0 = time.perf_counter()
-    for i, name in enumerate(names):
+
+    def show(done: int, name: str) -> None:
         if progress:
-            sys.stderr.write(f"\rfaults [{i + 1}/{len(names)}] {name:<20} {time.perf_counter() - t0:5.1f} s")
+            sys.stderr.write(f"\rfaults [{done}/{len(names)}] {name:<20} {time.perf_counter() - t0:5.1f} s")
             sys.stderr.flush()
-        out[name] = run_one(name, seed=seed, after_s=after_s)
+
+    if jobs <= 1 or len(names) <= 1:
+        for i, name in enumerate(names):
+            show(i + 1, name)
+            out[name] = run_one(name, seed=seed, after_s=after_s)
+    else:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        with ProcessPoolExecutor(max_workers=min(jobs, len(names))) as pool:
+            futures = {pool.submit(run_one, name, seed=seed, after_s=after_s): name for name in names}
+            for i, fut in enumerate(as_completed(futures)):
+                show(i + 1, futures[fut])
+                out[futures[fut]] = fut.result()
+        out = {name: out[name] for name in names}
     if progress:
         sys.stderr.write("\n")
     return out

@@ -104,15 +104,49 @@ const WARNING_TEXT = {
   workspace_left: () => "left hand target clamped to its reach",
   workspace_right: () => "right hand target clamped to its reach",
   video_degraded: (m) => "video degraded" + (m.video && m.video.note ? ": " + m.video.note : ""),
+  land_requested: () => "LAND: a rotor is lost, bring the robot down",
+  input_rate_limited: () => "your input is over the rate limit: some dropped",
+  input_stale: () => "your input arrives late (over 100 ms): dropped",
 };
+// the onboard health monitor's fault codes (samavatar.control.health), by prefix
+const FAULT_TEXT = [
+  ["mocap_dropped", () => "MOTION CAPTURE lost the body: level on the autopilot, arms frozen"],
+  ["mocap_invalid", () => "MOTION CAPTURE pose invalid: level on the autopilot, arms frozen"],
+  ["mocap_stale", () => "MOTION CAPTURE stream stopped: level on the autopilot, arms frozen"],
+  ["mocap_jump", () => "MOTION CAPTURE pose jumped: level on the autopilot, arms frozen"],
+  ["gyro_", () => "GYRO bad: level on the autopilot's own loop"],
+  ["encoder_", (c) => `ENCODER bad (${c.split("_")[1]}): not driven`],
+  ["motor_stalled_", (c) => `${c.split("_")[2]} arm MOTOR stalled: arm not driven`],
+  ["hand_stuck_", (c) => `${c.split("_")[2]} hand stuck (fingers caught?): not driven`],
+  ["rotor_out_", (c) => `ROTOR ${c.split("_")[2]} OUT: holding on the rest`],
+  ["rotor_degraded_", (c) => `ROTOR ${c.split("_")[2]} weak: holding`],
+  ["rotor_stuck_", (c) => `ROTOR ${c.split("_")[2]} STUCK at full: holding`],
+  ["tether_slack", () => "TETHER slack: holding on thrust alone"],
+  ["tether_cut", () => "TETHER CUT: holding on thrust alone"],
+  ["tether_overload", () => "TETHER overload: no descent"],
+  ["tether_rigid", () => "TETHER rigid (counterweight jammed?): holding where it is"],
+  ["tether_invalid", () => "tether load cell bad"],
+  ["ahrs_bias", () => "autopilot AHRS biased: corrected by motion capture"],
+  ["link_delayed", () => "operator input arrives stale: dropped"],
+  ["tick_error", () => "onboard error: holding"],
+];
+function warningText(code, m) {
+  if (WARNING_TEXT[code]) return WARNING_TEXT[code](m);
+  for (const [prefix, f] of FAULT_TEXT) if (code.startsWith(prefix)) return f(code);
+  return code;
+}
 function fmt(x, d) { return x === null || x === undefined ? "–" : Number(x).toFixed(d); }
 
 function modeText(m) {
-  if (stats.linkLost) return ["NO LINK", "mode-dead", "no telemetry from the robot: it holds by itself after 0.5 s without input"];
+  if (stats.linkLost) return ["NO LINK", "mode-dead", "no telemetry from the robot: it holds by itself after 0.4 s without input"];
   const [word, cls] = MODES[m.mode] || [m.mode.toUpperCase(), "mode-idle"];
   let text = "";
   if (m.mode === "estop") text = "latched: thrust zero. reset leaves it into hold (disarmed)";
-  else if (m.mode === "hold") text = m.armed ? "holding altitude and heading: no operator input" : "disarmed: press ARM to fly";
+  else if (m.mode === "hold") {
+    const faults = Object.keys(m.faults || {});
+    if (faults.length) text = "holding: " + faults.map((c) => warningText(c, m).split(":")[0]).join(", ");
+    else text = m.armed ? "holding altitude and heading: no operator input" : "disarmed: press ARM to fly";
+  }
   else if (m.mode === "flying") text = m.lease ? "you drive" : "someone else drives";
   else if (m.mode === "idle") text = "rotors at zero thrust";
   if (stats.role === "watcher") text += " · you are watching";
@@ -122,7 +156,12 @@ function modeText(m) {
 function currentWarnings(m) {
   const out = [];
   if (stats.linkLost) out.push({ code: "link_lost", text: "LINK LOST", severe: true });
-  if (m) for (const w of m.warnings || []) out.push({ code: w, text: (WARNING_TEXT[w] || (() => w))(m), severe: w === "loop_late" });
+  if (m) {
+    const faults = m.faults || {};
+    for (const w of m.warnings || []) {
+      out.push({ code: w, text: warningText(w, m), severe: w === "loop_late" || w === "land_requested" || w in faults });
+    }
+  }
   return out;
 }
 
@@ -144,6 +183,7 @@ function showState() {
   $("reset").hidden = !(m && operator && m.mode === "estop");
   $("arm").hidden = !(m && operator && m.mode === "hold" && !m.armed);
   $("take").hidden = !(m && stats.role === "watcher" && m.lease_free);
+  $("release").hidden = !(m && stats.role === "operator");
   $("recenter").hidden = !operator;
   hudDirty = true;
 }
@@ -191,6 +231,7 @@ $("estop").onclick = () => estop("button");
 $("reset").onclick = () => send({ type: "reset" });
 $("arm").onclick = () => send({ type: "arm" });
 $("take").onclick = () => send({ type: "hello", role: "operator", client: "web" });
+$("release").onclick = () => send({ type: "release" });
 $("recenter").onclick = () => send({ type: "recenter" });
 
 // The keyboard drives virtual controllers in the OpenXR frame (x right, y up, -z forward).
