@@ -232,7 +232,9 @@ def test_off_loopback_over_https_with_the_token(tmp_path: Path, browser: Any) ->
         assert requests.get("app.js") == 200 and requests.get("style.css") == 200, requests
         assert "token" not in page.url  # kept out of the address bar; the HttpOnly cookie carries it
         assert page.evaluate("document.cookie") == ""  # and no script can read it
-        assert _banner(page)[1] == "rgb(23, 105, 43)"  # the style sheet applied: the banner is green
+        page.wait_for_function(  # the style sheet applied: the banner turns green once the page's input flies it
+            "getComputedStyle(document.getElementById('banner')).backgroundColor === 'rgb(23, 105, 43)'", timeout=5000
+        )
         start = _right_target(s)
         page.keyboard.down("KeyU")
         time.sleep(1.2)

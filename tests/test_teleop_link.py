@@ -177,8 +177,7 @@ def test_a_flood_is_rate_limited_and_never_queues_more_than_100_ms(server: Teleo
     assert max(ages) < 0.1 + 0.02, f"an input {max(ages):.3f} s old was executed"  # + the least delay seen
     assert len(executed) < 0.5 * len(sent)  # at most the gate's rate got through
     assert len(executed) <= 20 + 120 * 3.5
-    rejected = sum(n for code, n in server.rejections.items() if code in ("rate_limited", "stale_input"))
-    assert rejected > 0.5 * len(sent)
+    assert sum(server.dropped.values()) > 0.5 * len(sent) and not server.rejections  # dropped, not violations
 
 
 def test_the_lease_passes_on_when_its_holder_goes_silent(server: TeleopServer) -> None:
@@ -187,7 +186,7 @@ def test_the_lease_passes_on_when_its_holder_goes_silent(server: TeleopServer) -
         _messages(b, "welcome")
         a.send(encode("hello", role="operator", client="a"))
         assert _messages(a, "welcome")["role"] == "operator"
-        b.send(encode("hello", role="operator", client="b"))
+        b.send(encode("hello", role="operator", client="b", wait=True))  # and queue for it
         assert _messages(b, "error")["code"] == "lease_taken"
         a.send(_input(1))
         t0 = time.time()

@@ -5,7 +5,8 @@ messages: a 4-byte big-endian header length, a JSON header, then the JPEG of the
 right images side by side (one JPEG keeps the two eyes in step).
 
 Operator -> robot
-    hello      {role: "operator" | "watcher", client: str}   (again later: take a lease that has come free)
+    hello      {role: "operator" | "watcher", client: str, wait?: bool}   (again later: take a lease that has
+               come free; with wait, an operator refused now is queued and gets the lease when it comes free)
     input      {seq, t_client_ms, head: Pose | null, left: Controller | null, right: Controller | null}
     estop      {}                       (latched on the robot until reset)
     reset      {}                       (leave the e-stop into hold, disarmed: it does not fly)
@@ -18,7 +19,8 @@ Robot -> operator
     telemetry  {t_s, mode, armed: bool, mode_cause, attitude_deg [3], altitude_m, tether_n,
                 thrust_fraction, hands [2], hand_targets_B [2][3], neck_rad [2],
                 input_seq, input_to_command_ms, lease: bool, lease_free: bool,
-                rejected: int (this connection's), lag_ticks: int, warnings: [str] (stable codes:
+                rejected: int (this connection's protocol violations), input_dropped: int (its input
+                the gate let go: over the rate or stale), lag_ticks: int, warnings: [str] (stable codes:
                 loop_late, autopilot_saturated, workspace_left/right, video_degraded, land_requested,
                 input_rate_limited, input_stale, and the onboard health monitor's fault codes),
                 faults: {code: t_s} (what the health monitor names now, since when),
@@ -91,6 +93,7 @@ class OperatorMessage:
     input: InputMessage | None = None
     role: str = "operator"
     client: str = ""
+    wait: bool = False
     t_client_ms: float = 0.0
     raw: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
@@ -182,7 +185,10 @@ def parse_operator_message(data: str | bytes) -> OperatorMessage:
             raise ProtocolError("out_of_range", f"hello.role must be 'operator' or 'watcher', got {role!r}")
         if not isinstance(client, str) or len(client) > 64:
             raise ProtocolError("bad_type", "hello.client must be a string of at most 64 characters")
-        return OperatorMessage("hello", role=role, client=client, raw=obj)
+        wait = obj.get("wait", False)
+        if not isinstance(wait, bool):
+            raise ProtocolError("bad_type", f"hello.wait must be true or false, got {wait!r}")
+        return OperatorMessage("hello", role=role, client=client, wait=wait, raw=obj)
     if kind == "ping":
         return OperatorMessage("ping", t_client_ms=_number(obj, "t_client_ms", 0.0, 1e15, "ping"), raw=obj)
     if kind == "input":

@@ -402,6 +402,7 @@ class TeleopServer:
         self.telemetry_period = 1.0 / telemetry_hz
         self.rejected = 0
         self.rejections: dict[str, int] = {}
+        self.dropped: dict[str, int] = {}  # inputs the gate let go (rate_limited, stale_input), all connections
         self.lease_holder: Any = None  # the operator's connection, or None
         self.clients: dict[Any, _Client] = {}
         self._n_clients = 0
@@ -621,7 +622,7 @@ class TeleopServer:
             ok, why = c.gate.fresh(now, t_client_ms / 1000.0), "stale_input"
         if ok:
             return True
-        self._reject(c, why)
+        self.dropped[why] = self.dropped.get(why, 0) + 1  # not a protocol violation: counted apart
         if now - c.last_gate_warning > 1.0:  # one reply a second, not one per dropped message
             c.last_gate_warning = now
             text = (
@@ -660,13 +661,13 @@ class TeleopServer:
                         if self.lease_holder is None or self.lease_holder is ws:
                             self._give_lease(c, "asked for it")
                             continue
-                        c.waiting = True
+                        c.waiting = msg.wait
                         c.post(
                             encode(
                                 "error",
                                 code="lease_taken",
-                                text="another operator is in control; you are watching, and get the lease when it "
-                                "comes free",
+                                text="another operator is in control; you are watching"
+                                + (" and get the lease when it comes free" if msg.wait else ""),
                             )
                         )
                     else:
@@ -773,7 +774,7 @@ class TeleopServer:
         lease_free = self.lease_holder is None
         now = time.monotonic()
         for ws, c in list(self.clients.items()):
-            extra = {"video": video, "lease_free": lease_free}
+            extra = {"video": video, "lease_free": lease_free, "input_dropped": sum(c.gate.dropped.values())}
             mine = warns
             if c.gate.flooded(now):
                 mine += ("input_rate_limited",)

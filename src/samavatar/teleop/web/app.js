@@ -208,6 +208,7 @@ function onTelemetry(m) {
     (m.video.note ? " · " + m.video.note : "") : "–";
   $("t-age").textContent = fmt(stats.lastFrameAgeMs, 0) + " ms";
   $("t-rej").textContent = m.rejected;
+  $("t-drop").textContent = m.input_dropped === undefined ? "–" : m.input_dropped;
   if (m.task) {  // a task scene: what the referee has seen
     $("task-row").hidden = false;
     const seen = m.task.events.map(([t, e]) => `${e} ${fmt(t, 1)} s`).join(", ");
