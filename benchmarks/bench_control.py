@@ -30,25 +30,26 @@ def main() -> None:
     args = ap.parse_args()
 
     sim = Simulator("rig")
-    stack = OnboardStack(ControllerModel.nominal(), "proposed")
+    stack = OnboardStack(ControllerModel.nominal(sim.robot, sim.world.tether_force_n), "proposed")
     state = sim.state()
     stack.start(state)
     shoulder = np.array(stack.mounts[0][:3, 3])
     rng = np.random.default_rng(0)
     times = []
-    for i in range(args.ticks):
+    for _ in range(args.ticks):
         targets = np.array([shoulder + [0.2, 0.0, -0.3], shoulder * [1, -1, 1] + [0.2, 0.0, -0.3]])
         targets += rng.normal(0.0, 0.02, (2, 3))
-        intent = OperatorIntent(state.t_s + i * 0.01, 0.01, 0.05, targets, np.array([0.1, 0.2]), np.array([0.3, 0.5]))
-        state.t_s += 0.01
+        intent = OperatorIntent(state.t_s, 0.01, 0.05, targets, np.array([0.1, 0.2]), np.array([0.3, 0.5]))
         t0 = time.perf_counter()
-        stack.tick(state, intent)
+        cmd = stack.tick(state, intent)
         times.append(time.perf_counter() - t0)
+        state = sim.step(cmd)  # real sensor samples each tick (a state fed twice looks like a stuck sensor)
     us = np.array(times[100:]) * 1e6
-    out: dict[str, float] = {
+    out: dict[str, float | str] = {
         "tick_median_us": round(float(np.median(us)), 1),
         "tick_p99_us": round(float(np.percentile(us, 99)), 1),
         "tick_share_of_10ms_percent": round(float(np.median(us)) / 100.0, 2),
+        "mode_at_end": stack.supervisor.mode,
     }
     v = validate(fast=True, out_dir=None)
     out["validate_fast_real_time_factor"] = round(v["real_time_factor"], 1)

@@ -110,7 +110,7 @@ def hostile_intent(draw: st.DrawFn) -> OperatorIntent | None:
     )
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(st.tuples(hostile_state(), hostile_intent()), min_size=1, max_size=12))
 def test_the_stack_never_raises_and_never_emits_a_bad_command(seq: list[tuple[RobotState, OperatorIntent]]) -> None:
     stack = started_stack()

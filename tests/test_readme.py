@@ -316,8 +316,10 @@ def run_faults_list(cwd: Path) -> None:
     assert out.returncode == 0 and "rotor_out" in out.stdout and "link_flooded" in out.stdout
 
 
-def run_faults_all(cwd: Path) -> None:  # ~45 s of flights as written; the JSON form of the same command
-    out = _cli("faults", "run", "all", "--json", cwd=cwd, timeout=900)
+def run_faults_all(cwd: Path) -> None:
+    # As written each flight goes on 3 s after its fault; here the JSON form with 1.6 s (the
+    # slowest detection, a jammed counterweight during the operator's dip, comes at 1.5 s)
+    out = _cli("faults", "run", "all", "--json", "--after", "1.6", cwd=cwd, timeout=900)
     assert out.returncode == 0, out.stderr
     r = json.loads(out.stdout)
     from samavatar.experiments.faults import FAULT_NAMES

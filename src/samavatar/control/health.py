@@ -47,7 +47,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from samavatar.geometry import Array, euler_from_rotation, rotation_from_quat
+from samavatar.geometry import Array
 from samavatar.interfaces import RobotState
 from samavatar.params import DEFAULT_CONTROL, HealthParams, RobotParams
 from samavatar.tendons import tendon_matrix
@@ -59,6 +59,15 @@ def vector(value: object, n: int) -> Array | None:
     """``value`` as a finite float vector of length n, or None."""
     if value is None:
         return None
+    # the usual case, fast: a finite sum means every entry is finite (an overflowing sum of
+    # finite entries falls through to the full check)
+    if (
+        type(value) is np.ndarray
+        and value.shape == (n,)
+        and value.dtype == np.float64
+        and math.isfinite(float(value.sum()))
+    ):
+        return value
     try:
         v = np.asarray(value, dtype=float).reshape(-1)
     except (TypeError, ValueError):
@@ -66,6 +75,18 @@ def vector(value: object, n: int) -> Array | None:
     if v.shape != (n,) or not np.all(np.isfinite(v)):
         return None
     return v
+
+
+def _euler_zyx(q: Array) -> Array:
+    """Roll, pitch, yaw (ZYX) of a unit quaternion w x y z, in scalar maths (this runs every tick)."""
+    w, x, y, z = (float(v) for v in q)
+    return np.array(
+        [
+            math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)),
+            math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x)))),
+            math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)),
+        ]
+    )
 
 
 def _raw(value: object, n: int) -> Array | None:
@@ -195,6 +216,10 @@ class HealthMonitor:
     ) -> Health:
         """Validate one state. ``motor_refs`` (12,) and ``closure_cmd`` (2,) are what the stack
         commanded last tick (to tell a stalled motor or a caught finger from a slow one)."""
+        with np.errstate(all="ignore"):  # absurd values (1e300) overflow on their way to being refused
+            return self._check(state, motor_refs, closure_cmd)
+
+    def _check(self, state: RobotState, motor_refs: Array | None, closure_cmd: Array | None) -> Health:
         p = self.p
         now: dict[str, float] = {}
         t = number(getattr(state, "t_s", None))
@@ -231,9 +256,10 @@ class HealthMonitor:
             t is None
             or pos is None
             or quat is None
-            or abs(float(np.linalg.norm(quat)) - 1.0) > 0.05
-            or np.any(pos < self.ws_lo)
-            or np.any(pos > self.ws_hi)
+            or abs(math.sqrt(float(quat @ quat)) - 1.0) > 0.05
+            or not (self.ws_lo[0] <= pos[0] <= self.ws_hi[0])
+            or not (self.ws_lo[1] <= pos[1] <= self.ws_hi[1])
+            or not (self.ws_lo[2] <= pos[2] <= self.ws_hi[2])
         ):
             self._raise(t_s, "mocap_invalid", "pose non-finite, not a rotation, or outside the lab", now)
             mocap_ok = False
@@ -243,15 +269,16 @@ class HealthMonitor:
             mocap_ok = False
         elif good is not None:
             dt = max(t_s - self._good_t, 0.0)
-            step = float(np.linalg.norm(pos - good.p_W))
-            turn = 2.0 * math.acos(min(1.0, abs(float(quat @ good.quat_WB)) / float(np.linalg.norm(quat))))
+            d = pos - good.p_W
+            step = math.sqrt(float(d @ d))
+            turn = 2.0 * math.acos(min(1.0, abs(float(quat @ good.quat_WB)) / math.sqrt(float(quat @ quat))))
             if step > p.mocap_jump_floor_m + p.mocap_max_speed_m_s * dt or turn > 0.05 + p.mocap_max_turn_rad_s * dt:
                 self._raise(t_s, "mocap_jump", f"moved {step * 100:.1f} cm / {math.degrees(turn):.1f} deg", now)
                 mocap_ok = False
         if mocap_ok and pos is not None and quat is not None:
-            q = quat / np.linalg.norm(quat)
+            q = quat / math.sqrt(float(quat @ quat))
             safe.p_W, safe.quat_WB = pos.copy(), q
-            safe.euler_rad = euler_from_rotation(rotation_from_quat(q))
+            safe.euler_rad = _euler_zyx(q)
             safe.v_W = vel if vel is not None else np.zeros(3)
             safe.mocap_valid = True
             safe.mocap_age_s = float(age or 0.0)
@@ -261,12 +288,13 @@ class HealthMonitor:
 
         # ---- gyro
         w = vector(getattr(state, "w_B", None), 3)
-        if w is None or float(np.max(np.abs(w))) > p.gyro_max_rad_s:
+        if w is None or max(abs(float(w[0])), abs(float(w[1])), abs(float(w[2]))) > p.gyro_max_rad_s:
             self._raise(t_s, "gyro_invalid", "gyro sample non-finite or beyond the IMU's range", now)
             h.gyro_ok = False
             self._gyro_stuck(False)
         else:
-            same = self._last_w is not None and np.array_equal(w, self._last_w)
+            lw = self._last_w
+            same = lw is not None and w[0] == lw[0] and w[1] == lw[1] and w[2] == lw[2]
             self._last_w = w.copy()
             if self._gyro_stuck(same):
                 self._raise(t_s, "gyro_stuck", f"{self._gyro_stuck.count} identical gyro samples", now)
@@ -410,9 +438,17 @@ class HealthMonitor:
         self._last_motor_side = motor_side.copy() if motor_side is not None else None
         parts = (slice(0, 5), slice(5, 10), slice(10, 12))
         motor_parts = (slice(0, 6), slice(6, 12), slice(12, 14))
+        any_bad = bool(bad.any()) or qm is None
+        if not any_bad and q is not None and qm is not None:  # the usual case: copy and go on
+            safe.q_lb[:] = q
+            if dq is not None:
+                safe.dq_lb[:] = dq
+            safe.q_motors_rad[:] = qm
         for k, name in enumerate(PARTS):
+            if not any_bad:
+                break
             sl = parts[k]
-            part_bad = bool(np.any(bad[sl])) or qm is None
+            part_bad = bool(bad[sl].any()) or qm is None
             if part_bad:
                 what = f"the {name} arm" if k < 2 else "the head"
                 self._raise(
@@ -437,9 +473,9 @@ class HealthMonitor:
         refs = vector(motor_refs, 12)
         if qm is not None and refs is not None:
             moved = np.abs(qm[:12] - self._last_motors) if self._last_motors is not None else np.full(12, np.inf)
+            stalled = (np.abs(refs - qm[:12]) > p.motor_stall_error_rad) & (moved < 1e-5)
             for side, name in enumerate(("left", "right")):
-                sl = slice(6 * side, 6 * side + 6)
-                stuck = bool(np.any((np.abs(refs[sl] - qm[sl]) > p.motor_stall_error_rad) & (moved[sl] < 1e-5)))
+                stuck = bool(stalled[6 * side : 6 * side + 6].any())
                 if self._stall[side](stuck):
                     h.arms_ok[side] = False
                     self._raise(t_s, f"motor_stalled_{name}", "an arm motor does not follow its reference", now)
