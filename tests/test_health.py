@@ -273,3 +273,23 @@ def test_input_gate_rate_limit_and_staleness() -> None:
     assert g2.admit(10.0, 6.0) and g2.admit(10.02, 6.02)
     assert not g2.admit(10.5, 6.2)
     assert g2.delayed(10.5)
+
+
+def test_a_caught_hand_stops_squeezing_but_may_still_open() -> None:
+    stack = started_stack()
+    rng = np.random.default_rng(3)
+
+    def tick(i: int, closure: float) -> Command:
+        s = good_state(0.01 * i)
+        s.w_B = rng.normal(0.0, 0.003, 3)
+        s.hand_closure = np.array([0.3, 0.0])  # the left hand is caught at 0.3 whatever it is told
+        return stack.tick(s, OperatorIntent(0.01 * i, hand_closure=np.array([closure, 0.0])))
+
+    for i in range(1, 60):  # the operator closes the left hand
+        cmd = tick(i, 1.0)
+    assert stack.last_health is not None and "hand_stuck_left" in stack.last_health.active
+    assert cmd.hand_closure is not None and cmd.hand_closure[0] <= 0.3 + 1e-9  # no squeezing past where it is
+    assert stack.supervisor.mode == "flying"  # a caught finger alone does not stop the robot
+    for i in range(60, 100):  # the operator opens it
+        cmd = tick(i, 0.0)
+    assert cmd.hand_closure is not None and cmd.hand_closure[0] < 0.05

@@ -184,6 +184,7 @@ class HealthMonitor:
         self._stall = [_Run(p.motor_stall_ticks) for _ in range(2)]
         self._last_closure: Array | None = None
         self._hand_stuck = [_Run(p.hand_stuck_ticks) for _ in range(2)]
+        self._hand_stuck_at: list[float | None] = [None, None]
         self._rotor_out = _Run(p.rotor_ticks)
         self._rotor_stuck = _Run(p.rotor_ticks)
         self._rotor_weak = _Run(2 * p.rotor_ticks)
@@ -315,10 +316,20 @@ class HealthMonitor:
                 continue
             moving = self._last_closure is not None and abs(closure[side] - self._last_closure[side]) > 1e-6
             off = cmd_c is not None and abs(cmd_c[side] - closure[side]) > p.hand_stuck_error
-            if self._hand_stuck[side](off and not moving) and cmd_c is not None:
+            code = f"hand_stuck_{name}"
+            stuck_at = self._hand_stuck_at[side]
+            if stuck_at is not None and abs(closure[side] - stuck_at) < 1e-3:
+                # stays caught until the hand moves again (the stack no longer pushes it, so the
+                # command no longer differs from where it is)
                 h.hands_ok[side] = False
+                now[code] = self.active.get(code, t_s)
+            elif self._hand_stuck[side](off and not moving) and cmd_c is not None:
+                h.hands_ok[side] = False
+                self._hand_stuck_at[side] = float(closure[side])
                 what = f"closure stays at {closure[side]:.2f}, commanded {cmd_c[side]:.2f}"
-                self._raise(t_s, f"hand_stuck_{name}", what, now)
+                self._raise(t_s, code, what, now)
+            else:
+                self._hand_stuck_at[side] = None
         if closure is not None:
             safe.hand_closure = np.clip(closure, 0.0, 1.0)
             self._last_closure = closure.copy()

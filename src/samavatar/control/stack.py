@@ -214,8 +214,8 @@ class OnboardStack:
             elif h.arms_ok[side] and self._frozen_arms[side] is not None:
                 self.arms[side].reset(s.q_lb[5 * side : 5 * side + 5])  # take up from where the arm is
                 self._frozen_arms[side] = None
-            if not h.hands_ok[side]:
-                self.hands.closure[side] = float(s.hand_closure[side])
+            if not h.hands_ok[side]:  # stop squeezing: it may still open
+                self.hands.closure[side] = min(float(self.hands.closure[side]), float(s.hand_closure[side]))
         if h.mocap_recovered:  # blind a while: hold where the robot is now, not where it was
             self.planner.ref.z_m = min(
                 max(float(s.p_W[2]), self.planner.z0 - self.params.planner.altitude_band_m),
@@ -248,8 +248,8 @@ class OnboardStack:
             head_q = None  # the neck keeps its last reference
         closure = self.hands.step(closure_target, self.dt)
         for side in range(2):
-            if not h.hands_ok[side]:
-                closure[side] = self.hands.closure[side] = float(s.hand_closure[side])
+            if not h.hands_ok[side]:  # no further than it is: opening is still allowed
+                closure[side] = self.hands.closure[side] = min(float(closure[side]), float(s.hand_closure[side]))
         arms = [self._frozen_arms[k] if self._frozen_arms[k] is not None else self.arms[k].motors() for k in range(2)]
         return Command(ap, arms[0], arms[1], head_q, closure)
 
@@ -397,7 +397,7 @@ REACTIONS: dict[str, str] = {
     "encoder_head": "the neck keeps its last reference",
     "encoder": "hold; that arm is no longer driven; the CoM model takes the motors' encoders",
     "motor_stalled": "hold; that arm is no longer driven",
-    "hand_stuck": "that hand is no longer driven (its grasp stays as it is)",
+    "hand_stuck": "that hand no longer closes further (its grasp stays; it may still open)",
     "rotor_out": "hold on the rotors left (thrust scaled up for the lost one); land requested",
     "rotor_degraded": "hold; land requested",
     "rotor_stuck": "hold; land requested",
