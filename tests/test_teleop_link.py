@@ -197,8 +197,9 @@ def test_the_lease_passes_on_when_its_holder_goes_silent(server: TeleopServer) -
         assert "you hold the lease" in event["text"]
         assert _messages(b, "welcome")["role"] == "operator"
         assert LEASE_TIMEOUT_S - 0.1 < waited < LEASE_TIMEOUT_S + 1.0
-        tb = _telemetry(b)
-        assert tb["lease"]
+        t0 = time.time()
+        while not (tb := _telemetry(b))["lease"]:  # (a telemetry made just before the hand-over may come first)
+            assert time.time() - t0 < 2.0, tb
         while (ta := _telemetry(a))["t_s"] < tb["t_s"]:
             pass  # a read nothing for 2 s: what is still buffered for it is old
         assert not ta["lease"]
@@ -206,7 +207,10 @@ def test_the_lease_passes_on_when_its_holder_goes_silent(server: TeleopServer) -
         assert _messages(a, "error")["code"] == "not_operator"
         # b gives it back by message; a asks again and gets it
         b.send(encode("release"))
-        assert _telemetry(b)["lease_free"]
+        t0 = time.time()
+        while not (tb := _telemetry(b))["lease_free"]:  # (a telemetry already on its way says otherwise)
+            assert time.time() - t0 < 2.0, tb
+        assert not tb["lease"]
         a.send(encode("hello", role="operator", client="a"))
         assert _messages(a, "welcome")["role"] == "operator"
 

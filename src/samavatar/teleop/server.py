@@ -589,6 +589,7 @@ class TeleopServer:
         c.role, c.waiting = "operator", False
         c.last_heard = time.monotonic()
         log.info("%s holds the lease (%s)", c.name, why)
+        c.telemetry = None  # one made before this would say otherwise: the next one is due in a period
         c.post(encode("event", text=f"you hold the lease: you are in control ({why})", about="lease"))
         c.post(self._welcome("operator"))
 
@@ -599,6 +600,7 @@ class TeleopServer:
         self.robot.link_lost()
         if old is not None:
             old.role = "watcher"
+            old.telemetry = None
             old.post(encode("event", text=f"you no longer hold the lease: {why}", about="lease"))
             old.post(self._welcome("watcher"))
         log.info("lease free: %s", why)
