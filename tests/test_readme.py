@@ -177,11 +177,15 @@ def run_teleop_lan(cwd: Path) -> None:
         assert s.url.startswith("https://") and "?token=" in s.url  # this machine's name, with the token
         ctx = ssl.create_default_context()
         ctx.check_hostname, ctx.verify_mode = False, ssl.CERT_NONE
-        assert _telemetry(s.ws_url(), ssl=ctx)["mode"] in ("flying", "hold")
+        try:
+            assert _telemetry(s.ws_url(), ssl=ctx)["mode"] in ("flying", "hold")
+        except Exception as exc:  # say what the server said
+            raise AssertionError(f"{exc!r}; the server printed:\n{s.stop()}") from exc
         with pytest.raises(Exception, match="401"):
             _telemetry(s.ws_url().split("?")[0], ssl=ctx)
     finally:
-        s.stop()
+        if s.proc.poll() is None:
+            s.stop()
 
 
 def run_record_and_replay(cwd: Path) -> None:

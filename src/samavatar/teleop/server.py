@@ -496,6 +496,16 @@ class TeleopServer:
         return u.scheme == scheme and u.netloc.lower() == host_header.lower() and not u.path.strip("/")
 
     def _process_request(self, connection: Any, request: Any) -> Any:
+        try:
+            return self._answer(request)
+        except Exception:  # never a silent close: say so, and answer
+            log.exception("request %r failed", getattr(request, "path", "?"))
+            from websockets.datastructures import Headers
+            from websockets.http11 import Response
+
+            return Response(500, "Internal Server Error", Headers([("Content-Type", "text/plain")]), b"server error")
+
+    def _answer(self, request: Any) -> Any:
         from websockets.datastructures import Headers
         from websockets.http11 import Response
 
