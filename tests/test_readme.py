@@ -326,7 +326,7 @@ def run_faults_all(cwd: Path) -> None:
     out = _cli("faults", "run", "all", "--json", "--after", "1.6", cwd=cwd, timeout=900)
     assert out.returncode == 0, out.stderr
     r = json.loads(out.stdout)
-    from samavatar.experiments.faults import FAULT_NAMES
+    from samavatar.sim.faults import FAULT_NAMES
 
     assert list(r) == list(FAULT_NAMES)
     for name, row in r.items():

@@ -17,21 +17,15 @@ from websockets.exceptions import InvalidStatus
 from websockets.sync.client import connect
 
 from samavatar.teleop.protocol import encode
-from samavatar.teleop.server import LEASE_TIMEOUT_S, RobotSide, TeleopServer, VideoConfig
-from tests.test_teleop_server import _input, _messages, _telemetry
+from samavatar.teleop.server import LEASE_TIMEOUT_S, TeleopServer, VideoConfig
+from tests.test_teleop_server import _input, _messages, _start, _telemetry
 
 NO_VIDEO = VideoConfig(enabled=False)
 
 
-def _start(video: VideoConfig = NO_VIDEO) -> TeleopServer:
-    server = TeleopServer(RobotSide("rig"), "127.0.0.1", 0, video=video)
-    server.run_in_thread()
-    return server
-
-
 @pytest.fixture
 def server() -> Iterator[TeleopServer]:
-    s = _start()
+    s = _start(video=NO_VIDEO)
     yield s
     s.shutdown()
 
@@ -71,7 +65,7 @@ def test_slow_and_broken_clients_do_not_delay_the_operator() -> None:
     """While a never-reading client, a half-closed one, one that sends 46 bytes of garbage and
     falls silent, and one that sends an oversized frame are connected, the operator's telemetry
     keeps its rate (no gap over 200 ms beyond its period) and video keeps coming."""
-    server = _start(VideoConfig(width=320, height=180, fps=10.0))
+    server = _start(video=VideoConfig(width=320, height=180, fps=10.0))
     port = server.bound_port
     assert port is not None
     bad: list[socket.socket] = []
@@ -227,7 +221,7 @@ def test_replay_reads_its_socket_and_stops_cleanly(tmp_path: Path, caplog: pytes
     rec = tmp_path / "session.jsonl"
     n = 450  # 9 s at 50 Hz
     rec.write_text("".join(json.dumps({"t_s": 0.02 * i, "msg": input_msg(i)}) + "\n" for i in range(n)))
-    server = _start(VideoConfig(width=480, height=270, fps=10.0))
+    server = _start(video=VideoConfig(width=480, height=270, fps=10.0))
     try:
         stats: dict[str, int] = {}
         with caplog.at_level(logging.WARNING, logger="samavatar.teleop"):

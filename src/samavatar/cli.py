@@ -301,6 +301,7 @@ def _cmd_faults_list(args: argparse.Namespace) -> int:
 
 def _cmd_faults_run(args: argparse.Namespace) -> int:
     from samavatar.experiments.faults import run_all, table
+    from samavatar.sim.faults import FAULT_NAMES
 
     names: list[str] = []
     for n in args.names:
@@ -374,23 +375,6 @@ class _Help(argparse.ArgumentDefaultsHelpFormatter):
 
 
 TASK_NAMES = ["debris", "retrieval", "reconnection", "securing", "power"]
-FAULT_NAMES = [
-    "rotor_out", "rotor_stuck", "esc_degraded", "tether_slack", "tether_cut", "counterweight_stop",
-    "mocap_frozen", "mocap_dropped", "mocap_jump", "gyro_nan", "gyro_stuck", "encoder_nan", "encoder_stuck",
-    "ahrs_bias", "finger_caught", "arm_motor_stalled", "link_lost", "link_delayed", "link_flooded",
-]  # fmt: skip
-
-
-def _positive_float(text: str) -> float:
-    import math
-
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
-    return v
 
 
 def float_in(lo: float, hi: float, *, open_lo: bool = False) -> Any:
@@ -427,6 +411,19 @@ def int_in(lo: int, hi: int) -> Any:
     return parse
 
 
+def add_fault_option(p: argparse.ArgumentParser, when: str) -> None:
+    """``--fault SPEC`` (repeatable) for a command that runs the world."""
+    p.add_argument(
+        "--fault",
+        action="append",
+        type=_fault_spec,
+        default=[],
+        metavar="SPEC",
+        help=f"inject a fault, KIND[:TARGET][@START[+DURATION]][=MAGNITUDE], {when} "
+        "(repeatable; `samavatar faults list`)",
+    )
+
+
 def _fault_spec(text: str) -> Any:
     from samavatar.sim.faults import Fault, FaultError
 
@@ -442,6 +439,7 @@ DAY_S = 86400.0
 
 def build_parser() -> argparse.ArgumentParser:
     from samavatar.params import POSES
+    from samavatar.sim.faults import FAULT_NAMES
 
     parser = argparse.ArgumentParser(
         prog="samavatar",
@@ -477,14 +475,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--export", metavar="DIR", default=None, help="write the MJCF files to DIR and exit")
-    p.add_argument(
-        "--fault",
-        action="append",
-        type=_fault_spec,
-        default=[],
-        metavar="SPEC",
-        help="inject a fault, KIND[:TARGET][@START[+DURATION]][=MAGNITUDE] (repeatable; `samavatar faults list`)",
-    )
+    add_fault_option(p, "its start in simulated seconds")
     p.set_defaults(func=_cmd_sim)
 
     p = add("validate", "the paper's control-validation experiment: DJI only vs proposed")
@@ -534,14 +525,7 @@ def build_parser() -> argparse.ArgumentParser:
         default="position",
         help="what the arms follow: the palm position (the paper's CLIK) or position and orientation",
     )
-    p.add_argument(
-        "--fault",
-        action="append",
-        type=_fault_spec,
-        default=[],
-        metavar="SPEC",
-        help="inject a fault into the world, its start in seconds after the server starts (repeatable)",
-    )
+    add_fault_option(p, "its start in seconds after the server starts")
     p.add_argument("--log", default=None, help="write every signal at 100 Hz to this MCAP file")
     p.set_defaults(func=_cmd_teleop)
 
@@ -566,14 +550,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object keyed by task")
     p.add_argument("--video", metavar="PATH", help="write an MP4 of each task (with 'all': PATH_task.mp4)")
     p.add_argument("--camera", choices=["chase", "head"], default="chase", help="the video's camera")
-    p.add_argument(
-        "--fault",
-        action="append",
-        type=_fault_spec,
-        default=[],
-        metavar="SPEC",
-        help="inject a fault into the world, its start counted from the task's start (repeatable)",
-    )
+    add_fault_option(p, "its start counted from the task's start")
     p.add_argument(
         "--log",
         metavar="PATH",

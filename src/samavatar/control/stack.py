@@ -158,10 +158,9 @@ class OnboardStack:
             self.hands.closure.copy(),
         )
 
-    def _hold_command(self, offset: Array | None = None) -> Command:
+    def _hold_command(self) -> Command:
         """Level on the autopilot's own attitude loop, thrust where it held lately, arms frozen."""
-        off = np.zeros(2) if offset is None else offset
-        ap = AutopilotCommand(self._hold_thrust, float(off[0]), float(off[1]), 0.0, "angle")
+        ap = AutopilotCommand(self._hold_thrust, 0.0, 0.0, 0.0, "angle")
         return Command(ap, self._last_motors[:6].copy(), self._last_motors[6:].copy(), None, self._last_closure.copy())
 
     def _fresh_intent(self, intent: OperatorIntent | None, t: float, h: Health) -> OperatorIntent | None:

@@ -32,8 +32,8 @@ import numpy as np
 from samavatar.control.base import ControllerModel
 from samavatar.control.link import InputGate
 from samavatar.control.planner import OperatorIntent
-from samavatar.control.stack import OnboardStack
-from samavatar.sim.faults import LINK_KINDS, Fault, LinkFaults
+from samavatar.control.stack import OnboardStack, reaction_for
+from samavatar.sim.faults import FAULT_NAMES, LINK_KINDS, Fault, LinkFaults
 from samavatar.sim.simulator import Simulator
 
 
@@ -71,7 +71,7 @@ def scenarios(start_s: float) -> dict[str, Scenario]:
     }
 
 
-FAULT_NAMES = tuple(scenarios(0.0))
+assert tuple(scenarios(0.0)) == FAULT_NAMES, "every fault kind has its scenario, in the same order"
 
 
 class ScriptedOperator:
@@ -171,20 +171,13 @@ def run_one(name: str, *, seed: int = 0, warmup_s: float = 1.5, after_s: float =
         and z_hi <= z0 + rig.height_m / 2 + 0.002
     )
     tol_tilt = math.degrees(rig.max_tilt_rad)
-    # the reaction the stack named for the fault it saw (the first, if several)
-    reaction = stack.reactions.get(detected_code, "")
-    if not reaction and detected_code:
-        from samavatar.control.stack import reaction_for
-
-        reaction = (
-            "hold (watchdog)"
-            if detected_code == "link_lost"
-            else (
-                "inputs over the rate limit dropped; the stack takes the newest each tick"
-                if detected_code == "link_flooded"
-                else reaction_for(detected_code)
-            )
-        )
+    # the reaction the stack named for the fault it saw; the watchdog and the gate act outside it
+    outside = {"link_lost": "hold (watchdog)", "link_flooded": "inputs over the rate limit dropped at the gate"}
+    reaction = (
+        outside.get(detected_code)
+        or stack.reactions.get(detected_code)
+        or (reaction_for(detected_code) if detected_code else "")
+    )
     return {
         "fault": sc.fault.describe() if sc.fault is not None else "none",
         "detected": detect_t is not None,

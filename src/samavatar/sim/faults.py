@@ -52,6 +52,7 @@ FAULT_KINDS: dict[str, tuple[str, str, float, str]] = {
     "link_flooded": ("the operator's messages arrive this many times over", "-", 50.0, "copies"),
 }
 LINK_KINDS = ("link_lost", "link_delayed", "link_flooded")
+FAULT_NAMES = tuple(FAULT_KINDS)  # what `samavatar faults run all` flies, one at a time
 
 _SPEC = re.compile(
     r"^(?P<kind>[a-z_]+)(?::(?P<target>\d+))?(?:@(?P<start>[0-9.eE+-]+?)(?:\+(?P<dur>[0-9.eE+-]+|inf))?)?"
@@ -135,14 +136,15 @@ class FaultSet:
 
     def __init__(self) -> None:
         self.faults: list[Fault] = []
-        self.saved: dict[int, Any] = {}  # per fault: what it replaced, to restore at its end
-        self.applied: set[int] = set()
+        # what a fault replaced in the model, to put back when it ends: "rope" (tether length
+        # limit and whether it is limited), "generator" (the counterweight joint's range)
+        self.saved: dict[str, Any] = {}
 
     def add(self, fault: Fault) -> None:
         self.faults.append(fault)
 
     def clear(self) -> None:
-        self.faults, self.saved, self.applied = [], {}, set()
+        self.faults, self.saved = [], {}
 
     def active(self, t: float, kind: str) -> list[Fault]:
         return [f for f in self.faults if f.kind == kind and f.active(t)]

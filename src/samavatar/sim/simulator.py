@@ -142,7 +142,7 @@ class Simulator:
         self._rotor_gain = np.ones(n)
         self._rotor_fixed = np.full(n, np.nan)  # a stuck rotor's thrust [N], nan: free
         self._ahrs_bias_rad = 0.0
-        self._frozen: dict[str, Any] = {}
+        self._frozen: dict[tuple[str, int], Any] = {}  # (kind, target) -> what the part said when it stuck
         self.reset(seed)
 
     # ------------------------------------------------------------------ set-up
@@ -268,14 +268,14 @@ class Simulator:
         self._rotor_fixed[:] = np.nan
         self._ahrs_bias_rad = 0.0
         self._frozen = {}
-        rope = self.faults.saved.pop(-2, None)
+        rope = self.faults.saved.pop("rope", None)
         if rope is not None:
             m.tendon_range[ids.tether_tendon, 1], m.tendon_limited[ids.tether_tendon] = rope
-        saved = self.faults.saved.get(-1)
+        saved = self.faults.saved.get("generator")
         if saved is not None and ids.generator_body >= 0:
             jnt = int(m.body_jntadr[ids.generator_body])
             m.jnt_range[jnt] = saved
-        self.faults.saved.pop(-1, None)
+        self.faults.saved.pop("generator", None)
 
     def _update_faults(self) -> None:
         """Apply the faults active now to the world (once per control period)."""
@@ -298,33 +298,31 @@ class Simulator:
         if ids.tether_tendon >= 0:
             rope = [f for f in fs.faults if f.kind in ("tether_slack", "tether_cut") and f.active(t)]
             tt = ids.tether_tendon
-            if rope and -2 not in fs.saved:
-                fs.saved[-2] = (float(m.tendon_range[tt, 1]), int(m.tendon_limited[tt]))
-            if -2 in fs.saved:
-                length0, limited0 = fs.saved[-2]
+            if rope and "rope" not in fs.saved:
+                fs.saved["rope"] = (float(m.tendon_range[tt, 1]), int(m.tendon_limited[tt]))
+            if "rope" in fs.saved:
+                length0, limited0 = fs.saved["rope"]
                 m.tendon_range[tt, 1] = length0 + sum(f.value for f in rope if f.kind == "tether_slack")
                 m.tendon_limited[tt] = 0 if any(f.kind == "tether_cut" for f in rope) else limited0
                 if not rope:
-                    del fs.saved[-2]
+                    del fs.saved["rope"]
         if ids.generator_body >= 0:
             jnt = int(m.body_jntadr[ids.generator_body])
             jam = fs.any(t, "counterweight_stop")
-            if jam is not None and -1 not in fs.saved:
-                fs.saved[-1] = m.jnt_range[jnt].copy()
+            if jam is not None and "generator" not in fs.saved:
+                fs.saved["generator"] = m.jnt_range[jnt].copy()
                 q = float(self.data.qpos[ids.generator_qpos])
                 m.jnt_range[jnt] = [q - 0.001, q + 0.001]  # jammed where it is: the rope is rigid
-            elif jam is None and -1 in fs.saved:
-                m.jnt_range[jnt] = fs.saved.pop(-1)
+            elif jam is None and "generator" in fs.saved:
+                m.jnt_range[jnt] = fs.saved.pop("generator")
         # sensor faults hold what the sensor said when they began
         for kind in ("mocap_frozen", "gyro_stuck", "encoder_stuck", "finger_caught", "arm_motor_stalled"):
             for f in fs.active(t, kind):
-                key = f"{kind}:{f.target}"
-                if key not in self._frozen:
-                    self._frozen[key] = self._sensor_value(kind, f.target)
-        for key in list(self._frozen):
-            kind, target = key.split(":")
-            if fs.any(t, kind, int(target)) is None:
-                del self._frozen[key]
+                if (kind, f.target) not in self._frozen:
+                    self._frozen[kind, f.target] = self._sensor_value(kind, f.target)
+        for kind, target in list(self._frozen):
+            if fs.any(t, kind, target) is None:
+                del self._frozen[kind, target]
 
     def _sensor_value(self, kind: str, target: int) -> Any:
         d, ids = self.data, self.ids
@@ -387,12 +385,11 @@ class Simulator:
             step = self.k_bus * self.dt / self.robot.hand.closure_time_s
             self.hand_closure += np.clip(self.hand_target - self.hand_closure, -step, step)
         if self._frozen:
-            for key, value in self._frozen.items():
-                kind, target = key.split(":")
+            for (kind, target), value in self._frozen.items():
                 if kind == "finger_caught":
-                    self.hand_closure[int(target)] = value
+                    self.hand_closure[target] = value
                 elif kind == "arm_motor_stalled":
-                    self.servos.q[int(target)] = value
+                    self.servos.q[target] = value
         self._apply_servos()
 
     def _autopilot_tick(self) -> None:
@@ -502,8 +499,7 @@ class Simulator:
         q_lb = noisy(self.rng, q_lb, s.joint_encoder_noise_rad)
         if self.faults.faults:
             t, fs = self.time, self.faults
-            for key, value in self._frozen.items():
-                kind, target = key.split(":")
+            for (kind, target), value in self._frozen.items():
                 if kind == "mocap_frozen":
                     p, q, stamp = value[0].copy(), value[1].copy(), value[2]
                     v = np.zeros(3)
@@ -511,7 +507,7 @@ class Simulator:
                 elif kind == "gyro_stuck":
                     w = value.copy()
                 elif kind == "encoder_stuck":
-                    q_lb[int(target)] = value
+                    q_lb[target] = value
             if fs.any(t, "mocap_dropped"):
                 valid = False
             if (jump := fs.any(t, "mocap_jump")) is not None:

@@ -337,7 +337,6 @@ class _Client:
     events: deque[str] = field(default_factory=lambda: deque(maxlen=MAX_QUEUED_EVENTS))
     telemetry: str | None = None
     frame: bytes | None = None
-    dropped_frames: int = 0
     wake: asyncio.Event = field(default_factory=asyncio.Event)
     sender: asyncio.Task[None] | None = None
     last_gate_warning: float = 0.0
@@ -351,9 +350,7 @@ class _Client:
         self.wake.set()
 
     def post_frame(self, frame: bytes) -> None:
-        if self.frame is not None:
-            self.dropped_frames += 1
-        self.frame = frame
+        self.frame = frame  # an older one not yet sent is replaced
         self.wake.set()
 
 
