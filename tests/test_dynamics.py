@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -82,14 +84,12 @@ def test_hover_equilibrium_has_zero_acceleration(rng: np.random.Generator) -> No
         np.testing.assert_allclose(w_d, np.zeros(3), atol=1e-12)
 
 
-def test_hover_thrust_is_the_papers_figure() -> None:
+def test_hover_moment_pushes_back_against_a_forward_com() -> None:
+    # the simulator's hover (tests/test_sim_tether.py) checks the thrust; here the moment's sign
     body = RigidBody.from_robot(POSES["home"])
-    T, M = hover_equilibrium(body, 15.0 * G)
-    assert pytest.approx((DEFAULT_ROBOT.total_mass_kg - 15.0) * G) == T
-    assert pytest.approx(9.0 * G, rel=0.05) == T  # [paper]: ~9 kg left to the drone
-    assert T / DEFAULT_ROBOT.airframe.max_thrust_n == pytest.approx(0.27, abs=0.015)
-    np.testing.assert_allclose(M, np.cross(body.com_B, body.mass_kg * G * E3))
-    assert M[1] < 0.0  # the CoM ahead of O' pitches the nose down unless the rotors push back
+    com_fwd = replace(body, com_B=body.com_B + np.array([0.02, 0.0, 0.0]))
+    _, M = hover_equilibrium(com_fwd, 15.0 * G)
+    assert M[1] < 0.0 and abs(M[0]) < 1e-9  # nose-up moment from the rotors, no roll
 
 
 def test_tether_above_the_com_rights_a_tilt() -> None:

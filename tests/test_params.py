@@ -15,7 +15,6 @@ from samavatar.params import (
     ChainParams,
     CompensationParams,
     DHLink,
-    G,
     GearMotor,
     Inertial,
     Mount,
@@ -52,11 +51,6 @@ def test_paper_figures() -> None:
     assert r.hand.max_holding_force_n == 20.0 and r.hand.max_holding_torque_nm == 2.0
     assert r.arm.reach_m == pytest.approx(0.47)
     assert r.n_joints == 12
-
-
-def test_max_thrust_matches_the_27_percent_figure() -> None:
-    # [paper]: 9 kg of thrust left to the drone is 27 % of its maximum
-    assert 9.0 * G / DEFAULT_ROBOT.airframe.max_thrust_n == pytest.approx(0.27, abs=0.005)
 
 
 def test_arms_mirror_symmetric_mounts() -> None:

@@ -117,31 +117,73 @@ def _telemetry(url: str, ssl: Any = None, hello: bool = False) -> dict[str, Any]
 
 def run_scripts_run(cwd: Path) -> None:
     out = subprocess.run(
-        ["bash", str(ROOT / "scripts" / "run.sh"), "--fast", "--json", "--no-output"],
+        ["bash", str(ROOT / "scripts" / "run.sh"), "--fast", "--flights", "1", "--json", "--no-output"],
         capture_output=True,
         text=True,
         timeout=600,
     )
     assert out.returncode == 0, out.stderr
     summary = json.loads(out.stdout.strip().splitlines()[-1])
-    assert summary["ratio"]["theta_deg"] < 1.0  # the main job: the proposed controller wins in pitch
+    assert summary["world"] == "paper-rig"  # the main job runs in the calibrated rig
+    assert summary["ratio"]["theta_deg"] < 1.0  # and the proposed controller wins in pitch
 
 
-def run_validate(cwd: Path) -> None:  # as written it is ~1 min; the same job in its fast mode
-    out = _cli("validate", "--fast", cwd=cwd)
+# As written `samavatar validate` flies 2 x 10 full flights (~4 min on 2 cores); the runs below
+# fly the same job in its fast mode with one flight per controller (tests/test_validation.py
+# checks the figures with more flights).
+
+
+def run_validate(cwd: Path) -> None:
+    out = _cli("validate", "--fast", "--flights", "1", cwd=cwd)
     assert out.returncode == 0, out.stderr
-    assert "RMS errors" in out.stdout and "ratio" in out.stdout
+    for row in ("RMS errors", "dji (n=1)", "proposed (n=1)", "ratio", "paper dji", "paper proposed", "max |a_c|"):
+        assert row in out.stdout, row
     assert (cwd / "runs/validation/validation.png").stat().st_size > 10_000
     assert json.loads((cwd / "runs/validation/validation.json").read_text())["ratio"]["theta_deg"] < 1.0
+    assert "paper ratio" in (cwd / "runs/validation/table.txt").read_text()
 
 
 def run_validate_json(cwd: Path) -> None:
-    out = _cli("validate", "--fast", "--json", "--no-output", cwd=cwd)
+    out = _cli("validate", "--fast", "--flights", "1", "--json", "--no-output", cwd=cwd)
     s = json.loads(out.stdout)
-    assert {"dji", "proposed", "sim_seconds", "wall_seconds"} <= set(s)
+    need = {"world", "flights", "dji", "proposed", "dji_sd", "proposed_sd", "ratio", "paper"}
+    assert need | {"max_counterweight_accel_m_s2", "sim_seconds", "wall_seconds"} <= set(s)
+    assert s["world"] == "paper-rig" and s["flights"] == 1
 
 
-def run_validate_sweep(cwd: Path) -> None:  # 9 full runs as written; 9 fast ones here
+def run_validate_ideal(cwd: Path) -> None:
+    out = _cli("validate", "--world", "ideal", "--fast", "--flights", "1", "--json", "--no-output", cwd=cwd)
+    s = json.loads(out.stdout)
+    assert s["world"] == "ideal"
+    assert s["ratio"]["theta_deg"] < 0.4  # the feedforward cancels most of the CoM torque
+    assert s["dji"]["phi_deg"] < 0.1  # no turbulence: roll barely moves
+    assert abs(s["offsets"]["dji"]["pz_offset_m"]) < 0.005  # no compensation mismatch
+
+
+def run_validate_sensitivity(cwd: Path) -> None:  # 6 x 6 full flights as written; 1 fast flight each here
+    out = _cli("validate", "--sensitivity", "--fast", "--flights", "1", cwd=cwd)
+    assert out.returncode == 0, out.stderr
+    r = json.loads((cwd / "runs/validation/sensitivity.json").read_text())
+    cases = {c["case"]: c for c in r["cases"]}
+    assert len(cases) == 6 and "knows half the CoM error" in out.stdout
+    # knowing the build's CoM error is worth a lot: the pitch ratio drops
+    assert cases["knows the CoM error"]["ratio"]["theta_deg"] < 0.8 * cases["as calibrated"]["ratio"]["theta_deg"]
+    # an integrating A3 helps the DJI baseline itself
+    assert cases["A3 inner loop PI (1 /s)"]["dji"]["theta_deg"] < cases["as calibrated"]["dji"]["theta_deg"]
+    assert (cwd / "runs/validation/sensitivity.png").stat().st_size > 10_000
+
+
+def run_worlds(cwd: Path) -> None:
+    out = _cli("worlds", cwd=cwd)
+    assert out.returncode == 0 and "ideal" in out.stdout and "paper-rig" in out.stdout
+    out = _cli("worlds", "paper-rig", cwd=cwd)
+    assert "made_by: samavatar calibrate" in out.stdout
+    assert "compensation.counterweight_error_kg = " in out.stdout and "(real counterweight" in out.stdout
+    bad = _cli("worlds", "mars", cwd=cwd)
+    assert bad.returncode == 2 and "no such world" in bad.stderr
+
+
+def run_validate_sweep(cwd: Path) -> None:  # 9 full flights as written; 9 fast ones here
     out = _cli("validate", "--sweep", "--fast", cwd=cwd)
     assert out.returncode == 0, out.stderr
     assert out.stdout.count("the baseline") == 9 and "all cases beat the baseline" in out.stdout
@@ -276,7 +318,7 @@ def run_tasks_none(cwd: Path) -> None:  # the 60 s timeout as written; 2 s here
     assert out.returncode == 1 and "fail" in out.stdout and "failed: debris" in out.stderr
 
 
-def run_tasks_sweep(cwd: Path) -> None:  # 50 scripted runs as written (~2 min); 5 idle short ones here
+def run_tasks_sweep(cwd: Path) -> None:  # 150 scripted runs as written (~8 min); 5 idle short ones here
     out = _cli("tasks", "sweep", "all", "--seeds", "0", "--operator", "none", "--timeout", "0.5", cwd=cwd)
     assert out.returncode == 0, out.stderr
     lines = out.stdout.splitlines()
@@ -408,6 +450,10 @@ RUNS: dict[str, Callable[[Path], None]] = {
     "samavatar validate --fast": run_validate,
     "samavatar validate --json": run_validate_json,
     "samavatar validate --sweep": run_validate_sweep,
+    "samavatar validate --world ideal": run_validate_ideal,
+    "samavatar validate --sensitivity": run_validate_sensitivity,
+    "samavatar worlds": run_worlds,
+    "samavatar worlds paper-rig": run_worlds,
     "samavatar teleop --scene rig": run_teleop_rig,
     "samavatar teleop --host 0.0.0.0 --cert c.pem --key k.pem": run_teleop_lan,
     "samavatar teleop --record runs/session.jsonl": run_record_and_replay,
@@ -416,7 +462,7 @@ RUNS: dict[str, Callable[[Path], None]] = {
     "samavatar tasks run all --seed 3": run_tasks_all,
     "samavatar tasks run power --video runs/power.mp4": run_tasks_video,
     "samavatar tasks run debris --operator none": run_tasks_none,
-    "samavatar tasks sweep all --seeds 0-9": run_tasks_sweep,
+    "samavatar tasks sweep all --seeds 0-29": run_tasks_sweep,
     "samavatar teleop --scene power": run_teleop_task("power"),
     "samavatar faults list": run_faults_list,
     "samavatar faults run all": run_faults_all,
@@ -435,6 +481,7 @@ RUNS: dict[str, Callable[[Path], None]] = {
 }
 SKIPPED = {  # commands of the README that a test of its own runs
     "bash scripts/test.sh": "CI's own command (.ci/run): it runs this suite",
+    "samavatar calibrate": "~10 min as written; tests/test_calibration.py runs its fast mode and checks the output",
 }
 
 

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
-from samavatar.params import POSES
+from samavatar.params import DEFAULT_SIM, POSES
 from samavatar.sim.simulator import Simulator
 from samavatar.tendons import motors_from_joints
 
@@ -125,24 +127,114 @@ def test_an_open_hand_leaves_the_object_behind() -> None:
     assert abs(sim.data.xpos[obj][2] - z0) < 0.01
 
 
-def test_holding_force_is_near_the_papers_20_newtons() -> None:
-    sim, obj = grasp_bench("connector")
+def _lifted(kind: str) -> tuple[Simulator, int, Any]:
+    """The object grasped and lifted 7 cm, the table gone: only the hand holds it."""
+    sim, obj = grasp_bench(kind)
     c = hold(sim)
-    left = motors_from_joints(GRASP_Q)
-    hold_cmd = with_arms(c, left, None, np.array([1.0, 0.0]))
+    hold_cmd = with_arms(c, motors_from_joints(GRASP_Q), None, np.array([1.0, 0.0]))
     run_for(sim, hold_cmd, 2.0)
     c.z_ref_m += 0.07
     run_for(sim, hold_cmd, 2.0)
     table = sim.model.geom("table").id
-    sim.model.geom_contype[table] = sim.model.geom_conaffinity[table] = 0  # nothing but the hand holds it
+    sim.model.geom_contype[table] = sim.model.geom_conaffinity[table] = 0
+    return sim, obj, hold_cmd
+
+
+def _slip_pull(kind: str) -> float:
+    sim, obj, hold_cmd = _lifted(kind)
     pull = 0.0
-    while pull < 60.0:
+    while pull < 80.0:
         pull += 0.1  # 10 N/s, slow against the hand's dynamics
         sim.data.xfrc_applied[obj, 2] = -pull
         sim.step(hold_cmd(sim.state()))
         if np.linalg.norm(sim.data.xpos[obj] - sim.data.site_xpos[sim.ids.grasp_sites[0]]) > 0.04:
             break
-    assert 8.0 < pull < 40.0, f"slipped at {pull:.1f} N"
+    return pull
+
+
+def test_holding_force_is_the_papers_20_newtons() -> None:
+    # [paper]: holding force ~20 N. The 5 cm brick is the SoftHand-sized case; a slim cylinder
+    # is wrapped tighter and holds more
+    brick = _slip_pull("brick")
+    assert 17.0 < brick < 27.0, f"the brick slipped at {brick:.1f} N"
+    connector = _slip_pull("connector")
+    assert connector > 17.0, f"the connector slipped at {connector:.1f} N"
+
+
+def _slip_torque(kind: str, axis: int) -> float:
+    """Torque about a world axis at which the object turns 25 deg in the palm (10 N m/s)."""
+    sim, obj, hold_cmd = _lifted(kind)
+    palm = int(sim.model.site_bodyid[sim.ids.grasp_sites[0]])
+
+    def rel() -> np.ndarray:
+        return sim.data.xmat[palm].reshape(3, 3).T @ sim.data.xmat[obj].reshape(3, 3)
+
+    r0 = rel()
+    tau = 0.0
+    while tau < 6.0:
+        tau += 0.01
+        sim.data.xfrc_applied[obj, 3 + axis] = tau
+        sim.step(hold_cmd(sim.state()))
+        turned = np.degrees(np.arccos(np.clip((np.trace(rel() @ r0.T) - 1.0) / 2.0, -1.0, 1.0)))
+        gone = np.linalg.norm(sim.data.xpos[obj] - sim.data.site_xpos[sim.ids.grasp_sites[0]]) > 0.04
+        if turned > 25.0 or gone:
+            break
+    return tau
+
+
+def test_holding_torque_is_the_papers_2_newton_metres() -> None:
+    # [paper]: holding torque 2 N m; the brick about the axis across the fingers (world x here)
+    best = _slip_torque("brick", 0)
+    assert 1.7 < best < 3.0, f"the brick turned under {best:.2f} N m"
+    # about the other axes the three fingers give less, but the hand still holds the weight's lever
+    assert _slip_torque("brick", 2) > 0.8
+
+
+def test_arm_holds_the_papers_30_newtons_without_folding() -> None:
+    # [paper]: 30 N at the end effector. Airframe clamped; the push at the palm in each direction,
+    # at home and reaching forward: the elastic joints give a few degrees, none reaches its limit
+    limits = np.array(DEFAULT_SIM.arm.max_joint_torques_nm)
+    for q_left in (np.array(POSES["home"])[:5], np.array([0.0, 1.3, -0.4, 1.0, 0.0])):
+        for force in ([0.0, 0.0, -30.0], [30.0, 0.0, 0.0], [0.0, 30.0, 0.0], [0.0, 0.0, 30.0]):
+            sim = Simulator("rig")
+            sim.clamp_base()
+            q = np.array(POSES["home"])
+            q[:5] = q_left
+            sim.set_joint_configuration(q)
+            c = hold(sim)
+            cmd = with_arms(c, motors_from_joints(q_left), None)
+            run_for(sim, cmd, 1.0)
+            p0 = sim.data.site_xpos[sim.ids.palm_sites[0]].copy()
+            q0 = sim.truth().q_lb[:5]
+            hand = int(sim.model.site_bodyid[sim.ids.palm_sites[0]])
+            sim.push(force, 3.0, body=sim.model.body(hand).name)
+            run_for(sim, cmd, 2.5)
+            tau = np.abs(sim.data.actuator_force[sim.ids.arm_act[:5]])
+            moved = np.linalg.norm(sim.data.site_xpos[sim.ids.palm_sites[0]] - p0)
+            assert np.all(tau < 0.95 * limits), (q_left, force, tau)
+            assert 0.002 < moved < 0.08, (q_left, force, moved)  # compliant, not folded
+            assert np.degrees(np.abs(sim.truth().q_lb[:5] - q0)).max() < 8.0
+            assert np.linalg.norm(sim.truth().v_W) < 1e-6  # held still: a static equilibrium
+
+
+def test_wrist_holds_the_papers_6_newton_metres() -> None:
+    sim = Simulator("rig")
+    sim.clamp_base()
+    c = hold(sim)
+    home = np.array(POSES["home"])[:5]
+    cmd = with_arms(c, motors_from_joints(home), None)
+    run_for(sim, cmd, 1.0)
+    hand = int(sim.model.site_bodyid[sim.ids.palm_sites[0]])
+    axis_W = sim.data.xmat[hand].reshape(3, 3)[:, 2]  # z5: the wrist's axis
+    sim.data.xfrc_applied[hand, 3:] = 6.0 * axis_W
+    for _ in range(200):
+        sim.data.xfrc_applied[hand, 3:] = 6.0 * axis_W
+        sim.step(cmd(sim.state()))
+    q5 = sim.truth().q_lb[4]
+    tau5 = abs(float(sim.data.actuator_force[sim.ids.arm_act[4]]))
+    assert tau5 == pytest.approx(6.0, rel=0.1)  # the band carries it ...
+    assert tau5 < DEFAULT_SIM.arm.max_joint_torques_nm[4]  # ... inside its limit
+    assert 5.0 < abs(np.degrees(q5)) < 30.0  # turning elastically, not spinning
 
 
 def test_fingers_adapt_to_the_shape() -> None:

@@ -21,8 +21,10 @@ def rig():  # type: ignore[no-untyped-def]
     return w, mujoco.MjData(w.model)
 
 
-def _place(world, data, q_lb):  # type: ignore[no-untyped-def]
+def _place(world, data, q_lb, quat=None):  # type: ignore[no-untyped-def]
     mujoco.mj_resetDataKeyframe(world.model, data, 0)
+    if quat is not None:
+        data.qpos[world.ids.base_qpos + 3 : world.ids.base_qpos + 7] = quat
     data.qpos[world.ids.arm_qpos] = q_lb[:10]
     data.qpos[world.ids.head_qpos] = q_lb[10:]
     mujoco.mj_forward(world.model, data)
@@ -39,8 +41,11 @@ def test_palm_equals_dh_forward_kinematics(rig, rng) -> None:  # type: ignore[no
     for _ in range(30):
         q = random_q_lb(rng)
         # tilt and turn the base too, so the check covers the base transform
-        data.qpos[world.ids.base_qpos + 3 : world.ids.base_qpos + 7] = [1, 0, 0, 0]
-        T_WB = _place(world, data, q)
+        axis = rng.normal(size=3)
+        angle = rng.uniform(0.1, 0.6)
+        quat = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis / np.linalg.norm(axis)])
+        T_WB = _place(world, data, q, quat)
+        assert np.degrees(np.arccos(np.clip(T_WB[2, 2], -1, 1))) > 1.0  # really tilted
         for side in range(2):
             T = T_WB @ mount_transform(mounts[side]) @ ARM_DH.forward(q[5 * side : 5 * side + 5])
             site = world.ids.palm_sites[side]
@@ -117,16 +122,32 @@ def test_rotors_match_params() -> None:
     assert sum(m.actuator_gear[a, 5] for a in world.ids.rotor_act) == pytest.approx(0.0)
 
 
-def test_hover_keyframe_starts_in_equilibrium() -> None:
-    world = build_world("rig")
+@pytest.mark.parametrize("scene", ["rig", "crane"])
+def test_hover_keyframe_starts_in_equilibrium(scene: str) -> None:
+    # at rest in the keyframe nothing accelerates: the base (rotors carrying the hover wrench
+    # against the rope's F_t), the sagged elastic joints and the counterweight
+    world = build_world(scene)  # type: ignore[arg-type]
     data = mujoco.MjData(world.model)
     key = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_KEY, "hover")
     assert key >= 0
     mujoco.mj_resetDataKeyframe(world.model, data, key)
     mujoco.mj_forward(world.model, data)
-    np.testing.assert_allclose(data.qpos[world.ids.arm_qpos], POSES["home"][:10])
-    thrust = data.ctrl[world.ids.rotor_act].sum()
-    assert thrust == pytest.approx((DEFAULT_ROBOT.total_mass_kg - 15.0) * 9.80665, rel=1e-6)
+    ids = world.ids
+    b = ids.base_qvel
+    assert np.abs(data.qacc[b : b + 3]).max() < 0.01  # m/s^2 (0.42 m/s^2 before the rope was stretched)
+    assert np.abs(data.qacc[b + 3 : b + 6]).max() < 0.01  # rad/s^2
+    assert np.abs(data.qacc[ids.arm_qvel]).max() < 0.5  # the 0.1 kg links: 45 rad/s^2 unsagged
+    assert np.abs(data.qacc[ids.generator_qvel]).max() < 0.01
+    assert world.tether_force_n > 0.0
+    tension = abs(float(data.sensordata[ids.tether_tension_adr]))
+    assert tension == pytest.approx(world.tether_force_n, rel=0.002)
+    # the joints sit where gravity sags them under their stiffness: below home, by under a degree
+    sag = data.qpos[ids.arm_qpos] - np.array(POSES["home"][:10])
+    assert 0.0 < np.degrees(np.abs(sag)).max() < 1.0
+    # and a step of the simulator from there, rotors held at the keyframe, stays put
+    for _ in range(20):
+        mujoco.mj_step(world.model, data)
+    assert np.abs(data.qvel[b : b + 6]).max() < 0.002
 
 
 def test_assets_are_up_to_date() -> None:

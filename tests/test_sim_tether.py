@@ -21,6 +21,32 @@ def test_static_hover_in_the_rig() -> None:
     assert np.mean(log["tether_tension_n"]) == pytest.approx(m_c * G, rel=0.02)
     assert np.mean(log["thrust_n"]) == pytest.approx((DEFAULT_ROBOT.total_mass_kg - m_c) * G, rel=0.03)
     assert np.mean(log["tether_meas_n"]) == pytest.approx(m_c * G, rel=0.02)  # the load cell agrees
+    # [paper]: the drone lifts ~9 of ~24 kg, 27 % of its maximum thrust
+    assert 0.25 < np.mean(log["thrust_n"]) / DEFAULT_ROBOT.airframe.max_thrust_n < 0.28
+
+
+def test_the_hanging_robot_swings_with_the_pendulums_period() -> None:
+    # On the crane the robot hangs from the pulley: a sideways swing is a pendulum of the rope's
+    # length L whose restoring force is the rope's F_t, m x'' = -F_t x / L (the rotors carry the
+    # rest of the weight and hold the body level), so T = 2 pi sqrt(m L / F_t)
+    sim = Simulator("crane", seed=0)
+    c = hold(sim)
+    run_for(sim, c, 1.0)
+    sim.push([15.0, 0.0, 0.0], 0.3)
+    log = run_for(sim, c, 9.0)
+    x = log["p_W"][:, 0] - sim.world.layout.pulley_W[0]
+    t = log.t_s
+    ups = t[1:][(x[:-1] < 0.0) & (x[1:] >= 0.0)]
+    downs = t[1:][(x[:-1] > 0.0) & (x[1:] <= 0.0)]
+    crossings = np.sort(np.concatenate([ups, downs]))
+    assert len(crossings) >= 4, "it does not swing"
+    period = 2.0 * float(np.mean(np.diff(crossings)))
+    attach = sim.data.site_xpos[sim.ids.attach_site]
+    L = float(np.linalg.norm(sim.world.layout.pulley_W - attach))
+    m = sim.robot.total_mass_kg
+    expected = 2.0 * np.pi * np.sqrt(m * L / sim.world.tether_force_n)
+    assert period == pytest.approx(expected, rel=0.05)
+    assert np.ptp(x) > 0.02  # a real swing, not noise
 
 
 def test_altitude_step_shows_the_counterweight_inertia() -> None:

@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from samavatar.sim.realism import load_world
 from samavatar.sim.simulator import Simulator
 from samavatar.tasks.monitor import TaskMonitor
 from samavatar.tasks.runner import run_task
@@ -18,6 +19,8 @@ from samavatar.tasks.scenes import HOOK_OPENING, PIN_LEN, PLUG_HALF_LEN, SECURE_
 from samavatar.tasks.scripts import SCRIPTS
 from samavatar.teleop.local import LocalOperator
 from samavatar.teleop.server import RobotSide
+
+PAPER_RIG = load_world("paper-rig")
 
 
 def _setup(task: str, seed: int = 0) -> tuple[Simulator, TaskMonitor]:
@@ -249,7 +252,7 @@ def test_task_scenes_open_for_teleoperation() -> None:
 def test_scripted_operator_completes_the_task_and_the_base_stays_steady(task: str) -> None:
     """Through the protocol only. The contact events: hands pushing bricks over the table, squeezing
     plugs and pushing one onto the other, a hook pushed up onto a bar, a palm lifting the lever."""
-    r = run_task(task, seed=4, timeout_s=60.0)
+    r = run_task(task, seed=4, timeout_s=60.0, world=PAPER_RIG)  # the world task runs default to
     assert r["success"] is True, r["events"]
     assert r["mujoco_warnings"] == {}
     assert r["peak_tilt_deg"] < 5.0  # the rig allows ~30 deg; contact pushes it ~1-2 deg

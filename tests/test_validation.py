@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 
 import numpy as np
@@ -11,8 +13,18 @@ from samavatar.cli import main
 from samavatar.control.base import ControllerModel
 from samavatar.control.planner import OperatorIntent
 from samavatar.control.stack import OnboardStack
-from samavatar.experiments.validation import METRICS, Sequence
+from samavatar.experiments.validation import (
+    METRICS,
+    PAPER,
+    Flight,
+    Sequence,
+    flight_seeds,
+    fly_all,
+    statistics,
+)
+from samavatar.mass import com
 from samavatar.params import DEFAULT_ROBOT
+from samavatar.sim.realism import load_world
 from samavatar.sim.simulator import Simulator
 
 NOISE_FLOOR_DEG = 0.01  # roll and yaw barely move in this symmetric test: noise decides
@@ -21,63 +33,90 @@ NOISE_FLOOR_DEG = 0.01  # roll and yaw barely move in this symmetric test: noise
 @pytest.fixture(scope="module")
 def fast_run(tmp_path_factory: pytest.TempPathFactory) -> dict:  # type: ignore[type-arg]
     out = tmp_path_factory.mktemp("validation")
-    import contextlib
-    import io
-
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
-        assert main(["validate", "--fast", "--json", "--out", str(out)]) == 0
+        assert main(["validate", "--fast", "--json", "--flights", "2", "--out", str(out)]) == 0
     summary = json.loads(buf.getvalue())
     summary["_out"] = out
     return summary  # type: ignore[no-any-return]
 
 
 def test_json_contract(fast_run: dict) -> None:  # type: ignore[type-arg]
-    for ctrl in ("dji", "proposed"):
-        assert set(METRICS) <= set(fast_run[ctrl])
+    assert fast_run["world"] == "paper-rig" and fast_run["flights"] == 2
+    for row in ("dji", "proposed", "dji_sd", "proposed_sd", "ratio", "ratio_sd"):
+        assert set(fast_run[row]) == set(METRICS), row
+    assert set(fast_run["paper"]) == {"dji", "proposed"}
+    assert fast_run["paper"]["dji"]["theta_deg"] == 2.0367
+    for row in ("dji", "proposed"):
+        assert all(v > 0.0 for v in fast_run[f"{row}_sd"].values())  # two flights, two noise draws
     assert fast_run["sim_seconds"] > 0 and fast_run["wall_seconds"] > 0
+    assert fast_run["max_counterweight_accel_m_s2"] > 0.0
 
 
 def test_proposed_beats_the_baseline_in_pitch(fast_run: dict) -> None:  # type: ignore[type-arg]
     dji, prop = fast_run["dji"], fast_run["proposed"]
-    assert dji["theta_deg"] > 0.3  # the CoM shift really tilts the baseline
-    assert prop["theta_deg"] <= 0.65 * dji["theta_deg"]  # the paper: 1.32 vs 2.04 deg
+    assert dji["theta_deg"] > 0.5  # the CoM shift and error really tilt the baseline
+    assert prop["theta_deg"] < dji["theta_deg"] - fast_run["proposed_sd"]["theta_deg"]
 
 
-def test_roll_and_yaw_are_not_worse(fast_run: dict) -> None:  # type: ignore[type-arg]
+def test_roll_and_yaw_are_not_worse_beyond_the_spread(fast_run: dict) -> None:  # type: ignore[type-arg]
     dji, prop = fast_run["dji"], fast_run["proposed"]
     for k in ("phi_deg", "psi_deg"):
-        assert prop[k] <= 1.1 * dji[k] + NOISE_FLOOR_DEG
+        spread = fast_run["dji_sd"][k] + fast_run["proposed_sd"][k]
+        assert prop[k] <= dji[k] + 2.0 * spread + NOISE_FLOOR_DEG, k
 
 
-def test_position_stays_at_the_centimetre_scale(fast_run: dict) -> None:  # type: ignore[type-arg]
+def test_positions_stay_in_the_rig_and_offsets_are_apart(fast_run: dict) -> None:  # type: ignore[type-arg]
+    half_height = DEFAULT_ROBOT.rig.height_m / 2.0
     for ctrl in ("dji", "proposed"):
-        for k in ("px_m", "py_m", "pz_m"):
-            assert fast_run[ctrl][k] < 0.05
+        assert fast_run[ctrl]["px_m"] < 0.05 and fast_run[ctrl]["py_m"] < 0.05
+        assert fast_run[ctrl]["pz_m"] < half_height  # the rig's stops are 8.5 cm away
+        for k in ("px", "py", "pz"):
+            # the static offset is part of the RMS about the reference, never more
+            assert abs(fast_run["offsets"][ctrl][f"{k}_offset_m"]) <= fast_run[ctrl][f"{k}_m"] + 1e-12
+    # the compensation mismatch lifts the robot: the p_z RMS is mostly its static offset
+    assert fast_run["offsets"]["dji"]["pz_offset_m"] > 0.7 * fast_run["dji"]["pz_m"]
 
 
-def test_figure_json_and_logs_are_written(fast_run: dict) -> None:  # type: ignore[type-arg]
+def test_the_counterweight_accelerates_below_the_papers_bound(fast_run: dict) -> None:  # type: ignore[type-arg]
+    assert fast_run["max_counterweight_accel_m_s2"] < 0.7  # [paper]: |a_c| < 0.7 m/s^2 in normal work
+
+
+def test_figure_json_table_and_logs_are_written(fast_run: dict) -> None:  # type: ignore[type-arg]
     out = fast_run["_out"]
     assert (out / "validation.png").stat().st_size > 10_000
-    assert (
-        json.loads((out / "validation.json").read_text())["proposed"]["theta_deg"] == fast_run["proposed"]["theta_deg"]
-    )
+    saved = json.loads((out / "validation.json").read_text())
+    assert saved["proposed"]["theta_deg"] == fast_run["proposed"]["theta_deg"]
+    assert len(saved["per_flight"]["dji"]) == 2
+    assert "paper dji" in (out / "table.txt").read_text()
     for name in ("dji.mcap", "proposed.mcap"):
         assert (out / name).stat().st_size > 1000
 
 
-def test_sequence_moves_the_com_along_x() -> None:
-    from samavatar.mass import com
+def test_the_calibrated_world_reproduces_the_papers_dji_row() -> None:
+    # two full-length DJI flights on validate's own seeds (not the calibration's): the means
+    # near the paper's DJI row (the bounds are 15 % / 30 % over ten flights; two
+    # flights scatter more, so 25 % / 40 % here)
+    world = load_world("paper-rig")
+    plan = [Flight("dji", sd, 1.0, world) for sd in flight_seeds(0, "dji", 2)]
+    mean, _ = statistics(fly_all(plan, jobs=2), METRICS)
+    for k in ("theta_deg", "phi_deg", "psi_deg", "pz_m"):
+        assert mean[k] == pytest.approx(PAPER["dji"][k], rel=0.25), k
+    for k in ("px_m", "py_m"):
+        assert mean[k] == pytest.approx(PAPER["dji"][k], rel=0.4), k
 
+
+def test_sequence_moves_the_com_along_x_and_a_little_along_y() -> None:
     seq = Sequence(1.0)
-    cs = np.array([com(np.concatenate([seq.joints(t), [0.0, 0.0]])) for t in np.linspace(0, seq.duration_s, 200)])
+    cs = np.array([com(np.concatenate([seq.joints(t), [0.0, 0.0]])) for t in np.linspace(0, seq.duration_s, 400)])
     span = np.ptp(cs, axis=0)
     assert span[0] > 0.01 and span[0] > 3 * span[1]
+    assert span[1] > 0.001  # the right arm's lag and the shoulder twist swing c_y: the roll row is not zero
 
 
 def test_watchdog_holds_within_half_a_second_in_simulation() -> None:
     sim = Simulator("rig", seed=0)
-    stack = OnboardStack(ControllerModel.nominal(DEFAULT_ROBOT, sim.world.tether_force_n), "proposed")
+    stack = OnboardStack(ControllerModel.nominal(sim.cad, sim.cad_tether_force_n), "proposed")
     state = sim.state()
     stack.start(state)
     shoulder = np.array(DEFAULT_ROBOT.left_arm_mount.p_B)

@@ -36,7 +36,7 @@ def hold_controller_for(sim: Simulator) -> HoldController:
 
     origin = sim.world.layout.body_origin_W
     return HoldController(
-        ControllerModel.nominal(sim.robot, sim.world.tether_force_n),
+        ControllerModel.nominal(sim.cad, sim.cad_tether_force_n),
         z_ref_m=float(origin[2]),
         hold_xy_W=None if sim.scene == "rig" else (float(origin[0]), float(origin[1])),
     )
@@ -51,7 +51,7 @@ def _cmd_sim(args: argparse.Namespace) -> int:
         for path in write_assets(args.export):
             print(path)
         return 0
-    sim = Simulator(args.scene, generator=args.generator, seed=args.seed)
+    sim = Simulator(args.scene, generator=args.generator, seed=args.seed, spec=args.world)
     for fault in args.fault:
         sim.inject(fault)
     controller = hold_controller_for(sim)
@@ -62,7 +62,12 @@ def _cmd_sim(args: argparse.Namespace) -> int:
         log_path=args.log,
         progress=not args.json and not args.quiet,
         label=f"sim {args.scene}",
-        meta={"seed": args.seed, "controller": "hold", "faults": [f.describe() for f in args.fault]},
+        meta={
+            "seed": args.seed,
+            "controller": "hold",
+            "world": args.world.label,
+            "faults": [f.describe() for f in args.fault],
+        },
     )
     summary = hover_summary(log, sim, wall, args.duration)
     if args.log:
@@ -71,7 +76,7 @@ def _cmd_sim(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     else:
         print(
-            f"scene {summary['scene']}: {args.duration:.1f} s simulated in {wall:.2f} s "
+            f"scene {summary['scene']}, world {args.world.label}: {args.duration:.1f} s simulated in {wall:.2f} s "
             f"({summary['real_time_factor']:.1f}x real time)"
         )
         print(
@@ -104,7 +109,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
     from samavatar.sim.simulator import Simulator
 
-    sim = Simulator(args.scene, generator=args.generator)
+    sim = Simulator(args.scene, generator=args.generator, spec=args.world)
     controller = hold_controller_for(sim)
     with mujoco.viewer.launch_passive(sim.model, sim.data) as viewer:
         import time as _time
@@ -118,14 +123,53 @@ def _cmd_view(args: argparse.Namespace) -> int:
     return 0
 
 
+def _world_arg(text: str) -> Any:
+    """argparse type of --world: a shipped world's name or a world file."""
+    from samavatar.params import ParameterError
+    from samavatar.sim.realism import load_world
+
+    try:
+        return load_world(text)
+    except ParameterError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def add_world_option(p: argparse.ArgumentParser, default: str = "paper-rig") -> None:
+    from samavatar.sim.realism import world_names
+
+    p.add_argument(
+        "--world",
+        type=_world_arg,
+        default=default,
+        help=f"the simulated world: {' or '.join(world_names())} (shipped) or a world file (.toml); default {default}",
+    )
+
+
 def _cmd_validate(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from samavatar.experiments.validation import sweep, sweep_table, table, validate
+    from samavatar.experiments.validation import (
+        sensitivity,
+        sensitivity_table,
+        sweep,
+        sweep_table,
+        table,
+        validate,
+    )
 
+    out_dir = None if args.no_output else Path(args.out)
+    progress = not args.json
     if args.sweep:
-        out_dir = None if args.no_output else Path(args.out)
-        result = sweep(fast=args.fast, seed=args.seed, error=args.error, progress=not args.json, out_dir=out_dir)
+        result = sweep(
+            fast=args.fast,
+            seed=args.seed,
+            error=args.error,
+            world=args.world,
+            flights=args.flights or 1,
+            jobs=args.jobs,
+            progress=progress,
+            out_dir=out_dir,
+        )
         if args.json:
             print(json.dumps(result))
         else:
@@ -133,29 +177,98 @@ def _cmd_validate(args: argparse.Namespace) -> int:
             if out_dir is not None:
                 print(f"figure {result['figure']}, table {result['table']}, summary {out_dir / 'sweep.json'}")
         return 0
-    out = None if args.no_output else Path(args.out)
-    summary = validate(fast=args.fast, seed=args.seed, out_dir=out, progress=not args.json)
+    if args.sensitivity:
+        result = sensitivity(
+            fast=args.fast,
+            seed=args.seed,
+            world=args.world,
+            flights=args.flights,
+            jobs=args.jobs,
+            progress=progress,
+            out_dir=out_dir,
+        )
+        if args.json:
+            print(json.dumps(result))
+        else:
+            print(sensitivity_table(result))
+            if out_dir is not None:
+                print(f"figure {result['figure']}, summary {out_dir / 'sensitivity.json'}")
+        return 0
+    summary = validate(
+        fast=args.fast,
+        seed=args.seed,
+        world=args.world,
+        flights=args.flights,
+        jobs=args.jobs,
+        out_dir=out_dir,
+        progress=progress,
+    )
     if args.json:
+        summary.pop("per_flight", None)
         print(json.dumps(summary))
         return 0
     print(
-        "Control validation (paper Sec. VI-B, Table IV) in the simulated test rig"
-        f"{' (fast mode)' if args.fast else ''}: {summary['sim_seconds']:.0f} s simulated in "
-        f"{summary['wall_seconds']:.1f} s ({summary['real_time_factor']:.1f}x real time)"
+        f"Control validation (paper Sec. VI-B, Table IV) in the simulated test rig, world {summary['world']} "
+        f"v{summary['world_version']}{' (fast mode)' if args.fast else ''}: {summary['flights']} flights per "
+        f"controller, {summary['sim_seconds']:.0f} s simulated in {summary['wall_seconds']:.1f} s "
+        f"({summary['real_time_factor']:.1f}x real time)"
     )
-    print(table({k: summary[k] for k in ("dji", "proposed", "ratio")}))
-    paper = summary["paper_real_robot"]
-    print(
-        f"paper (real robot): theta RMS {paper['dji']['theta_deg']:.4f} deg (DJI) vs "
-        f"{paper['proposed']['theta_deg']:.4f} deg (proposed), ratio "
-        f"{paper['proposed']['theta_deg'] / paper['dji']['theta_deg']:.3f}"
-    )
-    if out is not None:
-        print(f"figure {summary['figure']}, summary {out / 'validation.json'}, logs {', '.join(summary['logs'])}")
+    print(table(summary))
+    print(f"max |a_c| of the counterweight: {summary['max_counterweight_accel_m_s2']:.3f} m/s^2 (paper: < 0.7)")
+    print(f"note: {summary['note']}")
+    if out_dir is not None:
+        print(f"figure {summary['figure']}, summary {out_dir / 'validation.json'}, logs {', '.join(summary['logs'])}")
     return 0
 
 
-def robot_side_for(scene: str, seed: int = 0, scale: float = 1.0, arm_task: str = "position") -> Any:
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from samavatar.experiments.calibration import calibrate, report_text
+
+    report = calibrate(
+        fast=args.fast,
+        flights=args.flights,
+        jobs=args.jobs,
+        out=None if args.no_output else Path(args.out),
+        write=Path(args.write) if args.write else None,
+        progress=not args.json,
+    )
+    if args.json:
+        report.pop("history", None)
+        print(json.dumps(report))
+        return 0
+    print(report_text(report))
+    if "world_file" in report:
+        print(f"world {report['world_file']}, figure {report['figure']}, report {Path(args.out) / 'calibration.json'}")
+    if "written" in report:
+        print(f"written to {report['written']}")
+    return 0
+
+
+def _cmd_worlds(args: argparse.Namespace) -> int:
+    from dataclasses import fields
+
+    from samavatar.sim.realism import Imperfections, world_names
+
+    if args.name is None:
+        for name in world_names():
+            w = _world_arg(name)
+            print(f"{w.name:12s} v{w.version}  {w.description}")
+        return 0
+    w = args.name
+    if args.json:
+        print(json.dumps(w.summary()))
+        return 0
+    print(f"world {w.name} v{w.version}: {w.description}")
+    for k, v in w.provenance:
+        print(f"  {k}: {v}")
+    for f in fields(Imperfections):
+        print(f"  {f.metadata['group']}.{f.name} = {getattr(w.imperfections, f.name)}  ({f.metadata['why']})")
+    return 0
+
+
+def robot_side_for(scene: str, seed: int = 0, scale: float = 1.0, arm_task: str = "position", world: Any = None) -> Any:
     """The robot for `samavatar teleop --scene`: a plain scene, or a task scene in the rig."""
     from samavatar.tasks.scenes import TASKS, build
     from samavatar.teleop.server import RobotSide
@@ -171,6 +284,7 @@ def robot_side_for(scene: str, seed: int = 0, scale: float = 1.0, arm_task: str 
             extra_xml=layout.extra_xml,
             scale=scale,
             arm_task=arm_task,  # type: ignore[arg-type]
+            world=world,
         )
         # the referee runs for a person too: plugs mate, the hook snaps on, the switch latches
         monitor = TaskMonitor(robot.sim, layout)
@@ -181,7 +295,7 @@ def robot_side_for(scene: str, seed: int = 0, scale: float = 1.0, arm_task: str 
             "events": [[round(t, 2), e] for t, e in monitor.events[-8:]],
         }
         return robot
-    return RobotSide(scene, seed=seed, scale=scale, arm_task=arm_task)  # type: ignore[arg-type]
+    return RobotSide(scene, seed=seed, scale=scale, arm_task=arm_task, world=world)  # type: ignore[arg-type]
 
 
 def _default_gl_backend() -> None:
@@ -198,7 +312,7 @@ def _cmd_teleop(args: argparse.Namespace) -> int:
     from samavatar.teleop.server import TeleopServer, VideoConfig
 
     video = VideoConfig(args.video_width, args.video_height, args.fps, enabled=not args.no_video)
-    robot = robot_side_for(args.scene, seed=args.seed, scale=args.scale, arm_task=args.arm_task)
+    robot = robot_side_for(args.scene, seed=args.seed, scale=args.scale, arm_task=args.arm_task, world=args.world)
     for fault in args.fault:
         robot.sim.inject(fault)
     if args.log:
@@ -216,7 +330,8 @@ def _cmd_teleop(args: argparse.Namespace) -> int:
 
     def ready() -> None:
         print(
-            f"samavatar teleop: scene {args.scene}, arm task {args.arm_task}, hand scale {args.scale:g}; "
+            f"samavatar teleop: scene {args.scene}, world {args.world.label}, arm task {args.arm_task}, "
+            f"hand scale {args.scale:g}; "
             f"operator page at {server.url}",
             flush=True,
         )
@@ -263,6 +378,7 @@ def _cmd_tasks(args: argparse.Namespace) -> int:
             video=video,
             video_camera=args.camera,
             faults=args.fault,
+            world=args.world,
             log=None
             if args.log is None
             else (
@@ -313,7 +429,7 @@ def _cmd_faults_run(args: argparse.Namespace) -> int:
     import os
 
     jobs = args.jobs if args.jobs is not None else min(os.cpu_count() or 1, len(names))
-    results = run_all(names, seed=args.seed, after_s=args.after, progress=not args.json, jobs=jobs)
+    results = run_all(names, seed=args.seed, after_s=args.after, progress=not args.json, jobs=jobs, world=args.world)
     print(json.dumps(results) if args.json else table(results))
     bad = [n for n, r in results.items() if n != "none" and not (r["detected"] and r["survived"])]
     if "none" in results and results["none"]["false_alarms"]:
@@ -353,7 +469,9 @@ def _cmd_tasks_sweep(args: argparse.Namespace) -> int:
             verdict = "SUCCESS" if r["success"] else "fail"
             print(f"[{done}/{total}] {r['task']} seed {r['seed']}: {verdict} {r['duration_s']:.1f} s", file=sys.stderr)
 
-    out = sweep(names, seeds, operator=args.operator, timeout_s=args.timeout, jobs=jobs, progress=progress)
+    out = sweep(
+        names, seeds, operator=args.operator, timeout_s=args.timeout, jobs=jobs, progress=progress, world=args.world
+    )
     if args.json:
         print(json.dumps(out))
         return 0
@@ -475,14 +593,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--export", metavar="DIR", default=None, help="write the MJCF files to DIR and exit")
+    add_world_option(p)
     add_fault_option(p, "its start in simulated seconds")
     p.set_defaults(func=_cmd_sim)
 
     p = add("validate", "the paper's control-validation experiment: DJI only vs proposed")
     p.add_argument("--fast", action="store_true", help="a 4x faster, shorter sequence (what the tests run)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--seed", type=SEED, default=0, help="seed of the sensor noise (both runs share it)")
+    p.add_argument("--seed", type=SEED, default=0, help="seed of the flights' noise (each flight draws its own)")
     p.add_argument("--out", default="runs/validation", help="where the figure, JSON, table and logs go")
+    add_world_option(p)
+    p.add_argument(
+        "--flights", type=int_in(1, 1000), default=None, help="flights per controller (default 10; --fast: 3)"
+    )
+    p.add_argument("--jobs", type=int_in(1, 64), default=None, help="processes in parallel (default: the CPUs, <= 8)")
+    p.add_argument(
+        "--sensitivity",
+        action="store_true",
+        help="how the proposed row moves with what the DJI row cannot tell: known CoM error, b_Phi error, PI loop",
+    )
     p.add_argument("--no-output", action="store_true", help="write no files")
     p.add_argument(
         "--sweep", action="store_true", help="model-error study: the controller's mass, CoM and b_Phi off by +-error"
@@ -491,6 +620,21 @@ def build_parser() -> argparse.ArgumentParser:
         "--error", type=float_in(0.0, 0.9, open_lo=True), default=0.2, help="relative model error of the sweep"
     )
     p.set_defaults(func=_cmd_validate)
+
+    p = add("calibrate", "fit the paper-rig world to the real rig: DJI-only experiments, the paper's DJI row")
+    p.add_argument("--fast", action="store_true", help="a short, coarse fit (what the tests run)")
+    p.add_argument("--flights", type=int_in(1, 100), default=None, help="DJI flights per fit iteration (default 6)")
+    p.add_argument("--jobs", type=int_in(1, 64), default=None, help="processes in parallel (default: the CPUs, <= 8)")
+    p.add_argument("--out", default="runs/calibration", help="where the world file, report and figure go")
+    p.add_argument("--write", default=None, metavar="FILE", help="also write the fitted world here")
+    p.add_argument("--no-output", action="store_true", help="write no files (unless --write)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_calibrate)
+
+    p = add("worlds", "list the shipped worlds, or show one world's figures with their reasons")
+    p.add_argument("name", nargs="?", type=_world_arg, default=None, help="a world name or file")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_worlds)
 
     p = add("teleop", "serve the operator station: simulator in real time, web page, WebSocket")
     p.add_argument(
@@ -527,6 +671,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_fault_option(p, "its start in seconds after the server starts")
     p.add_argument("--log", default=None, help="write every signal at 100 Hz to this MCAP file")
+    add_world_option(p)
     p.set_defaults(func=_cmd_teleop)
 
     p = add("replay", "send a recorded operator session to a running `samavatar teleop`")
@@ -557,6 +702,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="write every signal at 100 Hz to this MCAP file (with 'all': PATH_task.mcap)",
     )
+    add_world_option(p)
     p.set_defaults(func=_cmd_tasks, command="tasks")
     p = add("sweep", "run tasks over many seeds: success rate and worst figures per task", tsub)
     p.add_argument("name", nargs="?", default="all", choices=["all", *TASK_NAMES], help="which task")
@@ -568,6 +714,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=int_in(1, 1024), default=None, help="processes in parallel (None: one per CPU)")
     p.add_argument("--json", action="store_true", help="print one JSON object keyed by task")
     p.add_argument("--quiet", action="store_true", help="no line per finished run")
+    add_world_option(p)
     p.set_defaults(func=_cmd_tasks_sweep, command="tasks")
 
     p = add("faults", "inject faults into the flying robot: detected, survived, and what the stack did")
@@ -582,11 +729,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--after", type=float_in(0.5, 60.0), default=3.0, help="seconds simulated after the fault begins")
     p.add_argument("--json", action="store_true", help="print one JSON object keyed by fault name")
     p.add_argument("--jobs", type=int_in(1, 1024), default=None, help="processes in parallel (None: one per CPU)")
+    add_world_option(p, default="ideal")
     p.set_defaults(func=_cmd_faults_run, command="faults")
 
     p = add("view", "open MuJoCo's interactive viewer on a scene (needs a display)")
     p.add_argument("--scene", choices=scenes, default="rig", help="which scene")
     p.add_argument("--generator", choices=["counterweight", "springs"], default=None, help="force generator")
+    add_world_option(p)
     p.set_defaults(func=_cmd_view)
     return parser
 

@@ -623,9 +623,12 @@ class ArmCompliance:
     band_damping: float = 1.0
     joint_damping: float = 0.05  # bearing friction of the printed joints
     armature: float = 0.002  # link-side inertia of pulleys and toothed profiles
-    # Tendons and bands transmit at most this torque (6 N m at the end effector [paper],
-    # plus margin for the elbow holding the arm).
-    max_joint_torque_nm: float = 8.0
+    # Tendons, bands and servos transmit at most these joint torques [N m]: sized so that the
+    # paper's end-effector limits, 30 N of force and 6 N m of torque ([paper] Sec. III-A), are
+    # held anywhere in the workspace without a joint giving way: 30 N on the 0.47 m of the
+    # straight arm is 14 N m at q2 (+ ~2 N m of the arm's own weight), 0.36 m from q3, 0.22 m
+    # from q4 (+ the 6 N m), 6 N m about the wrist q5; each with ~20 % margin.
+    max_joint_torques_nm: tuple[float, ...] = (16.0, 20.0, 16.0, 14.0, 8.0)
     mechanical_margin_rad: float = 0.1  # hard stops this far outside the software limits
     servo_time_constant_s: float = 0.02  # motor position loop of the driver boards
     motor_bus_rate_hz: float = 200.0  # [onboard] motor references at 200 Hz
@@ -633,9 +636,9 @@ class ArmCompliance:
     def __post_init__(self) -> None:
         _tuple_len("arm_compliance.joint_stiffness_nm_rad", self.joint_stiffness_nm_rad, 5, positive=True)
         _tuple_len("arm_compliance.band_damping_per_joint", self.band_damping_per_joint, 5)
+        _tuple_len("arm_compliance.max_joint_torques_nm", self.max_joint_torques_nm, 5, positive=True)
         for name in (
             "elbow_stiffness_nm_rad",
-            "max_joint_torque_nm",
             "servo_time_constant_s",
             "motor_bus_rate_hz",
         ):
@@ -678,14 +681,16 @@ class HandModel:
     joint_range_rad: float = 1.6
     joint_stiffness: float = 0.05  # opening spring [N m/rad]
     joint_damping: float = 0.004
-    friction: float = 1.2  # silicone-covered phalanges
+    friction: float = 2.0  # silicone-covered pads: rubber on dry wood or plastic reaches 1-2
     synergy_length_closed: float = 8.4  # tendon length (sum of the six joint angles) at closure 1
     synergy_kp: float = 2.0  # motor position loop on the tendon [N m per rad of tendon]
     synergy_kv: float = 0.02
-    # Tendon torque limit [N m]: a connector-sized cylinder held by the three fingers slips
-    # under a ~23 N pull loaded at 10 N/s, a 5 cm brick under ~12 N; the paper gives ~20 N.
-    # Higher limits squeeze small objects out of this three-finger model.
-    synergy_max_force: float = 0.25
+    # Tendon torque limit [N m], with the pads' friction below: sized to the paper's SoftHand
+    # (holding force ~20 N, holding torque 2 N m): a 5 cm brick slips under a ~22 N pull loaded
+    # at 10 N/s and turns in the hand under ~2.0 N m; a connector-sized cylinder holds ~40 N
+    # and ~1 N m (tests/test_sim_arm_hand.py). Above ~0.45 the three fingers squeeze the
+    # 25 mm cylinder out of the hand.
+    synergy_max_force: float = 0.37
     grasp_point_z_m: float = 0.05  # where a grasped object sits, along z5
 
     def __post_init__(self) -> None:
@@ -709,9 +714,18 @@ class AutopilotParams:
     max_rate_cmd_rad_s: float = 5.0  # DJI onboard SDK horizontal angular rate limit
     max_yaw_rate_cmd_rad_s: float = math.radians(150.0)  # DJI onboard SDK yaw rate limit
     max_thrust_fraction: float = 1.0  # vertical thrust command in [0, 1] of the maximum
+    # Structures a real A3 might have (samavatar.sim.realism sets them per world):
+    integral_gain_1_s: float = 0.0  # rate loop M = b (e + ki int e); 0: P only, as the paper assumes
+    integral_limit_nm: float = 10.0  # anti-windup: the integral's moment stays within this
+    moment_time_constant_s: float = 0.0  # first-order lag of the commanded moment; 0: none
+    max_angle_rate_rad_s: float = 5.0  # angle mode's rate demand is limited to this
 
     def __post_init__(self) -> None:
         _positive("autopilot.inner_rate_hz", self.inner_rate_hz)
+        for name in ("integral_gain_1_s", "moment_time_constant_s"):
+            _non_negative(f"autopilot.{name}", getattr(self, name))
+        _positive("autopilot.integral_limit_nm", self.integral_limit_nm)
+        _positive("autopilot.max_angle_rate_rad_s", self.max_angle_rate_rad_s)
         _vec3("autopilot.rate_gain_nms_rad", self.rate_gain_nms_rad)
         for i, v in enumerate(self.rate_gain_nms_rad):
             _positive(f"autopilot.rate_gain_nms_rad[{i}]", v)
@@ -766,13 +780,16 @@ class WorldLayout:
     generator_drop_m: float = 1.2  # counterweight hangs this far below the adjuster
     generator_travel_m: float = 0.8  # guide length either way
     guide_damping: float = 2.0  # friction of the counterweight guide [N s/m]
+    guide_friction_n: float = 0.0  # Coulomb friction of the guide and pulleys [N] (a world's imperfection)
     spring_cart_kg: float = 0.2  # "negligible" cart mass of the spring generator
     # Dyneema rope with its pulleys: stiff but not rigid (time constant, damping ratio)
     tether_solref: tuple[float, float] = (0.004, 1.0)
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            if f.name != "tether_solref":
+            if f.name == "guide_friction_n":
+                _non_negative(f"world.{f.name}", self.guide_friction_n)
+            elif f.name != "tether_solref":
                 _positive(f"world.{f.name}", getattr(self, f.name))
         if self.pulley_height_m <= self.body_height_m + 1.0:
             raise ParameterError("world.pulley_height_m must be at least 1 m above world.body_height_m")
@@ -899,8 +916,11 @@ class PlannerParams:
     max_head_rate_rad_s: float = 2.0
     max_closure_rate_1_s: float = 1.0
     hand_reach_margin_m: float = 0.02  # targets stay this far inside the arm's reach
-    # altitude band around the starting height (the rig allows +-8.5 cm)
-    altitude_band_m: float = 0.07
+    # altitude band of the reference around the starting height: the rig's +-8.5 cm of travel,
+    # plus room for the operator to trim a compensation mismatch (the altitude law has no
+    # integrator: 1 kg too much counterweight floats the robot m_c g / (m k1) ~ 10 cm up, and
+    # only a reference that far down brings it back to the rig's middle)
+    altitude_band_m: float = 0.12
     # The camera's view pitch below the horizon at the operator's neutral head pose: the
     # head's built-in 0.52 rad (Table III) plus 0.63 rad of neck pitch. With the built-in
     # tilt alone the palms at home sit ~48 deg below the optical axis, outside a ZED Mini's

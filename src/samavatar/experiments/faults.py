@@ -34,6 +34,7 @@ from samavatar.control.link import InputGate
 from samavatar.control.planner import OperatorIntent
 from samavatar.control.stack import OnboardStack, reaction_for
 from samavatar.sim.faults import FAULT_NAMES, LINK_KINDS, Fault, LinkFaults
+from samavatar.sim.realism import WorldSpec
 from samavatar.sim.simulator import Simulator
 
 
@@ -91,13 +92,15 @@ class ScriptedOperator:
         return OperatorIntent(t, 0.04 * math.sin(w * t) + dip, 0.0, hands, self.view.copy(), closure)
 
 
-def run_one(name: str, *, seed: int = 0, warmup_s: float = 1.5, after_s: float = 3.0) -> dict[str, Any]:
+def run_one(
+    name: str, *, seed: int = 0, warmup_s: float = 1.5, after_s: float = 3.0, world: WorldSpec | None = None
+) -> dict[str, Any]:
     table = scenarios(warmup_s)
     if name != "none" and name not in table:
         raise ValueError(f"fault must be one of {', '.join(FAULT_NAMES)} (or none, all); got {name!r}")
     sc = table[name] if name != "none" else Scenario(None, ())
-    sim = Simulator("rig", seed=seed)
-    model = ControllerModel.nominal(sim.robot, sim.world.tether_force_n)
+    sim = Simulator("rig", seed=seed, spec=world)
+    model = ControllerModel.nominal(sim.cad, sim.cad_tether_force_n)
     stack = OnboardStack(model, "proposed")
     state = sim.state()
     stack.start(state)
@@ -199,7 +202,13 @@ def run_one(name: str, *, seed: int = 0, warmup_s: float = 1.5, after_s: float =
 
 
 def run_all(
-    names: list[str], *, seed: int = 0, after_s: float = 3.0, progress: bool = False, jobs: int = 1
+    names: list[str],
+    *,
+    seed: int = 0,
+    after_s: float = 3.0,
+    progress: bool = False,
+    jobs: int = 1,
+    world: WorldSpec | None = None,
 ) -> dict[str, Any]:
     """Run each fault's flight (``jobs`` processes in parallel); results in the order of ``names``."""
     out: dict[str, Any] = {}
@@ -213,12 +222,12 @@ def run_all(
     if jobs <= 1 or len(names) <= 1:
         for i, name in enumerate(names):
             show(i + 1, name)
-            out[name] = run_one(name, seed=seed, after_s=after_s)
+            out[name] = run_one(name, seed=seed, after_s=after_s, world=world)
     else:
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
         with ProcessPoolExecutor(max_workers=min(jobs, len(names))) as pool:
-            futures = {pool.submit(run_one, name, seed=seed, after_s=after_s): name for name in names}
+            futures = {pool.submit(run_one, name, seed=seed, after_s=after_s, world=world): name for name in names}
             for i, fut in enumerate(as_completed(futures)):
                 show(i + 1, futures[fut])
                 out[futures[fut]] = fut.result()

@@ -1,25 +1,34 @@
 """The paper's control-validation experiment (Sec. VI-B), in the simulated test rig.
 
 Both arms follow one predetermined, slow joint-space sequence that moves the CoM mostly
-along body x (the arms mirror each other, the right one 1.5 s behind, so c_y moves a
-little during each transition):
+along body x, and a little along y (the arms mirror each other with the shoulder twist q1
+in two of the waypoints, the right one 1.5 s behind, so c_y swings during each transition):
 
-    home -> reach forward and up -> home -> hang down -> raise high -> home
+    home -> reach forward and in -> home -> hang down -> raise high and out -> home
 
 each move a 5 s cosine blend followed by a 3 s hold (``--fast``: 4x faster, for tests).
-The run is made twice from the same state and seed: once with the DJI controller alone
-(angle mode, zero roll and pitch) and once with the proposed outer loop; altitude and yaw
-control are the same in both. Reported: the RMS of theta, phi, psi [deg] and p_x, p_y,
-p_z [m] about the starting pose (the paper's Table IV), a figure like the paper's, a JSON
-summary and the MCAP logs.
+
+The paper flew each controller once; one run's ratio scatters widely with the noise
+realisation, so here each controller flies ``flights`` independent flights (its own noise
+seed each, like separate flights of one robot: the build is the world's) in one world
+(:mod:`samavatar.sim.realism`; default ``paper-rig``). Reported per axis: the mean and the
+standard deviation over the flights of the RMS of theta, phi, psi [deg] (about the zero
+reference) and of p_x, p_y, p_z [m] about the position reference (the rig axis and the
+altitude reference), the static offset (mean error) separately, the ratio proposed / DJI of
+the means with its spread, max |a_c| of the counterweight, and the paper's Table IV rows.
+The DJI row is what ``samavatar calibrate`` fits the world to; the proposed row is a
+prediction of the physics, not a fit. :func:`sensitivity` reports how that prediction moves
+with what the DJI row cannot identify.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import sys
 import time
-from dataclasses import dataclass, replace
+from collections.abc import Iterable
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -33,19 +42,32 @@ from samavatar.kinematics import mirror_arm_q
 from samavatar.mass import MassModel
 from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT, POSES, ControlParams
 from samavatar.sim.loop import RunLog, run
+from samavatar.sim.realism import WorldSpec, load_world
 from samavatar.sim.simulator import Simulator
 
 HOME = np.array(POSES["home"][:5])
 WAYPOINTS: list[tuple[str, Array]] = [
-    ("reach forward", np.array([0.0, 1.3, -0.4, 1.0, 0.0])),
+    ("reach forward and in", np.array([0.3, 1.3, -0.4, 1.0, 0.0])),
     ("home", HOME),
     ("hang down", np.array([0.0, 0.05, -0.05, 0.1, 0.0])),
-    ("raise high", np.array([0.0, 1.5, -1.2, 1.5, 0.0])),
+    ("raise high and out", np.array([-0.25, 1.5, -1.2, 1.5, 0.0])),
     ("home", HOME),
 ]
 MOVE_S, HOLD_S, LEAD_S = 5.0, 3.0, 3.0
-RIGHT_LAG_S = 1.5  # the right arm runs this much behind the left: a smaller shift along c_y
-SETTLE_S = 3.0  # both runs settle at home for this long before the record starts
+RIGHT_LAG_S = 1.5  # the right arm runs this much behind the left: c_y swings during each move
+SETTLE_S = 3.0  # each flight settles at home for this long before the record starts
+DEFAULT_WORLD = "paper-rig"
+PAPER: dict[str, dict[str, float]] = {  # [paper] Table IV, the real robot
+    "dji": {"theta_deg": 2.0367, "phi_deg": 0.6338, "psi_deg": 1.2343, "px_m": 0.0190, "py_m": 0.0082, "pz_m": 0.0800},
+    "proposed": {
+        "theta_deg": 1.3218,
+        "phi_deg": 0.4986,
+        "psi_deg": 1.1114,
+        "px_m": 0.0130,
+        "py_m": 0.0074,
+        "pz_m": 0.0799,
+    },
+}
 
 
 @dataclass(frozen=True)
@@ -81,12 +103,16 @@ class Sequence:
 
 
 METRICS = ("theta_deg", "phi_deg", "psi_deg", "px_m", "py_m", "pz_m")
+OFFSETS = ("px_offset_m", "py_offset_m", "pz_offset_m")
 
 
-def rms_metrics(log: RunLog) -> dict[str, float]:
-    """RMS of the attitude [deg] and of the position about the first sample [m]."""
+def rms_metrics(log: RunLog, ref_W: Array | None = None, psi_ref: float = 0.0) -> dict[str, float]:
+    """RMS of the attitude [deg] about zero (yaw about its reference) and of the position about
+    the reference ``ref_W`` [m] (default: the first sample), and the static offsets (mean errors)."""
     eul = np.degrees(log["euler_rad"])
-    p = log["p_W"] - log["p_W"][0]
+    ref = np.asarray(log["p_W"][0] if ref_W is None else ref_W, dtype=float)
+    p = log["p_W"] - ref
+    psi = np.degrees(np.remainder(log["euler_rad"][:, 2] - psi_ref + math.pi, 2.0 * math.pi) - math.pi)
 
     def rms(x: Array) -> float:
         return float(np.sqrt(np.mean(np.square(x))))
@@ -94,11 +120,55 @@ def rms_metrics(log: RunLog) -> dict[str, float]:
     return {
         "theta_deg": rms(eul[:, 1]),
         "phi_deg": rms(eul[:, 0]),
-        "psi_deg": rms(eul[:, 2] - eul[0, 2]),
+        "psi_deg": rms(psi),
         "px_m": rms(p[:, 0]),
         "py_m": rms(p[:, 1]),
         "pz_m": rms(p[:, 2]),
+        "px_offset_m": float(np.mean(p[:, 0])),
+        "py_offset_m": float(np.mean(p[:, 1])),
+        "pz_offset_m": float(np.mean(p[:, 2])),
     }
+
+
+# A_C_FILTER_S: the counterweight's acceleration is read like an accelerometer on it would be,
+# through a 50 ms moving average (20 Hz): the rope's stiff vibration above that is not "the
+# counterweight accelerating" in the paper's sense of F_c = m_c g + m_c a_c.
+A_C_FILTER_S = 0.05
+
+
+def counterweight_accel(log: RunLog) -> Array:
+    """a_c(t) [m/s^2] of the counterweight from its logged velocity (zeros without one)."""
+    v = np.asarray(log["generator_vel_m_s"], dtype=float)
+    t = log.t_s
+    if len(v) < 3:
+        return np.zeros(len(v))
+    a = np.gradient(v, t)
+    k = max(1, round(A_C_FILTER_S / float(t[1] - t[0])))
+    return np.convolve(a, np.ones(k) / k, mode="same")
+
+
+@dataclass(frozen=True)
+class Flight:
+    """One flight of one controller: everything a worker process needs (picklable)."""
+
+    mode: BaseMode
+    seed: int
+    time_scale: float
+    world: WorldSpec
+    known_com_fraction: float = 0.0  # how much of the world's CoM error the controller knows
+    rate_gain_scale: float = 1.0  # the controller's b_Phi is this times the autopilot's
+    mass_scale: float = 1.0  # model-error sweep: the controller's mass and inertia
+    com_scale: float = 1.0  # model-error sweep: its c(q)
+    log_path: Path | None = None
+    keep_log: bool = False
+
+
+def com_error_B(world: WorldSpec) -> Array:
+    """Whole-body CoM of the robot as built minus the CAD's, at home [m] (the experimenter's
+    knowledge of the world, for the sensitivity study; the controller never reads it)."""
+    built, _ = world.build_robot(DEFAULT_ROBOT)
+    q = np.array(POSES["home"])
+    return MassModel(built).evaluate(q).com_B - MassModel(DEFAULT_ROBOT).evaluate(q).com_B
 
 
 def run_controller(
@@ -106,17 +176,20 @@ def run_controller(
     sequence: Sequence,
     *,
     seed: int = 0,
+    world: WorldSpec | None = None,
     model: ControllerModel | None = None,
     control: ControlParams = DEFAULT_CONTROL,
     log_path: Path | None = None,
     progress: bool = False,
-) -> tuple[RunLog, float]:
-    """One validation run in the rig scene; returns the recorded log and its wall time."""
-    sim = Simulator("rig", seed=seed)
+) -> tuple[RunLog, float, Array]:
+    """One validation flight in the rig scene; returns its log, its wall time and the position
+    reference (the rig axis at the nominal height; z: the altitude reference)."""
+    sim = Simulator("rig", seed=seed, spec=world)
     if model is None:
-        model = ControllerModel.nominal(DEFAULT_ROBOT, sim.world.tether_force_n)
+        model = ControllerModel.nominal(sim.cad, sim.cad_tether_force_n)
     stack = OnboardStack(model, mode, control)
     stack.start(sim.state())
+    ref = np.array([*sim.world.layout.body_origin_W[:2], stack.planner.ref.z_m])
 
     def controller(t0: float) -> Any:
         def f(state: Any) -> Any:
@@ -135,10 +208,101 @@ def run_controller(
         log_path=log_path,
         progress=progress,
         label=f"validate {mode:8s}",
-        meta={"seed": seed, "controller": mode},
+        meta={"seed": seed, "controller": mode, "world": world.label if world else "none"},
     )
     log.data["t_s"] = log.t_s - t0
-    return log, wall
+    return log, wall, ref
+
+
+def fly(f: Flight) -> dict[str, Any]:
+    """Fly one :class:`Flight`; its metrics, max |a_c| and (if asked) its log."""
+    base = DEFAULT_CONTROL.base
+    gains = (base.rate_gain_nms_rad[0] * f.rate_gain_scale, base.rate_gain_nms_rad[1] * f.rate_gain_scale)
+    control = replace(DEFAULT_CONTROL, base=replace(base, rate_gain_nms_rad=gains))
+    known = f.known_com_fraction * com_error_B(f.world) if f.known_com_fraction else np.zeros(3)
+    model = ControllerModel.nominal(DEFAULT_ROBOT).with_error(
+        mass_scale=f.mass_scale, com_scale=f.com_scale, com_offset_B=(float(known[0]), float(known[1]), float(known[2]))
+    )
+    log, wall, ref = run_controller(
+        f.mode, Sequence(f.time_scale), seed=f.seed, world=f.world, model=model, control=control, log_path=f.log_path
+    )
+    out: dict[str, Any] = {
+        **rms_metrics(log, ref),
+        "max_counterweight_accel_m_s2": float(np.max(np.abs(counterweight_accel(log)))),
+        "wall_s": wall,
+        "sim_s": Sequence(f.time_scale).duration_s + SETTLE_S,
+        "seed": f.seed,
+    }
+    if f.keep_log:
+        out["log"] = log
+        out["ref_W"] = ref
+    return out
+
+
+def fly_all(
+    flights: list[Flight], *, jobs: int = 1, progress: bool = False, label: str = "flights"
+) -> list[dict[str, Any]]:
+    """Fly every flight (``jobs`` processes in parallel), results in order; a progress line on stderr."""
+    t0 = time.perf_counter()
+    results: list[dict[str, Any] | None] = [None] * len(flights)
+
+    def show(done: int) -> None:
+        if progress:
+            sys.stderr.write(f"\r{label} [{done}/{len(flights)}] {time.perf_counter() - t0:6.1f} s")
+            sys.stderr.flush()
+
+    show(0)
+    if jobs <= 1 or len(flights) <= 1:
+        for i, fl in enumerate(flights):
+            results[i] = fly(fl)
+            show(i + 1)
+    else:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        with ProcessPoolExecutor(max_workers=min(jobs, len(flights))) as pool:
+            futures = {pool.submit(fly, fl): i for i, fl in enumerate(flights)}
+            for done, fut in enumerate(as_completed(futures)):
+                results[futures[fut]] = fut.result()
+                show(done + 1)
+    if progress:
+        sys.stderr.write("\n")
+    return [r for r in results if r is not None]
+
+
+def default_jobs() -> int:
+    import os
+
+    return max(1, min(8, os.cpu_count() or 1))
+
+
+def flight_seeds(seed: int, mode: str, n: int) -> list[int]:
+    """Independent noise seeds of the n flights of one controller (different per controller)."""
+    ss = np.random.SeedSequence([seed, 1 if mode == "dji" else 2])
+    return [int(x) for x in ss.generate_state(n)]
+
+
+def statistics(
+    rows: Iterable[dict[str, Any]], keys: tuple[str, ...] = METRICS + OFFSETS
+) -> tuple[dict[str, float], dict[str, float]]:
+    """Means and standard deviations (ddof 1; 0 for one flight) of ``keys`` over flights."""
+    rows = list(rows)
+    mean = {k: float(np.mean([r[k] for r in rows])) for k in keys}
+    sd = {k: float(np.std([r[k] for r in rows], ddof=1)) if len(rows) > 1 else 0.0 for k in keys}
+    return mean, sd
+
+
+def ratio_stats(
+    prop: dict[str, float], prop_sd: dict[str, float], dji: dict[str, float], dji_sd: dict[str, float]
+) -> tuple[dict[str, float], dict[str, float]]:
+    """Ratio of the means and the spread of one flight's ratio (first-order propagation of the
+    two flight-to-flight spreads: what a single pair of flights, like the paper's, scatters by)."""
+    ratio, spread = {}, {}
+    for k in METRICS:
+        d = max(dji[k], 1e-12)
+        r = prop[k] / d
+        ratio[k] = r
+        spread[k] = r * math.hypot(prop_sd[k] / max(prop[k], 1e-12), dji_sd[k] / d)
+    return ratio, spread
 
 
 def com_trace(log: RunLog) -> Array:
@@ -147,7 +311,7 @@ def com_trace(log: RunLog) -> Array:
     return np.array([mm.evaluate(q).com_B for q in log["q_lb"]])
 
 
-def plot(logs: dict[str, RunLog], path: Path) -> None:
+def plot(logs: dict[str, RunLog], path: Path, refs: dict[str, Array] | None = None, title: str = "") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -160,7 +324,7 @@ def plot(logs: dict[str, RunLog], path: Path) -> None:
         t = log.t_s
         c = com_trace(log) * 1000.0
         eul = np.degrees(log["euler_rad"])
-        p = log["p_W"] - log["p_W"][0]
+        p = log["p_W"] - (refs[name] if refs is not None else log["p_W"][0])
         for i, (lbl, series) in enumerate(zip(("c_x", "c_y", "c_z"), c.T, strict=True)):
             ax[i, 0].plot(t, series, color=colors[name], label=labels[name])
             ax[i, 0].set_ylabel(f"{lbl} [mm]")
@@ -171,7 +335,7 @@ def plot(logs: dict[str, RunLog], path: Path) -> None:
             ax[i, 1].set_ylabel(f"{lbl} [deg]")
         for i, lbl in enumerate(("p_x", "p_y", "p_z")):
             ax[i, 2].plot(t, p[:, i], color=colors[name], label=labels[name])
-            ax[i, 2].set_ylabel(f"{lbl} [m]")
+            ax[i, 2].set_ylabel(f"{lbl} - ref [m]")
     for a in ax[-1]:
         a.set_xlabel("time [s]")
     for a in ax.flat:
@@ -180,26 +344,41 @@ def plot(logs: dict[str, RunLog], path: Path) -> None:
     ax[0, 0].set_title("CoM shift (body frame)")
     ax[0, 1].set_title("attitude")
     ax[0, 2].set_title("position of O'")
-    fig.suptitle("Control validation in the simulated test rig: DJI only (blue) vs proposed (red)")
+    fig.suptitle(
+        f"Control validation in the simulated test rig{title}: DJI only (blue) vs proposed (red), first flight each"
+    )
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
-def table(results: dict[str, dict[str, float]]) -> str:
+def table(summary: dict[str, Any]) -> str:
+    """Table IV as text: mean +- sd over the flights, the ratio, and the paper's rows beside them."""
     names = ("theta[deg]", "phi[deg]", "psi[deg]", "p_x[m]", "p_y[m]", "p_z[m]")
-    widths = (11, 9, 9, 8, 8, 8)
-    head = f"{'RMS errors':12s} " + " ".join(f"{n:>{w}s}" for n, w in zip(names, widths, strict=True))
+    head = f"{'RMS errors':16s} " + " ".join(f"{n:>15s}" for n in names)
     rows = [head, "-" * len(head)]
-    for name in ("dji", "proposed", "ratio"):
-        r = results[name]
-        fmt = (
-            "{:11.4f} {:9.4f} {:9.4f} {:8.4f} {:8.4f} {:8.4f}"
-            if name != "ratio"
-            else ("{:11.3f} {:9.3f} {:9.3f} {:8.3f} {:8.3f} {:8.3f}")
-        )
-        rows.append(f"{name:12s} " + fmt.format(*(r[k] for k in METRICS)))
+
+    def line(label: str, r: dict[str, float], sd: dict[str, float] | None, digits: int = 4) -> str:
+        cells = []
+        for k in METRICS:
+            v = f"{r[k]:.{digits}f}"
+            cells.append(f"{v} +-{sd[k]:.{digits}f}" if sd is not None else v)
+        return f"{label:16s} " + " ".join(f"{c:>15s}" for c in cells)
+
+    n = summary["flights"]
+    rows.append(line(f"dji (n={n})", summary["dji"], summary["dji_sd"]))
+    rows.append(line(f"proposed (n={n})", summary["proposed"], summary["proposed_sd"]))
+    rows.append(line("ratio", summary["ratio"], summary["ratio_sd"], 3))
+    rows.append(line("paper dji", summary["paper"]["dji"], None))
+    rows.append(line("paper proposed", summary["paper"]["proposed"], None))
+    paper_ratio = {k: summary["paper"]["proposed"][k] / summary["paper"]["dji"][k] for k in METRICS}
+    rows.append(line("paper ratio", paper_ratio, None, 3))
+    off = summary["offsets"]
+    rows.append(
+        "static offsets [m] (mean error, part of the RMS above): "
+        + "; ".join(f"{c} " + " ".join(f"{off[c][k]:+.4f}" for k in OFFSETS) for c in ("dji", "proposed"))
+    )
     return "\n".join(rows)
 
 
@@ -207,55 +386,71 @@ def validate(
     *,
     fast: bool = False,
     seed: int = 0,
+    world: WorldSpec | str = DEFAULT_WORLD,
+    flights: int | None = None,
+    jobs: int | None = None,
     out_dir: Path | None = Path("runs/validation"),
     progress: bool = False,
 ) -> dict[str, Any]:
-    """Run both controllers, write the figure, JSON and logs under ``out_dir``; return the summary."""
-    seq = Sequence(0.25 if fast else 1.0)
+    """Fly both controllers ``flights`` times each in ``world``; write the figure, JSON and the
+    first flight's logs under ``out_dir``; return the summary."""
+    spec = load_world(world) if isinstance(world, str) else world
+    n = flights if flights is not None else (3 if fast else 10)
+    if n < 1:
+        raise ValueError(f"flights must be >= 1, got {n}")
+    scale = 0.25 if fast else 1.0
     t0 = time.perf_counter()
-    logs: dict[str, RunLog] = {}
-    results: dict[str, dict[str, float]] = {}
+    plan: list[Flight] = []
     modes: tuple[BaseMode, ...] = ("dji", "proposed")
     for mode in modes:
-        path = out_dir / f"{mode}.mcap" if out_dir is not None else None
-        log, _ = run_controller(mode, seq, seed=seed, log_path=path, progress=progress)
-        logs[mode] = log
-        results[mode] = rms_metrics(log)
+        for i, s in enumerate(flight_seeds(seed, mode, n)):
+            path = out_dir / f"{mode}.mcap" if out_dir is not None and i == 0 else None
+            plan.append(Flight(mode, s, scale, spec, log_path=path, keep_log=i == 0))
+    rows = fly_all(plan, jobs=jobs if jobs is not None else default_jobs(), progress=progress, label="validate")
     wall = time.perf_counter() - t0
-    results["ratio"] = {k: results["proposed"][k] / max(results["dji"][k], 1e-12) for k in METRICS}
+    by_mode = {m: [r for f, r in zip(plan, rows, strict=True) if f.mode == m] for m in modes}
+    stats = {m: statistics(by_mode[m]) for m in modes}
+    dji, dji_sd = stats["dji"]
+    prop, prop_sd = stats["proposed"]
+    ratio, ratio_sd = ratio_stats(prop, prop_sd, dji, dji_sd)
+    sim_s = sum(r["sim_s"] for r in rows)
     summary: dict[str, Any] = {
-        "dji": results["dji"],
-        "proposed": results["proposed"],
-        "ratio": results["ratio"],
-        "sim_seconds": 2 * (seq.duration_s + SETTLE_S),
+        "world": spec.name,
+        "world_version": spec.version,
+        "flights": n,
+        "dji": {k: dji[k] for k in METRICS},
+        "proposed": {k: prop[k] for k in METRICS},
+        "dji_sd": {k: dji_sd[k] for k in METRICS},
+        "proposed_sd": {k: prop_sd[k] for k in METRICS},
+        "ratio": ratio,
+        "ratio_sd": ratio_sd,
+        "offsets": {m: {k: stats[m][0][k] for k in OFFSETS} for m in modes},
+        "paper": PAPER,
+        "dji_vs_paper": {k: dji[k] / PAPER["dji"][k] - 1.0 for k in METRICS},
+        "proposed_vs_paper": {k: prop[k] / PAPER["proposed"][k] - 1.0 for k in METRICS},
+        "max_counterweight_accel_m_s2": max(r["max_counterweight_accel_m_s2"] for r in rows),
+        "per_flight": {
+            m: [{k: r[k] for k in (*METRICS, "max_counterweight_accel_m_s2", "seed")} for r in by_mode[m]]
+            for m in modes
+        },
+        "sim_seconds": sim_s,
         "wall_seconds": wall,
-        "real_time_factor": 2 * (seq.duration_s + SETTLE_S) / wall,
+        "real_time_factor": sim_s / wall,
         "fast": fast,
         "seed": seed,
-        "paper_real_robot": {
-            "dji": {
-                "theta_deg": 2.0367,
-                "phi_deg": 0.6338,
-                "psi_deg": 1.2343,
-                "px_m": 0.0190,
-                "py_m": 0.0082,
-                "pz_m": 0.0800,
-            },
-            "proposed": {
-                "theta_deg": 1.3218,
-                "phi_deg": 0.4986,
-                "psi_deg": 1.1114,
-                "px_m": 0.0130,
-                "py_m": 0.0074,
-                "pz_m": 0.0799,
-            },
-        },
+        "note": (
+            "the DJI row is what the world was calibrated to (samavatar calibrate); the proposed row is a "
+            "prediction of the physics, not a fit (see samavatar validate --sensitivity)"
+        ),
     }
     if out_dir is not None:
-        plot(logs, out_dir / "validation.png")
+        logs: dict[str, RunLog] = {str(m): by_mode[m][0]["log"] for m in modes}
+        refs: dict[str, Array] = {str(m): by_mode[m][0]["ref_W"] for m in modes}
+        plot(logs, out_dir / "validation.png", refs, f" (world {spec.label})")
         summary["figure"] = str(out_dir / "validation.png")
         summary["logs"] = [str(out_dir / "dji.mcap"), str(out_dir / "proposed.mcap")]
         (out_dir / "validation.json").write_text(json.dumps(summary, indent=2))
+        (out_dir / "table.txt").write_text(table(summary) + "\n")
     return summary
 
 
@@ -305,41 +500,54 @@ def plot_sweep(result: dict[str, Any], path: Path) -> None:
 
 
 def sweep(
-    *, fast: bool = True, seed: int = 0, error: float = 0.2, progress: bool = False, out_dir: Path | None = None
+    *,
+    fast: bool = True,
+    seed: int = 0,
+    error: float = 0.2,
+    world: WorldSpec | str = DEFAULT_WORLD,
+    flights: int = 1,
+    jobs: int | None = None,
+    progress: bool = False,
+    out_dir: Path | None = None,
 ) -> dict[str, Any]:
-    """Proposed controller with its mass, CoM and b_Phi wrong by +-error, against the nominal baseline.
+    """Proposed controller with its mass, CoM and b_Phi wrong by +-error, against the nominal
+    DJI baseline; each case (and the baseline) flies ``flights`` flights.
 
     With ``out_dir`` the table (``sweep.txt``), the JSON (``sweep.json``) and a figure
     (``sweep.png``) are written there."""
     if not (math.isfinite(error) and 0.0 < error < 1.0):
         raise ValueError(f"--error must be in (0, 1), got {error}")
-    seq = Sequence(0.25 if fast else 1.0)
-    base_log, _ = run_controller("dji", seq, seed=seed, progress=progress)
-    dji = rms_metrics(base_log)
-    cases = []
+    spec = load_world(world) if isinstance(world, str) else world
+    scale = 0.25 if fast else 1.0
     lo, hi = 1.0 - error, 1.0 + error
     grid = [(m, c, b) for m in (lo, hi) for c in (lo, hi) for b in (lo, hi)]
+    plan = [Flight("dji", sd, scale, spec) for sd in flight_seeds(seed, "dji", flights)]
     for m, c, b in grid:
-        sim_model = ControllerModel.nominal(DEFAULT_ROBOT).with_error(mass_scale=m, com_scale=c)
-        base = DEFAULT_CONTROL.base
-        gains = (base.rate_gain_nms_rad[0] * b, base.rate_gain_nms_rad[1] * b)
-        control = replace(DEFAULT_CONTROL, base=replace(base, rate_gain_nms_rad=gains))
-        log, _ = run_controller("proposed", seq, seed=seed, model=sim_model, control=control, progress=progress)
-        r = rms_metrics(log)
+        plan += [
+            Flight("proposed", sd, scale, spec, mass_scale=m, com_scale=c, rate_gain_scale=b)
+            for sd in flight_seeds(seed, "proposed", flights)
+        ]
+    rows = fly_all(plan, jobs=jobs if jobs is not None else default_jobs(), progress=progress, label="sweep")
+    dji, _ = statistics(rows[:flights])
+    cases = []
+    for i, (m, c, b) in enumerate(grid):
+        r, _ = statistics(rows[flights * (i + 1) : flights * (i + 2)])
         cases.append(
             {
                 "mass_scale": m,
                 "com_scale": c,
                 "rate_gain_scale": b,
-                **r,
+                **{k: r[k] for k in METRICS},
                 "pitch_ratio": r["theta_deg"] / dji["theta_deg"],
                 "beats_baseline": r["theta_deg"] < dji["theta_deg"],
             }
         )
     result: dict[str, Any] = {
+        "world": spec.name,
         "error": error,
         "fast": fast,
-        "dji": dji,
+        "flights": flights,
+        "dji": {k: dji[k] for k in METRICS},
         "cases": cases,
         "all_beat_baseline": all(c["beats_baseline"] for c in cases),
         "worst_pitch_ratio": max(c["pitch_ratio"] for c in cases),
@@ -352,3 +560,145 @@ def sweep(
         result["table"] = str(out_dir / "sweep.txt")
         (out_dir / "sweep.json").write_text(json.dumps(result, indent=2))
     return result
+
+
+@dataclass(frozen=True)
+class Case:
+    """One variant of the sensitivity study: what the DJI row cannot tell."""
+
+    name: str
+    what: str
+    known_com_fraction: float = 0.0
+    rate_gain_scale: float = 1.0
+    world_changes: dict[str, Any] = field(default_factory=dict)
+
+
+SENSITIVITY_CASES = (
+    Case("as calibrated", "the world as calibrated; the controller flies its CAD model"),
+    Case("knows half the CoM error", "the controller's CoM model corrected by half the build error", 0.5),
+    Case("knows the CoM error", "the controller's CoM model corrected by the whole build error", 1.0),
+    Case("b_Phi model -30 %", "the controller's copy of the A3's rate gain is 30 % low", rate_gain_scale=0.7),
+    Case("b_Phi model +30 %", "the controller's copy of the A3's rate gain is 30 % high", rate_gain_scale=1.3),
+    Case(
+        "A3 inner loop PI (1 /s)",
+        "the A3's rate loop integrates (ki = 1 /s): the DJI baseline changes too",
+        world_changes={"inner_loop": "pi", "inner_integral_gain_1_s": 1.0},
+    ),
+)
+
+
+def sensitivity(
+    *,
+    fast: bool = False,
+    seed: int = 0,
+    world: WorldSpec | str = DEFAULT_WORLD,
+    flights: int | None = None,
+    jobs: int | None = None,
+    cases: tuple[Case, ...] = SENSITIVITY_CASES,
+    progress: bool = False,
+    out_dir: Path | None = None,
+) -> dict[str, Any]:
+    """How the proposed row moves with what the DJI row cannot identify: pitch (and every axis)
+    ratio proposed / DJI per case, mean and spread over ``flights`` flights each."""
+    spec = load_world(world) if isinstance(world, str) else world
+    n = flights if flights is not None else (2 if fast else 6)
+    scale = 0.25 if fast else 1.0
+    plan: list[Flight] = []
+    index: list[tuple[int, str]] = []
+    worlds: dict[str, WorldSpec] = {}
+    for ci, c in enumerate(cases):
+        w = spec.with_imperfections(**c.world_changes) if c.world_changes else spec
+        key = repr(sorted(c.world_changes.items()))
+        if key not in worlds:  # one DJI baseline per distinct world
+            worlds[key] = w
+            plan += [Flight("dji", sd, scale, w) for sd in flight_seeds(seed, "dji", n)]
+            index += [(-1, key)] * n
+        plan += [
+            Flight("proposed", sd, scale, w, known_com_fraction=c.known_com_fraction, rate_gain_scale=c.rate_gain_scale)
+            for sd in flight_seeds(seed, "proposed", n)
+        ]
+        index += [(ci, key)] * n
+    rows = fly_all(plan, jobs=jobs if jobs is not None else default_jobs(), progress=progress, label="sensitivity")
+    baselines = {
+        key: statistics([r for (ci, k), r in zip(index, rows, strict=True) if ci == -1 and k == key]) for key in worlds
+    }
+    out_cases = []
+    for ci, c in enumerate(cases):
+        key = repr(sorted(c.world_changes.items()))
+        prop, prop_sd = statistics([r for (i, _), r in zip(index, rows, strict=True) if i == ci])
+        dji, dji_sd = baselines[key]
+        ratio, ratio_sd = ratio_stats(prop, prop_sd, dji, dji_sd)
+        out_cases.append(
+            {
+                "case": c.name,
+                "what": c.what,
+                "dji": {k: dji[k] for k in METRICS},
+                "proposed": {k: prop[k] for k in METRICS},
+                "ratio": ratio,
+                "ratio_sd": ratio_sd,
+            }
+        )
+    result: dict[str, Any] = {
+        "world": spec.name,
+        "flights": n,
+        "fast": fast,
+        "com_error_B_m": [float(x) for x in com_error_B(spec)],
+        "cases": out_cases,
+        "paper_pitch_ratio": PAPER["proposed"]["theta_deg"] / PAPER["dji"]["theta_deg"],
+    }
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / "sensitivity.json").write_text(json.dumps(result, indent=2))
+        (out_dir / "sensitivity.txt").write_text(sensitivity_table(result) + "\n")
+        plot_sensitivity(result, out_dir / "sensitivity.png")
+        result["figure"] = str(out_dir / "sensitivity.png")
+    return result
+
+
+def sensitivity_table(result: dict[str, Any]) -> str:
+    c = result["com_error_B_m"]
+    lines = [
+        f"sensitivity of the proposed row (world {result['world']}, {result['flights']} flights per row; "
+        f"build CoM error {1000 * c[0]:+.1f} / {1000 * c[1]:+.1f} / {1000 * c[2]:+.1f} mm)",
+        f"{'case':28s} {'DJI theta':>10s} {'prop theta':>11s} "
+        f"{'pitch ratio':>16s} {'roll ratio':>16s} {'yaw ratio':>16s}",
+    ]
+    for r in result["cases"]:
+        cells = [f"{r['ratio'][k]:.3f} +-{r['ratio_sd'][k]:.3f}" for k in ("theta_deg", "phi_deg", "psi_deg")]
+        lines.append(
+            f"{r['case']:28s} {r['dji']['theta_deg']:10.3f} {r['proposed']['theta_deg']:11.3f} "
+            + " ".join(f"{x:>16s}" for x in cells)
+        )
+    lines.append(f"paper (real robot): pitch ratio {result['paper_pitch_ratio']:.3f}")
+    return "\n".join(lines)
+
+
+def plot_sensitivity(result: dict[str, Any], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cases = result["cases"]
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    x = np.arange(len(cases))
+    for j, (k, lbl) in enumerate((("theta_deg", "pitch"), ("phi_deg", "roll"), ("psi_deg", "yaw"))):
+        ax.bar(
+            x + (j - 1) * 0.27,
+            [c["ratio"][k] for c in cases],
+            0.27,
+            yerr=[c["ratio_sd"][k] for c in cases],
+            label=lbl,
+            capsize=3,
+        )
+    ax.axhline(1.0, color="k", linestyle="--", linewidth=1, label="DJI only")
+    ax.axhline(result["paper_pitch_ratio"], color="tab:red", linestyle=":", label="paper's pitch ratio")
+    ax.set_xticks(x, [c["case"] for c in cases], fontsize=8, rotation=15)
+    ax.set_ylabel("RMS ratio, proposed / DJI only")
+    ax.set_title(f"What the DJI row cannot identify (world {result['world']}, {result['flights']} flights per bar)")
+    ax.legend(fontsize=8)
+    ax.grid(True, axis="y", alpha=0.3)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -9,6 +9,10 @@ rate, and turns the wrench into six rotor thrusts through the hexacopter mixer:
     angle mode  dPhi_d = k (Phi_d - Phi), then the rate loop (a PD on the angle)
     yaw         always a rate command
 
+A world may give the loop the structures a real A3 might have (``AutopilotParams``): an
+integrator (M = b (e + ki int e), anti-windup at ``integral_limit_nm``), a first-order lag
+of the commanded moment, and a limit on the angle loop's rate demand.
+
 dPhi is the body rate from the gyro (at small angles the Euler rates). Out-of-range or
 non-finite commands are clamped (non-finite: replaced by the last valid value) and
 counted in :attr:`DJIAutopilot.rejections`; they never reach the rotors.
@@ -51,8 +55,15 @@ class DJIAutopilot:
         self.saturation_count = 0
         self._thrust_n = 0.0
         self._last_valid = AutopilotCommand()
+        self._dt = 1.0 / params.inner_rate_hz
+        self._integral = np.zeros(3)  # int e dt per axis [rad]
+        self._moment = np.zeros(3)  # lagged moment (when the loop has a bandwidth)
+        tau = params.moment_time_constant_s
+        self._moment_alpha = 1.0 - math.exp(-self._dt / tau) if tau > 0.0 else 1.0
 
     def reset(self) -> None:
+        self._integral[:] = 0.0
+        self._moment[:] = 0.0
         self.command = AutopilotCommand()
         self._last_valid = AutopilotCommand()
         self.rejections.clear()
@@ -106,21 +117,39 @@ class DJIAutopilot:
         if c.motors_off:
             self._thrust_n = 0.0
             self.saturated = False
+            self._integral[:] = 0.0
+            self._moment[:] = 0.0
             return np.zeros(self.A.shape[1])
         wx, wy, wz = float(w_B[0]), float(w_B[1]), float(w_B[2])
         if c.horizontal_mode == "angle":
             # roll and pitch of R = Rz Ry Rx (scalar maths: this runs at the inner-loop rate)
             phi = math.atan2(float(R_WB[2, 1]), float(R_WB[2, 2]))
             theta = math.asin(max(-1.0, min(1.0, -float(R_WB[2, 0]))))
-            rate_d_x = p.angle_gain_1_s * (c.roll - phi)
-            rate_d_y = p.angle_gain_1_s * (c.pitch - theta)
+            lim = p.max_angle_rate_rad_s
+            rate_d_x = min(max(p.angle_gain_1_s * (c.roll - phi), -lim), lim)
+            rate_d_y = min(max(p.angle_gain_1_s * (c.pitch - theta), -lim), lim)
         else:
             rate_d_x, rate_d_y = c.roll, c.pitch
         b = self._b
+        ex, ey, ez = rate_d_x - wx, rate_d_y - wy, c.yaw_rate - wz
+        ki = p.integral_gain_1_s
+        if ki > 0.0:
+            integ = self._integral
+            for i, (e, bi) in enumerate(((ex, b[0]), (ey, b[1]), (ez, b[2]))):
+                lim_i = p.integral_limit_nm / (bi * ki)
+                integ[i] = min(max(integ[i] + e * self._dt, -lim_i), lim_i)
+            ex, ey, ez = ex + ki * integ[0], ey + ki * integ[1], ez + ki * integ[2]
+        mx, my, mz = b[0] * ex, b[1] * ey, b[2] * ez
+        if self._moment_alpha < 1.0:
+            m, a = self._moment, self._moment_alpha
+            m[0] += a * (mx - m[0])
+            m[1] += a * (my - m[1])
+            m[2] += a * (mz - m[2])
+            mx, my, mz = float(m[0]), float(m[1]), float(m[2])
         self._w[0] = c.thrust_fraction * self.max_thrust_n
-        self._w[1] = b[0] * (rate_d_x - wx)
-        self._w[2] = b[1] * (rate_d_y - wy)
-        self._w[3] = b[2] * (c.yaw_rate - wz)
+        self._w[1] = mx
+        self._w[2] = my
+        self._w[3] = mz
         return self.mix_wrench(self._w)
 
     def mix(self, thrust_n: float, moment_B: Array) -> Array:

@@ -258,10 +258,7 @@ def robot_xml(robot: RobotParams = DEFAULT_ROBOT, sim: SimParams = DEFAULT_SIM) 
     x.close("default")
     x.open('<default class="arm">')
     x.add(f'<joint type="hinge" limited="true" damping="{_f(a.joint_damping)}" armature="{_f(a.armature)}"/>')
-    x.add(
-        f'<position kp="{_f(a.elbow_stiffness_nm_rad)}" kv="{_f(a.band_damping)}" '
-        f'forcelimited="true" forcerange="{_f(-a.max_joint_torque_nm)} {_f(a.max_joint_torque_nm)}"/>'
-    )
+    x.add(f'<position kp="{_f(a.elbow_stiffness_nm_rad)}" kv="{_f(a.band_damping)}" forcelimited="true"/>')
     x.close("default")
     x.open('<default class="head">')
     x.add(f'<joint type="hinge" limited="true" damping="{_f(hd.joint_damping)}" armature="{_f(hd.armature)}"/>')
@@ -332,7 +329,8 @@ def robot_xml(robot: RobotParams = DEFAULT_ROBOT, sim: SimParams = DEFAULT_SIM) 
             lo, hi = robot.arm.chain.q_min_rad[n - 1], robot.arm.chain.q_max_rad[n - 1]
             x.add(
                 f'<position name="{side}_q{n}" class="arm" joint="{side}_q{n}" kp="{_f(kp)}" '
-                f'kv="{_f(a.band_damping_per_joint[n - 1])}" ctrlrange="{_f(lo - 0.2)} {_f(hi + 0.2)}"/>'
+                f'kv="{_f(a.band_damping_per_joint[n - 1])}" ctrlrange="{_f(lo - 0.2)} {_f(hi + 0.2)}" '
+                f'forcerange="{_f(-a.max_joint_torques_nm[n - 1])} {_f(a.max_joint_torques_nm[n - 1])}"/>'
             )
     for n in (1, 2):
         lo, hi = robot.head.chain.q_min_rad[n - 1], robot.head.chain.q_max_rad[n - 1]
@@ -473,6 +471,7 @@ def scene_xml(
             x.open(f'<body name="counterweight" pos="{_v(lay.generator_W - origin)}">')
             x.add(
                 f'<joint name="counterweight" type="slide" axis="0 0 1" damping="{_f(sim.world.guide_damping)}" '
+                f'frictionloss="{_f(sim.world.guide_friction_n)}" '
                 f'range="{_f(-sim.world.generator_travel_m)} {_f(sim.world.generator_travel_m)}" limited="true"/>'
             )
             x.add(

@@ -14,16 +14,33 @@ from samavatar.params import SensorParams
 
 
 class MotionCapture:
-    """Optitrack-like pose of the body: sampled at ``rate``, delivered ``latency`` later, with noise."""
+    """Optitrack-like pose of the body: sampled at ``rate``, delivered ``latency`` later, with noise.
 
-    def __init__(self, params: SensorParams, rng: np.random.Generator) -> None:
+    A world may add delivery jitter (each sample ``latency + |N(0, jitter)|`` late) and
+    dropouts (a sample lost with probability ``dropout``), drawn from their own generator.
+    """
+
+    def __init__(
+        self,
+        params: SensorParams,
+        rng: np.random.Generator,
+        *,
+        jitter_s: float = 0.0,
+        dropout: float = 0.0,
+        rng_world: np.random.Generator | None = None,
+    ) -> None:
         self.params = params
         self.rng = rng
         self.period = 1.0 / params.mocap_rate_hz
+        self.jitter_s = jitter_s
+        self.dropout = dropout
+        self.rng_world = rng_world if rng_world is not None else np.random.default_rng(0)
+        self.dropped = 0
         self.reset()
 
     def reset(self) -> None:
-        self._buffer: deque[tuple[float, Array, Array]] = deque(maxlen=64)
+        # (capture time, delivery time, position, attitude)
+        self._buffer: deque[tuple[float, float, Array, Array]] = deque(maxlen=64)
         self.next_sample_t = 0.0
         self._delivered_t = -1.0
         self._p = np.zeros(3)
@@ -36,7 +53,8 @@ class MotionCapture:
         lag = self.params.mocap_latency_s
         k = int(lag / self.period) + 2
         for i in range(k, 0, -1):
-            self._buffer.append((t - i * self.period, np.array(p_W, dtype=float), np.array(quat, dtype=float)))
+            ts = t - i * self.period
+            self._buffer.append((ts, ts + lag, np.array(p_W, dtype=float), np.array(quat, dtype=float)))
         self.read(t)
         self._v = np.zeros(3)
         self.next_sample_t = t
@@ -53,6 +71,10 @@ class MotionCapture:
 
     def sample(self, t: float, p_W: Array, quat: Array) -> None:
         """Take a (noisy) sample of the true pose at time t."""
+        self.next_sample_t += self.period
+        if self.dropout > 0.0 and self.rng_world.random() < self.dropout:
+            self.dropped += 1
+            return
         p = p_W + self.rng.normal(0.0, self.params.mocap_position_noise_m, 3)
         dtheta = self.rng.normal(0.0, self.params.mocap_attitude_noise_rad, 3)
         dq = np.array([1.0, *(0.5 * dtheta)])
@@ -66,14 +88,16 @@ class MotionCapture:
                 w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
             ]
         )
-        self._buffer.append((t, p, q / np.linalg.norm(q)))
-        self.next_sample_t += self.period
+        late = self.params.mocap_latency_s
+        if self.jitter_s > 0.0:
+            late += abs(float(self.rng_world.normal(0.0, self.jitter_s)))
+        self._buffer.append((t, t + late, p, q / np.linalg.norm(q)))
 
     def read(self, t: float) -> tuple[Array, Array, Array]:
         """Newest sample older than the latency: (p_W, quat, v_W). v_W is low-pass filtered."""
-        ready = [s for s in self._buffer if s[0] <= t - self.params.mocap_latency_s + 1e-12]
+        ready = [s for s in self._buffer if s[1] <= t + 1e-12]
         if ready:
-            ts, p, q = ready[-1]
+            ts, _, p, q = ready[-1] if self.jitter_s == 0.0 else max(ready, key=lambda s: s[0])
             if ts > self._delivered_t:
                 if self._have and ts > self._delivered_t:
                     v_raw = (p - self._p) / (ts - self._delivered_t)

@@ -8,7 +8,11 @@ Inside one control period the physics runs at a fixed step while, on their own c
 - the hands close or open toward their commanded closure at the SoftHand's speed,
 - motion capture samples the body pose (delivered with latency and noise),
 - scheduled pushes are applied and the crane's suspension point follows its trajectory,
-- scheduled faults (:mod:`samavatar.sim.faults`) act where the real ones would.
+- scheduled faults (:mod:`samavatar.sim.faults`) act where the real ones would,
+- a world's imperfections (:mod:`samavatar.sim.realism`) act: the robot is built with its
+  build errors, turbulence and downwash push it, the rotors scatter and fluctuate, the A3's
+  estimate is biased, mocap samples jitter and drop, and the SDK takes commands at its own
+  rate and latency. Without a world (``spec=None``) none of this happens.
 
 Bad commands (wrong shape, non-finite values) are rejected, counted in
 :attr:`Simulator.rejections` and replaced by the last good ones: the run goes on.
@@ -17,7 +21,7 @@ Bad commands (wrong shape, non-finite values) are rejected, counted in
 from __future__ import annotations
 
 import math
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -27,17 +31,26 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from samavatar.geometry import Array, euler_from_rotation, rotation_from_quat
-from samavatar.interfaces import Command, RobotState
-from samavatar.params import DEFAULT_SIM, POSES, RobotParams, SimParams
+from samavatar.interfaces import AutopilotCommand, Command, RobotState
+from samavatar.params import DEFAULT_ROBOT, DEFAULT_SIM, POSES, RobotParams, SimParams
 from samavatar.sim.autopilot import DJIAutopilot
 from samavatar.sim.faults import LINK_KINDS, Fault, FaultSet
 from samavatar.sim.mjcf import GeneratorKind, SceneName, rotor_layout
+from samavatar.sim.realism import WorldSpec
 from samavatar.sim.sensors import MotionCapture, noisy
-from samavatar.sim.world import World, build_world
+from samavatar.sim.world import World, build_world, generator_force_n
 from samavatar.tendons import joints_from_motors, motors_from_joints, tendon_matrix
 
 SuspensionTrajectory = Callable[[float], ArrayLike]
 """t [s] -> (3,) world position of the suspension point (crane scene)."""
+
+
+def _small_rotation(roll: float, pitch: float) -> Array:
+    """Rx(roll) Ry(pitch): an attitude estimate's error."""
+    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    return np.asarray(rx @ ry, dtype=float)
 
 
 class ServoBank:
@@ -104,8 +117,25 @@ class Simulator:
         world: World | None = None,
         props_xml: str = "",
         extra_xml: str = "",
+        spec: WorldSpec | None = None,
     ) -> None:
-        self.world = world or build_world(scene, robot, sim, generator, props_xml, extra_xml)
+        self.spec = spec
+        cad = robot if robot is not None else (DEFAULT_ROBOT if scene == "rig" else DEFAULT_ROBOT.without_rod())
+        n_rotors = cad.airframe.n_rotors
+        self._build_gain = np.ones(n_rotors)  # per-rotor thrust at equal throttle (build scatter)
+        if world is None:
+            if spec is not None:
+                plant, self._build_gain = spec.build_robot(cad)
+                world = build_world(scene, plant, spec.build_sim(sim), generator, props_xml, extra_xml)
+            else:
+                world = build_world(scene, cad, sim, generator, props_xml, extra_xml)
+        else:
+            cad = world.robot
+        self.world = world
+        self.cad = cad
+        """The robot as designed: what the onboard software's model is made from."""
+        self.cad_tether_force_n = generator_force_n(cad, world.generator)
+        """The tether force the design gives (the controller's F_t); the plant's may differ."""
         self.scene = self.world.scene
         self.robot = self.world.robot
         self.sim = self.world.sim
@@ -143,6 +173,21 @@ class Simulator:
         self._rotor_fixed = np.full(n, np.nan)  # a stuck rotor's thrust [N], nan: free
         self._ahrs_bias_rad = 0.0
         self._frozen: dict[tuple[str, int], Any] = {}  # (kind, target) -> what the part said when it stuck
+        imp = spec.imperfections if spec is not None else None
+        self._imp = imp
+        self._sdk_queue: deque[tuple[float, AutopilotCommand]] = deque()
+        self._sdk_latest: AutopilotCommand | None = None
+        self._sdk_next_t = 0.0
+        self._sdk_direct = imp is None or (imp.sdk_rate_hz == 0.0 and imp.sdk_latency_s == 0.0)
+        self._turb = np.zeros(6)  # OU state: force (world) and torque (body)
+        self._ext_base = np.zeros(6)  # world wrench on the base at its CoM (turbulence)
+        self._ext_hands = np.zeros((2, 3))  # world force on each hand (downwash)
+        self._ahrs_world = np.zeros(2)  # the A3's own roll/pitch bias this flight [rad]
+        self._gyro_bias = np.zeros(3)
+        lay = rotor_layout(self.robot)
+        r = self.robot.airframe.rotor_radius_m
+        self._rotor_xy = np.array([[r * math.cos(a), r * math.sin(a)] for a, _ in lay])
+        self._hand_bodies = np.array([int(self.model.site_bodyid[s]) for s in self.ids.palm_sites])
         self.reset(seed)
 
     # ------------------------------------------------------------------ set-up
@@ -152,7 +197,25 @@ class Simulator:
         mujoco.mj_resetDataKeyframe(self.model, self.data, self._key)
         self.rng = np.random.default_rng(seed)
         self._rng_telemetry = np.random.default_rng([seed, 1])  # DJI telemetry: its own stream
-        self.mocap = MotionCapture(self.sim.sensors, self.rng)
+        self._rng_world = np.random.default_rng([seed, 2])  # the world's imperfections: their own stream
+        imp = self._imp
+        self.mocap = MotionCapture(
+            self.sim.sensors,
+            self.rng,
+            jitter_s=imp.mocap_jitter_s if imp else 0.0,
+            dropout=imp.mocap_dropout if imp else 0.0,
+            rng_world=self._rng_world,
+        )
+        self._sdk_queue.clear()
+        self._sdk_latest = None
+        self._sdk_next_t = 0.0
+        self._ext_base[:] = 0.0
+        self._ext_hands[:] = 0.0
+        if imp is not None:
+            w = self._rng_world.standard_normal(11)
+            self._turb = np.concatenate([imp.turbulence_force_sd_n, imp.turbulence_torque_sd_nm]) * w[:6]
+            self._ahrs_world = imp.ahrs_bias_sd_rad * w[6:8]
+            self._gyro_bias = imp.gyro_bias_sd_rad_s * w[8:11]
         self.autopilot.reset()
         self._set_motors_for(np.array(POSES["home"]))
         self.hand_closure = np.zeros(2)
@@ -167,8 +230,6 @@ class Simulator:
             self.data.mocap_pos[self.ids.crane_mocap] = np.asarray(self.suspension(0.0), dtype=float)
         # hover thrust as the starting command, so that a run starts in equilibrium
         frac = self.world.hover_thrust_n / self.robot.airframe.max_thrust_n
-        from samavatar.interfaces import AutopilotCommand
-
         self.autopilot.set_command(AutopilotCommand(thrust_fraction=frac))
         mujoco.mj_forward(self.model, self.data)
         b = self.ids.base_qpos
@@ -353,7 +414,10 @@ class Simulator:
         return v
 
     def apply_command(self, cmd: Command) -> None:
-        self.autopilot.set_command(cmd.autopilot)
+        if self._sdk_direct:
+            self.autopilot.set_command(cmd.autopilot)
+        else:
+            self._sdk_latest = cmd.autopilot
         for side, name in enumerate(("left_arm_motors_rad", "right_arm_motors_rad")):
             v = self._vector(name, getattr(cmd, name), 6)
             if v is not None:
@@ -392,24 +456,85 @@ class Simulator:
                     self.servos.q[target] = value
         self._apply_servos()
 
+    def _sdk_tick(self) -> None:
+        """The SDK takes the newest onboard command at its own rate and hands it on after its latency."""
+        imp, t = self._imp, self.time
+        assert imp is not None
+        if imp.sdk_rate_hz > 0.0:
+            if t >= self._sdk_next_t - 1e-9:
+                if self._sdk_latest is not None:
+                    self._sdk_queue.append((t + imp.sdk_latency_s, self._sdk_latest))
+                self._sdk_next_t = max(self._sdk_next_t + 1.0 / imp.sdk_rate_hz, t)
+        elif self._sdk_latest is not None:
+            self._sdk_queue.append((t + imp.sdk_latency_s, self._sdk_latest))
+            self._sdk_latest = None
+        while self._sdk_queue and self._sdk_queue[0][0] <= t + 1e-9:
+            self.autopilot.set_command(self._sdk_queue.popleft()[1])
+
+    def _world_tick(self, R: Array) -> None:
+        """Turbulence (OU), AHRS drift and downwash, once per inner-loop tick."""
+        imp = self._imp
+        assert imp is not None
+        dt = self.k_ap * self.dt
+        if imp.has_turbulence:
+            a = math.exp(-dt / imp.turbulence_tau_s)
+            sd = np.concatenate([imp.turbulence_force_sd_n, imp.turbulence_torque_sd_nm])
+            self._turb = a * self._turb + sd * math.sqrt(1.0 - a * a) * self._rng_world.standard_normal(6)
+            self._ext_base[:3] = self._turb[:3]
+            self._ext_base[3:] = R @ self._turb[3:]
+        if imp.ahrs_drift_rad_sqrt_s > 0.0:
+            self._ahrs_world += imp.ahrs_drift_rad_sqrt_s * math.sqrt(dt) * self._rng_world.standard_normal(2)
+        if imp.downwash_cda_m2 > 0.0:
+            d, ids = self.data, self.ids
+            thrust = d.actuator_force[ids.rotor_act]
+            area = math.pi * imp.prop_radius_m**2
+            base = d.xpos[ids.base_body]
+            down = -R[:, 2]
+            for h in range(2):
+                p_B = R.T @ (d.site_xpos[ids.palm_sites[h]] - base)
+                f = 0.0
+                if p_B[2] < 0.0:
+                    dist2 = np.sum((self._rotor_xy - p_B[:2]) ** 2, axis=1)
+                    under = dist2 < imp.prop_radius_m**2
+                    # fully developed wake: dynamic pressure 2 rho v_i^2 = T / A (momentum theory)
+                    f = float(np.sum(np.maximum(thrust[under], 0.0))) * imp.downwash_cda_m2 / area
+                self._ext_hands[h] = f * down
+
     def _autopilot_tick(self) -> None:
         d, ids, s = self.data, self.ids, self.sim.sensors
         R = self.data.xmat[ids.base_body].reshape(3, 3)
         w = d.sensordata[ids.gyro_adr : ids.gyro_adr + 3]
+        imp = self._imp
+        if imp is not None:
+            if not self._sdk_direct:
+                self._sdk_tick()
+            self._world_tick(R)
+            w = w + self._gyro_bias
         if s.ahrs_attitude_noise_rad > 0.0 or s.ahrs_gyro_noise_rad_s > 0.0:
             n = self.rng.normal(0.0, 1.0, 6)
             a = n[:3] * s.ahrs_attitude_noise_rad
             # small-angle perturbation of the estimate: R (I + S(a))
             R = R + R @ np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
             w = w + n[3:] * s.ahrs_gyro_noise_rad_s
-        if self._ahrs_bias_rad:
-            c, sn = math.cos(self._ahrs_bias_rad), math.sin(self._ahrs_bias_rad)
-            R = R @ np.array([[1.0, 0.0, 0.0], [0.0, c, -sn], [0.0, sn, c]])  # it believes it rolled by the bias
+        bias = self._ahrs_bias()
+        if bias[0] or bias[1]:
+            R = R @ _small_rotation(bias[0], bias[1])  # it believes it rolled/pitched by the bias
         f = self.autopilot.update(R, w)
         self._rotor_throttle = f
+        if imp is not None:
+            f = f * self._build_gain
+            if imp.thrust_noise_frac > 0.0:
+                f = f * (1.0 + imp.thrust_noise_frac * self._rng_world.standard_normal(len(f)))
+            f = np.clip(f, 0.0, self.robot.airframe.rotor_max_thrust_n)
         if self.faults.faults:
             f = np.where(np.isnan(self._rotor_fixed), f * self._rotor_gain, self._rotor_fixed)
         d.ctrl[ids.rotor_act] = f
+        if imp is not None and not self._pushes:
+            self._apply_pushes()
+
+    def _ahrs_bias(self) -> tuple[float, float]:
+        """The A3's attitude error now (roll, pitch) [rad]: the world's bias and drift, and a fault's."""
+        return float(self._ahrs_world[0]) + self._ahrs_bias_rad, float(self._ahrs_world[1])
 
     def _sample_mocap(self) -> None:
         d, b = self.data, self.ids.base_qpos
@@ -417,8 +542,12 @@ class Simulator:
         self.mocap.next_sample_t = self.time + self.mocap.period
 
     def _apply_pushes(self) -> None:
+        """External forces now: the world's (turbulence, downwash) and the scheduled pushes."""
         d = self.data
         d.xfrc_applied[:] = 0.0
+        if self._imp is not None:
+            d.xfrc_applied[self.ids.base_body] = self._ext_base
+            d.xfrc_applied[self._hand_bodies, :3] = self._ext_hands
         self._pushing = bool(self._pushes)
         t = self.time
         for p in self._pushes:
@@ -483,15 +612,17 @@ class Simulator:
         p, q, v = self.mocap.read(self.time)
         age = self.time - self.mocap.delivered_t
         w = noisy(self.rng, d.sensordata[ids.gyro_adr : ids.gyro_adr + 3], s.gyro_noise_rad_s)
+        if self._imp is not None:
+            w += self._gyro_bias
         q_lb = np.concatenate([d.qpos[ids.arm_qpos], d.qpos[ids.head_qpos]])
         dq_lb = np.concatenate([d.qvel[ids.arm_qvel], d.qvel[ids.head_qvel]])
         motors = self.servos.q.copy()
         tension = self.tether_tension()
         b = ids.base_qpos
         R = rotation_from_quat(d.qpos[b + 3 : b + 7])
-        if self._ahrs_bias_rad:
-            c, sn = math.cos(self._ahrs_bias_rad), math.sin(self._ahrs_bias_rad)
-            R = R @ np.array([[1.0, 0.0, 0.0], [0.0, c, -sn], [0.0, sn, c]])
+        bias = self._ahrs_bias()
+        if bias[0] or bias[1]:
+            R = R @ _small_rotation(bias[0], bias[1])
         ahrs = euler_from_rotation(R) + self._rng_telemetry.normal(0.0, s.ahrs_attitude_noise_rad, 3)
         rotor_max = self.robot.airframe.rotor_max_thrust_n
         speed = np.sqrt(np.clip(d.actuator_force[ids.rotor_act] / rotor_max, 0.0, 1.0))

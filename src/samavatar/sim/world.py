@@ -17,6 +17,7 @@ from samavatar.compensation import nominal_tether_force
 from samavatar.dynamics import RigidBody, hover_equilibrium
 from samavatar.geometry import Array
 from samavatar.params import DEFAULT_ROBOT, DEFAULT_SIM, POSES, RobotParams, SimParams
+from samavatar.sim.autopilot import mixer_matrix
 from samavatar.sim.mjcf import (
     ARM_SIDES,
     FINGERS,
@@ -153,27 +154,29 @@ def _hover_key(
     ids: Indices,
     lay: SceneLayout,
     robot: RobotParams,
-    thrust_n: float,
+    rotor_n: Array,
     spring_force_n: float,
+    qpos: Array | None = None,
 ) -> str:
-    qpos = model.qpos0.copy()
-    b = ids.base_qpos
-    qpos[b : b + 3] = lay.body_origin_W
-    qpos[b + 3 : b + 7] = [1.0, 0.0, 0.0, 0.0]
+    if qpos is None:
+        qpos = model.qpos0.copy()
+        b = ids.base_qpos
+        qpos[b : b + 3] = lay.body_origin_W
+        qpos[b + 3 : b + 7] = [1.0, 0.0, 0.0, 0.0]
+        home = np.array(POSES["home"])
+        qpos[ids.arm_qpos] = home[:10]
+        qpos[ids.head_qpos] = home[10:]
     home = np.array(POSES["home"])
-    qpos[ids.arm_qpos] = home[:10]
-    qpos[ids.head_qpos] = home[10:]
     ctrl = np.zeros(model.nu)
-    per_rotor = thrust_n / len(ids.rotor_act)
-    ctrl[ids.rotor_act] = per_rotor
+    ctrl[ids.rotor_act] = rotor_n
     ctrl[ids.arm_act] = home[:10]
     ctrl[ids.head_act] = home[10:]
     if ids.spring_act >= 0:
         ctrl[ids.spring_act] = spring_force_n
     act = np.zeros(model.na)
-    for a in ids.rotor_act:
+    for a, f in zip(ids.rotor_act, rotor_n, strict=True):
         if model.actuator_actadr[a] >= 0:
-            act[model.actuator_actadr[a]] = per_rotor
+            act[model.actuator_actadr[a]] = f
 
     def fmt(v: Array) -> str:
         return " ".join(f"{x:.9g}" for x in v)
@@ -181,6 +184,64 @@ def _hover_key(
     return (
         f'  <keyframe>\n    <key name="hover" qpos="{fmt(qpos)}" ctrl="{fmt(ctrl)}" act="{fmt(act)}"/>\n  </keyframe>\n'
     )
+
+
+def _static_equilibrium(
+    model: mujoco.MjModel, ids: Indices, tether_force_n: float, mixer_pinv: Array
+) -> tuple[Array, Array]:
+    """qpos and rotor thrusts of the hover keyframe at rest: the elastic arm and neck joints
+    sagged under gravity against their actuators' stiffness, the rope stretched until it
+    carries F_t, and the rotors' wrench correcting what remains on the base."""
+    key = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "hover"))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, key)
+    joints = np.concatenate([ids.arm_qpos, ids.head_qpos])
+    dofs = np.concatenate([ids.arm_qvel, ids.head_qvel])
+    acts = np.concatenate([ids.arm_act, ids.head_act])
+    kp = model.actuator_gainprm[acts, 0]
+    for _ in range(8):  # q = ctrl - (gravity - passive) / K: converges fast, K dominates
+        mujoco.mj_forward(model, data)
+        load = data.qfrc_bias[dofs] - data.qfrc_passive[dofs] - data.qfrc_constraint[dofs]
+        data.qpos[joints] = data.ctrl[acts] - load / kp
+    g = ids.generator_qpos
+    if g >= 0 and tether_force_n > 0.0:
+        # lower the generator until the rope's tension makes its acceleration vanish (secant)
+        def residual(x: float) -> float:
+            data.qpos[g] = x
+            mujoco.mj_forward(model, data)
+            return float(data.qacc[ids.generator_qvel])
+
+        x0, x1 = 0.0, -1e-4
+        r0, r1 = residual(x0), residual(x1)
+        for _ in range(30):
+            if abs(r1) < 1e-9 or r1 == r0:
+                break
+            x0, x1, r0 = x1, x1 - r1 * (x1 - x0) / (r1 - r0), r1
+            r1 = residual(x1)
+        data.qpos[g] = x1
+    adr = np.array([model.actuator_actadr[a] for a in ids.rotor_act])
+    bv = ids.base_qvel
+    for _ in range(4):  # what the base still lacks, M(q) qacc on its dofs, from the rotors
+        mujoco.mj_forward(model, data)
+        need = np.zeros(model.nv)
+        mujoco.mj_mulM(model, data, need, data.qacc)
+        R = data.xmat[ids.base_body].reshape(3, 3)
+        f_B = R.T @ need[bv : bv + 3]
+        dw = np.array([f_B[2], need[bv + 3], need[bv + 4], need[bv + 5]])
+        rotor = data.act[adr] - mixer_pinv @ dw
+        data.act[adr] = rotor
+        data.ctrl[ids.rotor_act] = rotor
+    return np.array(data.qpos), np.array(data.act[adr])
+
+
+def generator_force_n(robot: RobotParams, generator: GeneratorKind | None) -> float:
+    """Static tether force F_t of a force generator through the adjuster (0: untethered)."""
+    if generator is None:
+        return 0.0
+    if generator == "counterweight":
+        return nominal_tether_force(robot.compensation, robot.g)
+    c = robot.compensation
+    return c.n_springs * c.spring_force_n * c.adjuster_ratio
 
 
 def build_world(
@@ -207,16 +268,16 @@ def build_world(
     ids = _resolve(model, scene, gen)
     lay = scene_layout(scene, robot, sim)
     body = RigidBody.from_robot(POSES["home"], robot)
-    if gen is None:
-        f_t = 0.0
-    elif gen == "counterweight":
-        f_t = nominal_tether_force(robot.compensation, robot.g)
-    else:
-        c = robot.compensation
-        f_t = c.n_springs * c.spring_force_n * c.adjuster_ratio
-    thrust, _ = hover_equilibrium(body, f_t)
+    f_t = generator_force_n(robot, gen)
+    thrust, moment = hover_equilibrium(body, f_t)
+    # the rotors carry the hover wrench: thrust and the moment of the CoM's offset
+    rotor_n = np.linalg.pinv(mixer_matrix(robot, rotor_layout(robot))) @ np.array([thrust, *moment])
     spring_force = robot.compensation.n_springs * robot.compensation.spring_force_n
-    key = _hover_key(model, ids, lay, robot, thrust, spring_force)
+    key = _hover_key(model, ids, lay, robot, rotor_n, spring_force)
+    model = _compile(s_text.replace("</mujoco>\n", key + "</mujoco>\n"), r_text, robot_file)
+    pinv = np.asarray(np.linalg.pinv(mixer_matrix(robot, rotor_layout(robot))), dtype=float)
+    qpos, rotor_n = _static_equilibrium(model, _resolve(model, scene, gen), f_t, pinv)
+    key = _hover_key(model, ids, lay, robot, rotor_n, spring_force, qpos)
     s_text = s_text.replace("</mujoco>\n", key + "</mujoco>\n")
     model = _compile(s_text, r_text, robot_file)
     return World(scene, robot, sim, gen, lay, r_text, s_text, model, _resolve(model, scene, gen), thrust, f_t)

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from samavatar.sim.faults import Fault
+from samavatar.sim.realism import WorldSpec
 from samavatar.sim.video import VideoRecorder
 from samavatar.tasks.monitor import TaskMonitor
 from samavatar.tasks.scenes import TASKS, build
@@ -35,6 +36,7 @@ def run_task(
     video_camera: str = "chase",
     faults: Sequence[Fault] = (),
     log: str | Path | None = None,
+    world: WorldSpec | None = None,
 ) -> dict[str, Any]:
     """Run one task; with ``video`` an MP4 of it from the chase camera (or the robot's head) is written there.
     ``faults`` are injected into the world (their start times count from the task's start); what the
@@ -44,7 +46,9 @@ def run_task(
     if operator not in ("scripted", "none"):
         raise ValueError(f"operator must be 'scripted' or 'none', got {operator!r}")
     layout = build(task, seed)
-    robot = RobotSide("rig", seed=seed, props_xml=layout.props_xml, arm_task="pose", extra_xml=layout.extra_xml)
+    robot = RobotSide(
+        "rig", seed=seed, props_xml=layout.props_xml, arm_task="pose", extra_xml=layout.extra_xml, world=world
+    )
     for f in faults:
         robot.sim.inject(replace(f, start_s=f.start_s + robot.sim.time))
     if log is not None:
@@ -60,12 +64,20 @@ def run_task(
 
     op.on_step = on_step
     t0_wall, t0 = time.perf_counter(), robot.sim.time
-    result: dict[str, Any] = {"task": task, "seed": seed, "operator": operator}
+    result: dict[str, Any] = {
+        "task": task,
+        "seed": seed,
+        "operator": operator,
+        "world": world.name if world is not None else "none",
+    }
     script = SCRIPTS.get(task) if operator == "scripted" else None
     if operator == "scripted" and script is None:
         result["note"] = "no scripted operator for this task yet"
     try:
         if script is not None:
+            # first to the working height: the robot floats off it where the compensation does not match
+            op.wait(2.0)
+            op.trim_altitude(float(robot.sim.world.layout.body_origin_W[2]))
             script(op, layout, monitor)
         deadline = t0 + timeout_s
         while not monitor.succeeded():  # a success begun before the deadline gets its hold time
@@ -93,9 +105,9 @@ def run_task(
     return result
 
 
-def _run_one(job: tuple[str, int, str, float]) -> dict[str, Any]:
-    task, seed, operator, timeout_s = job
-    return run_task(task, seed=seed, operator=operator, timeout_s=timeout_s)
+def _run_one(job: tuple[str, int, str, float, WorldSpec | None]) -> dict[str, Any]:
+    task, seed, operator, timeout_s, world = job
+    return run_task(task, seed=seed, operator=operator, timeout_s=timeout_s, world=world)
 
 
 def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
@@ -125,6 +137,7 @@ def sweep(
     timeout_s: float = 60.0,
     jobs: int = 1,
     progress: Callable[[int, int, dict[str, Any]], None] | None = None,
+    world: WorldSpec | None = None,
 ) -> dict[str, dict[str, Any]]:
     """Every task over every seed (in ``jobs`` processes); per task, :func:`summarise` of its runs.
     ``progress(done, total, result)`` is called as each run finishes."""
@@ -135,7 +148,7 @@ def sweep(
         raise ValueError("seeds: give at least one")
     if jobs < 1:
         raise ValueError(f"jobs must be at least 1, got {jobs}")
-    todo = [(t, s, operator, timeout_s) for t in tasks for s in seeds]
+    todo = [(t, s, operator, timeout_s, world) for t in tasks for s in seeds]
     results: list[dict[str, Any]] = []
 
     def done(r: dict[str, Any]) -> None:

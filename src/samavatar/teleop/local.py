@@ -215,6 +215,19 @@ class LocalOperator:
         planner = self.robot.stack.planner
         return float(planner.z0 + self.robot.stack.params.planner.altitude_band_m - planner.ref.z_m)
 
+    def trim_altitude(self, z_W: float, tol_m: float = 0.01, tries: int = 4) -> float:
+        """Climb stick until the robot's measured height is ``z_W`` (what an operator does when
+        the compensation does not match the robot and it floats off its working height); returns
+        the height error left."""
+        err = z_W - float(self.robot.state.p_W[2])
+        for _ in range(tries):
+            if abs(err) < tol_m:
+                break
+            self.climb(err, timeout_s=abs(err) / self.robot.stack.params.planner.max_climb_rate_m_s + 1.0)
+            self.wait(1.5)  # the altitude loop settles
+            err = z_W - float(self.robot.state.p_W[2])
+        return err
+
     def climb(self, dz_m: float, timeout_s: float = 4.0) -> None:
         """Left stick until the altitude reference has moved by dz (the planner caps the rate)."""
         z0 = self.robot.stack.planner.ref.z_m

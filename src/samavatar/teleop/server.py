@@ -53,6 +53,7 @@ from samavatar.control.link import InputGate
 from samavatar.control.stack import OnboardStack
 from samavatar.sim.loop import McapSink, tick_row
 from samavatar.sim.mjcf import SceneName
+from samavatar.sim.realism import WorldSpec
 from samavatar.sim.simulator import Simulator
 from samavatar.teleop.mapping import TeleopMapper
 from samavatar.teleop.protocol import VERSION, ProtocolError, encode, encode_frame, parse_operator_message
@@ -139,9 +140,11 @@ class RobotSide:
         scale: float = 1.0,
         arm_task: ArmTask = "position",
         extra_xml: str = "",
+        world: WorldSpec | None = None,
     ) -> None:
-        self.sim = Simulator(scene, seed=seed, props_xml=props_xml, extra_xml=extra_xml)
-        model = ControllerModel.nominal(self.sim.robot, self.sim.world.tether_force_n)
+        self.sim = Simulator(scene, seed=seed, props_xml=props_xml, extra_xml=extra_xml, spec=world)
+        # the onboard software flies the robot as designed, never the plant's true figures
+        model = ControllerModel.nominal(self.sim.cad, self.sim.cad_tether_force_n)
         self.stack = OnboardStack(model, "proposed", arm_task=arm_task)
         state = self.sim.state()
         self.stack.start(state)

@@ -15,11 +15,11 @@
         <geom type="capsule" contype="2" conaffinity="1" group="2" mass="0" rgba="0.85 0.85 0.88 1"/>
       </default>
       <default class="fingertip">
-        <geom type="capsule" size="0.011" contype="2" conaffinity="1" group="2" mass="0" condim="4" friction="1.2 0.02 0.001" solref="0.004 1" rgba="0.1 0.1 0.1 1"/>
+        <geom type="capsule" size="0.011" contype="2" conaffinity="1" group="2" mass="0" condim="4" friction="2 0.02 0.001" solref="0.004 1" rgba="0.1 0.1 0.1 1"/>
       </default>
       <default class="arm">
         <joint type="hinge" limited="true" damping="0.05" armature="0.002"/>
-        <position kp="150" kv="1" forcelimited="true" forcerange="-8 8"/>
+        <position kp="150" kv="1" forcelimited="true"/>
       </default>
       <default class="head">
         <joint type="hinge" limited="true" damping="0.02" armature="0.001"/>
@@ -222,20 +222,20 @@
     <general name="rotor3" class="rotor" site="rotor3" gear="0 0 1 0 0 0.035"/>
     <general name="rotor4" class="rotor" site="rotor4" gear="0 0 1 0 0 -0.035"/>
     <general name="rotor5" class="rotor" site="rotor5" gear="0 0 1 0 0 0.035"/>
-    <position name="left_q1" class="arm" joint="left_q1" kp="300" kv="2" ctrlrange="-1.2471975 1.2471975"/>
-    <position name="left_q2" class="arm" joint="left_q2" kp="150" kv="1.6" ctrlrange="-0.2 1.7707963"/>
-    <position name="left_q3" class="arm" joint="left_q3" kp="150" kv="1.2" ctrlrange="-1.7707963 0.2"/>
-    <position name="left_q4" class="arm" joint="left_q4" kp="150" kv="0.8" ctrlrange="-0.2 1.7707963"/>
-    <position name="left_q5" class="arm" joint="left_q5" kp="20" kv="0.05" ctrlrange="-3.34159265 3.34159265"/>
-    <position name="right_q1" class="arm" joint="right_q1" kp="300" kv="2" ctrlrange="-1.2471975 1.2471975"/>
-    <position name="right_q2" class="arm" joint="right_q2" kp="150" kv="1.6" ctrlrange="-0.2 1.7707963"/>
-    <position name="right_q3" class="arm" joint="right_q3" kp="150" kv="1.2" ctrlrange="-1.7707963 0.2"/>
-    <position name="right_q4" class="arm" joint="right_q4" kp="150" kv="0.8" ctrlrange="-0.2 1.7707963"/>
-    <position name="right_q5" class="arm" joint="right_q5" kp="20" kv="0.05" ctrlrange="-3.34159265 3.34159265"/>
+    <position name="left_q1" class="arm" joint="left_q1" kp="300" kv="2" ctrlrange="-1.2471975 1.2471975" forcerange="-16 16"/>
+    <position name="left_q2" class="arm" joint="left_q2" kp="150" kv="1.6" ctrlrange="-0.2 1.7707963" forcerange="-20 20"/>
+    <position name="left_q3" class="arm" joint="left_q3" kp="150" kv="1.2" ctrlrange="-1.7707963 0.2" forcerange="-16 16"/>
+    <position name="left_q4" class="arm" joint="left_q4" kp="150" kv="0.8" ctrlrange="-0.2 1.7707963" forcerange="-14 14"/>
+    <position name="left_q5" class="arm" joint="left_q5" kp="20" kv="0.05" ctrlrange="-3.34159265 3.34159265" forcerange="-8 8"/>
+    <position name="right_q1" class="arm" joint="right_q1" kp="300" kv="2" ctrlrange="-1.2471975 1.2471975" forcerange="-16 16"/>
+    <position name="right_q2" class="arm" joint="right_q2" kp="150" kv="1.6" ctrlrange="-0.2 1.7707963" forcerange="-20 20"/>
+    <position name="right_q3" class="arm" joint="right_q3" kp="150" kv="1.2" ctrlrange="-1.7707963 0.2" forcerange="-16 16"/>
+    <position name="right_q4" class="arm" joint="right_q4" kp="150" kv="0.8" ctrlrange="-0.2 1.7707963" forcerange="-14 14"/>
+    <position name="right_q5" class="arm" joint="right_q5" kp="20" kv="0.05" ctrlrange="-3.34159265 3.34159265" forcerange="-8 8"/>
     <position name="head_q1" class="head" joint="head_q1" ctrlrange="-1.57 1.57"/>
     <position name="head_q2" class="head" joint="head_q2" ctrlrange="-1.57 1.57"/>
-    <position name="left_hand" tendon="left_synergy" kp="2" kv="0.02" ctrlrange="0 8.4" forcelimited="true" forcerange="-0.25 0.25"/>
-    <position name="right_hand" tendon="right_synergy" kp="2" kv="0.02" ctrlrange="0 8.4" forcelimited="true" forcerange="-0.25 0.25"/>
+    <position name="left_hand" tendon="left_synergy" kp="2" kv="0.02" ctrlrange="0 8.4" forcelimited="true" forcerange="-0.37 0.37"/>
+    <position name="right_hand" tendon="right_synergy" kp="2" kv="0.02" ctrlrange="0 8.4" forcelimited="true" forcerange="-0.37 0.37"/>
   </actuator>
   <sensor>
     <gyro name="gyro" site="imu"/>

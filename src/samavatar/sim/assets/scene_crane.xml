@@ -25,7 +25,7 @@
       <site name="pulley" pos="0 0 0" size="0.04" rgba="0.9 0.9 0.9 1"/>
       <site name="adjuster" pos="0.8 0 0" size="0.05" rgba="0.9 0.5 0.1 1"/>
       <body name="counterweight" pos="0.8 0 -1.2">
-        <joint name="counterweight" type="slide" axis="0 0 1" damping="2" range="-0.8 0.8" limited="true"/>
+        <joint name="counterweight" type="slide" axis="0 0 1" damping="2" frictionloss="0" range="-0.8 0.8" limited="true"/>
         <geom name="counterweight" type="cylinder" size="0.08 0.1" mass="15" contype="0" conaffinity="0" rgba="0.3 0.3 0.8 1"/>
         <site name="generator" pos="0 0 0.1" size="0.02"/>
       </body>
@@ -49,6 +49,6 @@
     <tendonpos name="tether_length" tendon="tether"/>
   </sensor>
   <keyframe>
-    <key name="hover" qpos="0 0 1.5 1 0 0 0 0 0.6 -0.6 0.9 0 0 0 0 0 0 0 0 0.6 -0.6 0.9 0 0 0 0 0 0 0 0 0 0" ctrl="2.77855083 2.77855083 2.77855083 2.77855083 2.77855083 2.77855083 0 0.6 -0.6 0.9 0 0 0.6 -0.6 0.9 0 0 0 0 0" act="2.77855083 2.77855083 2.77855083 2.77855083 2.77855083 2.77855083"/>
+    <key name="hover" qpos="0 0 1.5 1 0 0 0 8.33224873e-19 0.592494978 -0.604652695 0.895282744 0 0 0 0 0 0 0 8.33224873e-19 0.592494978 -0.604652695 0.895282744 0 0 0 0 0 0 0 -8.54375859e-18 0.038477668 -3.33274885e-05" ctrl="4.68489888 2.78085166 0.876804447 0.876804447 2.78085166 4.68489888 0 0.6 -0.6 0.9 0 0 0.6 -0.6 0.9 0 0 0 0 0" act="4.68489888 2.78085166 0.876804447 0.876804447 2.78085166 4.68489888"/>
   </keyframe>
 </mujoco>

@@ -24,7 +24,7 @@
     <site name="pulley" pos="0 0 3.6" size="0.04" rgba="0.9 0.9 0.9 1"/>
     <site name="adjuster" pos="0.8 0 3.6" size="0.05" rgba="0.9 0.5 0.1 1"/>
     <body name="counterweight" pos="0.8 0 2.4">
-      <joint name="counterweight" type="slide" axis="0 0 1" damping="2" range="-0.8 0.8" limited="true"/>
+      <joint name="counterweight" type="slide" axis="0 0 1" damping="2" frictionloss="0" range="-0.8 0.8" limited="true"/>
       <geom name="counterweight" type="cylinder" size="0.08 0.1" mass="15" contype="0" conaffinity="0" rgba="0.3 0.3 0.8 1"/>
       <site name="generator" pos="0 0 0.1" size="0.02"/>
     </body>
@@ -83,6 +83,6 @@
     <tendonpos name="tether_length" tendon="tether"/>
   </sensor>
   <keyframe>
-    <key name="hover" qpos="0 0 1.5 1 0 0 0 0 0.6 -0.6 0.9 0 0 0 0 0 0 0 0 0.6 -0.6 0.9 0 0 0 0 0 0 0 0 0 0" ctrl="14.2196425 14.2196425 14.2196425 14.2196425 14.2196425 14.2196425 0 0.6 -0.6 0.9 0 0 0.6 -0.6 0.9 0 0 0 0 0" act="14.2196425 14.2196425 14.2196425 14.2196425 14.2196425 14.2196425"/>
+    <key name="hover" qpos="0 0 1.5 1 0 0 0 8.33224873e-19 0.592494978 -0.604652695 0.895282744 0 0 0 0 0 0 0 8.33224873e-19 0.592494978 -0.604652695 0.895282744 0 0 0 0 0 0 0 -8.54375859e-18 0.038477668 -2.8594816e-05" ctrl="16.1311623 14.2271151 12.3230679 12.3230679 14.2271151 16.1311623 0 0.6 -0.6 0.9 0 0 0.6 -0.6 0.9 0 0 0 0 0" act="16.1311623 14.2271151 12.3230679 12.3230679 14.2271151 16.1311623"/>
   </keyframe>
 </mujoco>

@@ -1,0 +1,93 @@
+"""`samavatar calibrate`: the identification experiments find what the world holds, the fit moves
+its parameters toward the paper's DJI row, and the shipped paper-rig world is the fit's output."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from samavatar.cli import main
+from samavatar.experiments.calibration import (
+    FIT,
+    PREDICTED,
+    PRIORS,
+    START,
+    TOLERANCE,
+    Settings,
+    experiments,
+    prior_world,
+)
+from samavatar.experiments.validation import METRICS, PAPER
+from samavatar.sim.realism import load_world
+
+
+@pytest.fixture(scope="module")
+def fast_calibration(tmp_path_factory: pytest.TempPathFactory) -> dict:  # type: ignore[type-arg]
+    out = tmp_path_factory.mktemp("calibration")
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main(["calibrate", "--fast", "--json", "--out", str(out)]) == 0
+    report = json.loads(buf.getvalue())
+    report["_out"] = out
+    return report  # type: ignore[no-any-return]
+
+
+def test_the_fit_reports_every_figure_and_moves_toward_the_paper(fast_calibration: dict) -> None:  # type: ignore[type-arg]
+    r = fast_calibration
+    assert set(r["residual"]) == set(METRICS) and set(r["fitted_figures"]) == set(METRICS)
+    assert r["target"] == PAPER["dji"]
+    assert set(r["parameters"]) == set(FIT)
+    # from its start (the priors) the fit gets closer: the worst residual shrinks
+    first = json.loads((r["_out"] / "calibration.json").read_text())["history"][0]["residual"]
+    assert max(abs(v) for v in r["residual"].values()) < max(abs(v) for v in first.values())
+    assert r["parameters"] != START
+
+
+def test_the_fitted_world_file_is_written_and_loads(fast_calibration: dict) -> None:  # type: ignore[type-arg]
+    world = load_world(Path(fast_calibration["world_file"]))
+    assert world.name == "paper-rig"
+    prov = dict(world.provenance)
+    assert prov["made_by"] == "samavatar calibrate --fast"
+    for k, v in fast_calibration["parameters"].items():
+        assert getattr(world.imperfections, k) == pytest.approx(v, rel=1e-5)
+    imp = world.imperfections
+    assert imp.turbulence_torque_pitch_nm == imp.turbulence_torque_roll_nm  # tied
+    assert imp.turbulence_force_y_n == imp.turbulence_force_x_n
+    assert (fast_calibration["_out"] / "calibration.png").stat().st_size > 10_000
+
+
+def test_the_identification_experiments_find_what_the_world_holds() -> None:
+    # a world with a known build: the tilt test finds its CoM error, the load cell its
+    # counterweight error, the step response whether the A3 integrates
+    world = prior_world().with_imperfections(com_offset_x_m=0.03, counterweight_error_kg=0.6)
+    e = experiments(world, Settings(fast=True))
+    st = e["static_tilt"]
+    assert st["tilt_stiffness_nm_rad"] > 0.0
+    assert st["com_error_x_m"] == pytest.approx(st["truth_com_error_x_m"], abs=0.006)
+    lc = e["load_cell"]
+    assert lc["counterweight_error_kg"] == pytest.approx(0.6, abs=0.15)  # the guide's 2 N friction blurs it
+    assert not e["step_response"]["integrates"]
+    assert 0.05 < e["step_response"]["rise_10_90_s"] < 1.5
+    pi = world.with_imperfections(inner_loop="pi", inner_integral_gain_1_s=2.0)
+    assert experiments(pi, Settings(fast=True))["step_response"]["integrates"]
+
+
+def test_the_shipped_paper_rig_is_the_calibrations_output() -> None:
+    shipped = load_world("paper-rig")
+    prov = dict(shipped.provenance)
+    assert prov["made_by"] == "samavatar calibrate"  # the full fit, not the fast one
+    assert prov["converged"].startswith("True")
+    # its priors are the calibration's priors
+    for k, (v, _) in PRIORS.items():
+        got = getattr(shipped.imperfections, k)
+        assert got == v or (isinstance(v, float) and math.isclose(got, v, rel_tol=1e-5)), k
+    # every fitted figure within the fit's tolerance of the paper's DJI row, the predicted one near it
+    residuals = dict(part.rsplit(" ", 2)[:2] for part in prov["residuals"].split(", "))
+    for k in METRICS:
+        bound = 30.0 if k in PREDICTED else 100 * TOLERANCE
+        assert abs(float(residuals[k])) <= bound, (k, residuals[k])
