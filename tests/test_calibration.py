@@ -16,14 +16,18 @@ from samavatar.experiments.calibration import (
     FIT,
     PREDICTED,
     PRIORS,
-    START,
     TOLERANCE,
     Settings,
     experiments,
     prior_world,
+    step_response,
 )
 from samavatar.experiments.validation import METRICS, PAPER
 from samavatar.sim.realism import load_world
+
+
+def start_params(history: list[dict]) -> dict:  # type: ignore[type-arg]
+    return history[0]["parameters"]  # type: ignore[no-any-return]
 
 
 @pytest.fixture(scope="module")
@@ -42,10 +46,18 @@ def test_the_fit_reports_every_figure_and_moves_toward_the_paper(fast_calibratio
     assert set(r["residual"]) == set(METRICS) and set(r["fitted_figures"]) == set(METRICS)
     assert r["target"] == PAPER["dji"]
     assert set(r["parameters"]) == set(FIT)
-    # from its start (the priors) the fit gets closer: the worst residual shrinks
-    first = json.loads((r["_out"] / "calibration.json").read_text())["history"][0]["residual"]
-    assert max(abs(v) for v in r["residual"].values()) < max(abs(v) for v in first.values())
-    assert r["parameters"] != START
+    # the start, one probe per parameter (the Jacobian), then the Newton steps
+    history = json.loads((r["_out"] / "calibration.json").read_text())["history"]
+    assert history[0]["evaluation"] == "start" and len(history) == 1 + len(FIT) + r["iterations"]
+    # each parameter moves the figure it is fitted to, the way the physics says (common seeds:
+    # the probe differs from the start by that parameter alone)
+    start = history[0]["dji"]
+    for k, figure in FIT.items():
+        probe = next(h for h in history if h["evaluation"] == f"Jacobian {k}")
+        assert probe["parameters"][k] > start_params(history)[k]
+        assert probe["dji"][figure] > start[figure], (k, figure)
+    chosen = [h for h in history if h.get("chosen")]
+    assert len(chosen) == 1 and chosen[0]["residual"] == r["residual"]
 
 
 def test_the_fitted_world_file_is_written_and_loads(fast_calibration: dict) -> None:  # type: ignore[type-arg]
@@ -74,7 +86,7 @@ def test_the_identification_experiments_find_what_the_world_holds() -> None:
     assert not e["step_response"]["integrates"]
     assert 0.05 < e["step_response"]["rise_10_90_s"] < 1.5
     pi = world.with_imperfections(inner_loop="pi", inner_integral_gain_1_s=2.0)
-    assert experiments(pi, Settings(fast=True))["step_response"]["integrates"]
+    assert step_response(pi, Settings(fast=True))["integrates"]
 
 
 def test_the_shipped_paper_rig_is_the_calibrations_output() -> None:

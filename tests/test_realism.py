@@ -13,7 +13,15 @@ import pytest
 from samavatar.control.base import ControllerModel
 from samavatar.interfaces import AutopilotCommand, Command
 from samavatar.params import DEFAULT_ROBOT, G, ParameterError
-from samavatar.sim.realism import IDEAL, WORLDS_DIR, Imperfections, WorldSpec, load_world, world_names
+from samavatar.sim.realism import (
+    IDEAL,
+    WORLDS_DIR,
+    Imperfections,
+    WorldSpec,
+    ideal_world,
+    load_world,
+    world_names,
+)
 from samavatar.sim.simulator import Simulator
 from samavatar.teleop.server import RobotSide
 
@@ -22,6 +30,7 @@ def test_shipped_worlds_load_with_their_provenance() -> None:
     assert {"ideal", "paper-rig"} <= set(world_names())
     ideal = load_world("ideal")
     assert ideal.imperfections == Imperfections()  # the paper's model: nothing added
+    assert ideal.to_toml() == ideal_world().to_toml()  # the file is what its generator writes
     rig = load_world("paper-rig")
     assert rig.name == "paper-rig" and rig.version >= 1
     prov = dict(rig.provenance)

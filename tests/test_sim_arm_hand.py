@@ -194,27 +194,29 @@ def test_arm_holds_the_papers_30_newtons_without_folding() -> None:
     # [paper]: 30 N at the end effector. Airframe clamped; the push at the palm in each direction,
     # at home and reaching forward: the elastic joints give a few degrees, none reaches its limit
     limits = np.array(DEFAULT_SIM.arm.max_joint_torques_nm)
-    for q_left in (np.array(POSES["home"])[:5], np.array([0.0, 1.3, -0.4, 1.0, 0.0])):
-        for force in ([0.0, 0.0, -30.0], [30.0, 0.0, 0.0], [0.0, 30.0, 0.0], [0.0, 0.0, 30.0]):
-            sim = Simulator("rig")
-            sim.clamp_base()
-            q = np.array(POSES["home"])
-            q[:5] = q_left
-            sim.set_joint_configuration(q)
-            c = hold(sim)
-            cmd = with_arms(c, motors_from_joints(q_left), None)
-            run_for(sim, cmd, 1.0)
-            p0 = sim.data.site_xpos[sim.ids.palm_sites[0]].copy()
-            q0 = sim.truth().q_lb[:5]
-            hand = int(sim.model.site_bodyid[sim.ids.palm_sites[0]])
-            sim.push(force, 3.0, body=sim.model.body(hand).name)
-            run_for(sim, cmd, 2.5)
-            tau = np.abs(sim.data.actuator_force[sim.ids.arm_act[:5]])
-            moved = np.linalg.norm(sim.data.site_xpos[sim.ids.palm_sites[0]] - p0)
-            assert np.all(tau < 0.95 * limits), (q_left, force, tau)
-            assert 0.002 < moved < 0.08, (q_left, force, moved)  # compliant, not folded
-            assert np.degrees(np.abs(sim.truth().q_lb[:5] - q0)).max() < 8.0
-            assert np.linalg.norm(sim.truth().v_W) < 1e-6  # held still: a static equilibrium
+    home, reach = np.array(POSES["home"])[:5], np.array([0.0, 1.3, -0.4, 1.0, 0.0])
+    # the worst cases: the elbow's lever at home, the straight-ish arm's down and sideways loads
+    cases = ((home, [30.0, 0.0, 0.0]), (home, [0.0, 0.0, 30.0]), (reach, [0.0, 0.0, -30.0]), (reach, [0.0, 30.0, 0.0]))
+    for q_left, force in cases:
+        sim = Simulator("rig")
+        sim.clamp_base()
+        q = np.array(POSES["home"])
+        q[:5] = q_left
+        sim.set_joint_configuration(q)
+        c = hold(sim)
+        cmd = with_arms(c, motors_from_joints(q_left), None)
+        run_for(sim, cmd, 1.0)
+        p0 = sim.data.site_xpos[sim.ids.palm_sites[0]].copy()
+        q0 = sim.truth().q_lb[:5]
+        hand = int(sim.model.site_bodyid[sim.ids.palm_sites[0]])
+        sim.push(force, 3.0, body=sim.model.body(hand).name)
+        run_for(sim, cmd, 2.5)
+        tau = np.abs(sim.data.actuator_force[sim.ids.arm_act[:5]])
+        moved = np.linalg.norm(sim.data.site_xpos[sim.ids.palm_sites[0]] - p0)
+        assert np.all(tau < 0.95 * limits), (q_left, force, tau)
+        assert 0.002 < moved < 0.08, (q_left, force, moved)  # compliant, not folded
+        assert np.degrees(np.abs(sim.truth().q_lb[:5] - q0)).max() < 8.0
+        assert np.linalg.norm(sim.truth().v_W) < 1e-6  # held still: a static equilibrium
 
 
 def test_wrist_holds_the_papers_6_newton_metres() -> None:

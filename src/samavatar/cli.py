@@ -249,13 +249,20 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
 def _cmd_worlds(args: argparse.Namespace) -> int:
     from dataclasses import fields
 
-    from samavatar.sim.realism import Imperfections, world_names
+    from samavatar.params import ParameterError
+    from samavatar.sim.realism import Imperfections, load_world, world_names
 
     if args.name is None:
+        bad = 0
         for name in world_names():
-            w = _world_arg(name)
+            try:
+                w = load_world(name)
+            except ParameterError as e:
+                print(f"{name:12s} INVALID: {e}")
+                bad += 1
+                continue
             print(f"{w.name:12s} v{w.version}  {w.description}")
-        return 0
+        return 1 if bad else 0
     w = args.name
     if args.json:
         print(json.dumps(w.summary()))

@@ -14,11 +14,11 @@ the experiments a team would run on the rig:
 
 The world's free parameters are fitted so that 5. reproduces the paper's DJI row; each has
 one figure it mostly decides (the roll noise torque the roll RMS, the CoM error the pitch
-RMS, the yaw torque the yaw RMS, the horizontal force noise p_x and p_y, the counterweight
-error p_z). The fit is a per-parameter secant iteration on a fixed set of flight seeds
-(common random numbers): deterministic, so a clean run reproduces the shipped world. The
-other figures of the world are priors with their reasons (in the file's provenance).
-Experiments 1-4 then run in the fitted world and are reported beside what they should find.
+RMS, the yaw torque the yaw RMS, the horizontal force noise p_x); p_y and p_z are predicted
+(see ``TIED``). The fit is Newton's method with a Jacobian measured by finite differences,
+on a fixed set of flight seeds (common random numbers): deterministic, so a clean run
+reproduces the shipped world. The other figures of the world are priors with their reasons
+(in the file's provenance). Experiments 1-4 then run in the fitted world and are reported beside what they should find.
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ from samavatar.experiments.validation import (
 from samavatar.interfaces import Command
 from samavatar.kinematics import mirror_arm_q
 from samavatar.mass import MassModel
-from samavatar.params import DEFAULT_ROBOT, POSES
+from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT, POSES, ParameterError
 from samavatar.sim.realism import WORLDS_DIR, Imperfections, WorldSpec, load_world
 from samavatar.sim.simulator import Simulator
 from samavatar.tendons import motors_from_joints
@@ -58,19 +58,30 @@ FIT: dict[str, str] = {
     "com_offset_x_m": "theta_deg",
     "turbulence_torque_yaw_nm": "psi_deg",
     "turbulence_force_x_n": "px_m",
-    "counterweight_error_kg": "pz_m",
 }
 # Tied figures: the hexacopter is near-symmetric in roll and pitch, and the room's flow has no
 # preferred horizontal direction. p_y is then a prediction: it follows the roll (the body pivots
 # about the rope's attachment, 0.8 m above O'), which leaves the y force too weak a handle to fit.
+# p_z is a prediction too: the paper's 8.00 and 7.99 cm in two flights are the rig's upper stop
+# (8.5 cm of travel, less the stop's contact), where a compensation mismatch of more than ~0.9 kg
+# pins the robot; a fit of the mismatch to p_z steps off the stop, where the stop no longer
+# damps the lateral motion and every figure jumps (seen: p_y 2-4x). The mismatch is a prior.
 TIED = {"turbulence_torque_pitch_nm": "turbulence_torque_roll_nm", "turbulence_force_y_n": "turbulence_force_x_n"}
 PREDICTED = tuple(k for k in METRICS if k not in FIT.values())
-TOLERANCE = 0.03  # every fitted figure within 3 % of its target
-MAX_ITERATIONS = 10
+# Every fitted figure within 15 % of its target: the standard error of a 4-flight mean is 5-10 %,
+# and the Newton steps are unstable closer in (the stop's contact makes the figures jump; see START).
+TOLERANCE = 0.15
+MAX_ITERATIONS = 6
+FD_STEP = 0.15  # the Jacobian's nudge, a fraction of each parameter
 
 # The priors: figures the DJI row cannot fit, each a defensible value with its reason.
 PRIORS: dict[str, tuple[Any, str]] = {
     "build_seed": (1, "one robot: the build errors below are drawn once"),
+    "counterweight_error_kg": (
+        1.405,
+        "pins the robot against the rig's upper stop, as the paper's p_z of 8.00 / 7.99 cm in two flights "
+        "says the real one was (an earlier fit of it to p_z; the load-cell test measures it)",
+    ),
     "airframe_mass_sd_kg": (0.1, "an M600 Pro with cabling weighs within ~1 % of its CAD mass"),
     "com_offset_y_m": (0.0, "the airframe is built symmetric about its x-z plane; the scatter below covers y"),
     "com_sd_m": (0.003, "batteries and cabling sit within a few millimetres of their CAD places"),
@@ -94,26 +105,28 @@ PRIORS: dict[str, tuple[Any, str]] = {
     "sdk_rate_hz": (50.0, "the authors send setpoints at 50 Hz (flight_control_setpoint_generic)"),
     "sdk_latency_s": (0.02, "serial link to the A3 and its scheduling: ~20 ms"),
 }
-START: dict[str, float] = {  # where the fit starts (a clean run always starts here): near an earlier fit
-    "turbulence_torque_roll_nm": 2.3,
-    "com_offset_x_m": 0.033,
-    "turbulence_torque_yaw_nm": 0.31,
-    "turbulence_force_x_n": 3.0,
-    "counterweight_error_kg": 1.1,
+START: dict[str, float] = {
+    # where the fit starts, so that a clean run reproduces the shipped world: the result of an
+    # earlier fit (with a 3 s settle before each record). Far from it the Newton
+    # steps are unstable: below ~0.9 kg of counterweight error the robot leaves the rig's upper
+    # stop, where the stop's contact damps its lateral motion, and p_y, phi jump by 2-4x.
+    "turbulence_torque_roll_nm": 0.2012,
+    "com_offset_x_m": 0.03578,
+    "turbulence_torque_yaw_nm": 0.3577,
+    "turbulence_force_x_n": 4.249,
 }
 LIMITS: dict[str, tuple[float, float]] = {
     "turbulence_torque_roll_nm": (0.0, 20.0),
     "com_offset_x_m": (-0.1, 0.1),
     "turbulence_torque_yaw_nm": (0.0, 10.0),
     "turbulence_force_x_n": (0.0, 10.0),
-    "counterweight_error_kg": (-3.0, 3.0),
 }
 
 
 @dataclass(frozen=True)
 class Settings:
     fast: bool = False
-    flights: int = 6
+    flights: int = 4
     seed: int = 1000  # the fit's fixed flight seeds (kept apart from validate's)
     max_iterations: int = MAX_ITERATIONS
     tolerance: float = TOLERANCE
@@ -139,74 +152,71 @@ def _with(world: WorldSpec, values: dict[str, float]) -> WorldSpec:
     return world.with_imperfections(**v)
 
 
-def dji_row(world: WorldSpec, s: Settings, jobs: int, progress: bool, label: str) -> dict[str, float]:
-    """Mean DJI figures of the validation sequence over the fit's flights."""
-    plan = [Flight("dji", sd, s.time_scale, world) for sd in flight_seeds(s.seed, "dji", s.flights)]
-    rows = fly_all(plan, jobs=jobs, progress=progress, label=label)
-    mean, _ = statistics(rows, METRICS)
-    return mean
-
-
 def fit(
     s: Settings, *, start: WorldSpec | None = None, jobs: int = 1, progress: bool = False
 ) -> tuple[WorldSpec, list[dict[str, Any]]]:
-    """Broyden's method on the relative residuals of the DJI row; returns the world and the history.
+    """Newton's method with a finite-difference Jacobian (the chord method) on the relative
+    residuals of the fitted figures; returns the world and the history of every evaluation.
 
-    The figures are coupled (a roll torque also moves p_y, the CoM error also p_x), so the
-    Jacobian starts diagonal (each figure proportional to its parameter) and learns the
-    couplings from every step (rank-one updates), in parameters scaled by their starting size."""
+    The figures are coupled (the horizontal force noise also rolls the body, the CoM error also
+    moves p_x), so the Jacobian is measured once at the start, each parameter nudged by
+    ``FD_STEP`` of its size, and every Newton step is capped at half a parameter's size."""
     world = start or prior_world()
     target = PAPER["dji"]
     keys = list(FIT)
+    # scaled parameters: u = x / |start|
     scale = np.array([abs(START[k]) for k in keys])
     u = np.array([float(getattr(world.imperfections, k)) for k in keys]) / scale
     lo = np.array([LIMITS[k][0] for k in keys]) / scale
     hi = np.array([LIMITS[k][1] for k in keys]) / scale
-
-    def evaluate(u: np.ndarray, it: int) -> tuple[dict[str, float], np.ndarray]:
-        x = {k: float(v) for k, v in zip(keys, u * scale, strict=True)}
-        y = dji_row(_with(world, x), s, jobs, progress, f"calibrate: fit {it + 1}")
-        return y, np.array([y[FIT[k]] / target[FIT[k]] - 1.0 for k in keys])
-
     history: list[dict[str, Any]] = []
-    J = np.zeros((len(keys), len(keys)))
-    r_prev: np.ndarray | None = None
-    du: np.ndarray | None = None
+
+    def evaluate(us: list[np.ndarray], labels: list[str]) -> list[np.ndarray]:
+        """The DJI row at each parameter vector, all flights in one parallel batch."""
+        xs = [{k: float(v) for k, v in zip(keys, u * scale, strict=True)} for u in us]
+        seeds = flight_seeds(s.seed, "dji", s.flights)
+        plan = [Flight("dji", sd, s.time_scale, _with(world, x)) for x in xs for sd in seeds]
+        rows = fly_all(plan, jobs=jobs, progress=progress, label=f"calibrate: {labels[0]}")
+        out = []
+        for i, (x, label) in enumerate(zip(xs, labels, strict=True)):
+            y, _ = statistics(rows[i * s.flights : (i + 1) * s.flights], METRICS)
+            res = {k: y[k] / target[k] - 1.0 for k in METRICS}
+            history.append({"evaluation": label, "parameters": x, "dji": y, "residual": res})
+            if progress:
+                sys.stderr.write(
+                    f"calibrate: {label}: " + ", ".join(f"{k} {100 * v:+.1f} %" for k, v in res.items()) + "\n"
+                )
+            out.append(np.array([res[FIT[k]] for k in keys]))
+        return out
+
+    r = evaluate([u], ["start"])[0]
+    best_u, best_r, best_i = u.copy(), r.copy(), 0
+    if np.all(np.abs(r) <= s.tolerance):
+        history[0]["chosen"] = True
+        return _with(world, {k: float(v) for k, v in zip(keys, u * scale, strict=True)}), history
+    # the Jacobian's probes (one parameter nudged each), in one batch
+    steps = [FD_STEP * (abs(u[j]) if u[j] != 0.0 else 1.0) for j in range(len(keys))]
+    probes = []
+    for j in range(len(keys)):
+        p = u.copy()
+        p[j] += steps[j]
+        probes.append(p)
+    rs = evaluate(probes, [f"Jacobian {k}" for k in keys])
+    J = np.column_stack([(rs[j] - r) / steps[j] for j in range(len(keys))])
     for it in range(s.max_iterations):
-        y, r = evaluate(u, it)
-        res = {k: y[k] / target[k] - 1.0 for k in METRICS}
-        history.append(
-            {
-                "iteration": it + 1,
-                "parameters": dict(zip(keys, (u * scale).tolist(), strict=True)),
-                "dji": y,
-                "residual": res,
-            }
-        )
-        if progress:
-            sys.stderr.write(
-                f"calibrate: fit {it + 1}: " + ", ".join(f"{k} {100 * v:+.1f} %" for k, v in res.items()) + "\n"
-            )
-        if all(abs(res[FIT[k]]) <= s.tolerance for k in keys):
+        if np.all(np.abs(r) <= s.tolerance):
             break
-        if r_prev is None or du is None:
-            # each figure proportional to its parameter: d r_k / d u_k = (1 + r_k) / u_k
-            J = np.diag([(1.0 + rk) / uk if uk != 0.0 else 1.0 for rk, uk in zip(r, u, strict=True)])
-        else:
-            dr = r - r_prev
-            J = J + np.outer(dr - J @ du, du) / float(du @ du)
         try:
             step = -np.linalg.solve(J, r)
         except np.linalg.LinAlgError:
-            step = -r
-        # at most a doubling (or halving) of each parameter per step: the figures are noisy and coupled
-        cap = np.maximum(np.abs(u), 0.5)
-        step = np.clip(step, -cap, cap)
-        u_new = np.clip(u + step, lo, hi)
-        du = u_new - u
-        r_prev = r
-        u = u_new
-    x = {k: float(v) for k, v in zip(keys, u * scale, strict=True)}
+            step = -np.linalg.lstsq(J, r, rcond=None)[0]
+        cap = np.maximum(0.5 * np.abs(u), 0.1)
+        u = np.clip(u + np.clip(step, -cap, cap), lo, hi)
+        r = evaluate([u], [f"step {it + 1}"])[0]
+        if np.max(np.abs(r)) < np.max(np.abs(best_r)):
+            best_u, best_r, best_i = u.copy(), r.copy(), len(history) - 1
+    history[best_i]["chosen"] = True
+    x = {k: float(v) for k, v in zip(keys, best_u * scale, strict=True)}
     return _with(world, x), history
 
 
@@ -222,15 +232,15 @@ def _motors_for(q_left: np.ndarray) -> Command:
 
 
 def _hold(
-    world: WorldSpec, seed: int, segments: list[tuple[float, np.ndarray, float]]
+    world: WorldSpec, seed: int, segments: list[tuple[float, np.ndarray, float]], dz_ref_m: float = 0.0
 ) -> tuple[Simulator, list[dict[str, np.ndarray]]]:
-    """DJI angle mode with altitude and yaw held; each segment (seconds, left-arm joints, pitch
-    reference [rad]) is recorded (the first second of each is left to settle)."""
+    """DJI angle mode with altitude and yaw held (the altitude reference ``dz_ref_m`` off the
+    start); each segment (seconds, left-arm joints, pitch reference [rad]) is recorded."""
     sim = Simulator("rig", seed=seed, spec=world)
     model = ControllerModel.nominal(sim.cad, sim.cad_tether_force_n)
     base = BaseController(model, "dji")
     state = sim.state()
-    z0 = float(state.p_W[2])
+    z0 = float(state.p_W[2]) + dz_ref_m
     out = []
     for duration, q_left, pitch in segments:
         arms = _motors_for(q_left)
@@ -253,8 +263,23 @@ def experiments(world: WorldSpec, s: Settings, seed: int = 2000) -> dict[str, An
     reach = np.array([0.0, 1.3, -0.4, 1.0, 0.0])
     # long holds: the tilt of a millimetre of CoM (~0.07 deg) must stand out of ~1 deg of noise
     hover_s, pose_s = 40.0 * scale, 40.0 * scale
-    _, (hover, pose_a, pose_b) = _hold(world, seed, [(hover_s, home, 0.0), (pose_s, home, 0.0), (pose_s, reach, 0.0)])
     settle = 100  # first second of each segment
+    # (3) first: the load cell against m_c g, hovering at the reference
+    _, (cell,) = _hold(world, seed, [(hover_s, home, 0.0)])
+    m_c = DEFAULT_ROBOT.compensation.counterweight_kg
+    f_meas = float(np.mean(cell["tension"][settle:]))
+    cw_est = f_meas / DEFAULT_ROBOT.g / DEFAULT_ROBOT.compensation.adjuster_ratio - m_c
+    rise = float(np.mean(cell["p"][settle:, 2]) - cell["p"][0, 2])
+    # the altitude law has no integrator: the mismatch floats the robot dF / (m k1) off its
+    # reference (onto a stop if that is further than the rig allows); the team lowers the
+    # reference by as much, so that (1), (2) and (4) fly free in the rig's middle
+    mm = MassModel(DEFAULT_ROBOT)
+    dz = -(f_meas - m_c * DEFAULT_ROBOT.g * DEFAULT_ROBOT.compensation.adjuster_ratio) / (
+        mm.mass_kg * DEFAULT_CONTROL.base.k1
+    )
+    _, (hover, pose_a, pose_b) = _hold(
+        world, seed + 1, [(hover_s, home, 0.0), (pose_s, home, 0.0), (pose_s, reach, 0.0)], dz_ref_m=dz
+    )
     h = hover["euler"][settle:]
     hp = hover["p"][settle:]
     noise = {
@@ -266,7 +291,6 @@ def experiments(world: WorldSpec, s: Settings, seed: int = 2000) -> dict[str, An
         "pz_m": float(np.std(hp[:, 2])),
     }
     # static tilt: kappa = m g dc_x(CAD) / d theta; CoM error = kappa theta_home / (m g) - c_x(CAD)
-    mm = MassModel(DEFAULT_ROBOT)
     q_home = np.array(POSES["home"])
     q_reach = np.concatenate([reach, mirror_arm_q(reach), [0.0, 0.0]])
     c_a, c_b = mm.evaluate(q_home).com_B, mm.evaluate(q_reach).com_B
@@ -277,18 +301,38 @@ def experiments(world: WorldSpec, s: Settings, seed: int = 2000) -> dict[str, An
     kappa = mg * (c_b[0] - c_a[0]) / (th_b - th_a) if th_b != th_a else math.nan
     com_x_est = kappa * th_a / mg - c_a[0]
     truth_c = com_error_B(world)
-    # load cell
-    m_c = DEFAULT_ROBOT.compensation.counterweight_kg
-    cw_est = (
-        float(np.mean(hover["tension"][settle:])) / DEFAULT_ROBOT.g / DEFAULT_ROBOT.compensation.adjuster_ratio - m_c
-    )
+    steps = step_response(world, s, seed + 2, dz)
+    return {
+        "hover_noise_floor": noise,
+        "static_tilt": {
+            "pitch_home_deg": math.degrees(th_a),
+            "pitch_reach_deg": math.degrees(th_b),
+            "tilt_stiffness_nm_rad": kappa,
+            "com_error_x_m": com_x_est,
+            "truth_com_error_x_m": float(truth_c[0]),
+        },
+        "load_cell": {
+            "mean_force_n": f_meas,
+            "rise_off_reference_m": rise,
+            "reference_lowered_m": -dz,
+            "counterweight_error_kg": cw_est,
+            "truth_counterweight_error_kg": world.imperfections.counterweight_error_kg,
+        },
+        "step_response": steps,
+    }
+
+
+def step_response(world: WorldSpec, s: Settings, seed: int = 2002, dz: float = 0.0) -> dict[str, Any]:
+    """(4): 5 deg pitch steps in angle mode (3 s up, 3 s back), averaged: rise, overshoot, and
+    whether the steady error shrinks between 1 s and 3 s (an integrating inner loop)."""
+    home = np.array(POSES["home"][:5])
     # step response: +5 deg pitch for 3 s, back for 3 s, repeated; the ensemble average
     step = math.radians(5.0)
     repeats = 2 if s.fast else 6
     segs: list[tuple[float, np.ndarray, float]] = [(2.0, home, 0.0)]
     for _ in range(repeats):
         segs += [(3.0, home, step), (3.0, home, 0.0)]
-    _, recs = _hold(world, seed + 1, segs)
+    _, recs = _hold(world, seed, segs, dz_ref_m=dz)
     fracs = []
     for k in range(repeats):
         before, up = recs[2 * k], recs[2 * k + 1]
@@ -304,29 +348,14 @@ def experiments(world: WorldSpec, s: Settings, seed: int = 2000) -> dict[str, An
     err_1s = 1.0 - float(np.mean(frac[(t > 0.8) & (t < 1.2)]))
     err_3s = 1.0 - float(np.mean(frac[t > 2.6]))
     return {
-        "hover_noise_floor": noise,
-        "static_tilt": {
-            "pitch_home_deg": math.degrees(th_a),
-            "pitch_reach_deg": math.degrees(th_b),
-            "tilt_stiffness_nm_rad": kappa,
-            "com_error_x_m": com_x_est,
-            "truth_com_error_x_m": float(truth_c[0]),
-        },
-        "load_cell": {
-            "mean_force_n": float(np.mean(hover["tension"][settle:])),
-            "counterweight_error_kg": cw_est,
-            "truth_counterweight_error_kg": world.imperfections.counterweight_error_kg,
-        },
-        "step_response": {
-            "step_deg": 5.0,
-            "repeats": repeats,
-            "rise_10_90_s": first(frac >= 0.9) - first(frac >= 0.1),
-            "overshoot": max(0.0, float(np.max(frac)) - 1.0),
-            "steady_error_1s": err_1s,
-            "steady_error_3s": err_3s,
-            "integrates": bool(err_3s < 0.5 * err_1s) if err_1s > 0.02 else False,
-            "truth_inner_loop": world.imperfections.inner_loop,
-        },
+        "step_deg": 5.0,
+        "repeats": repeats,
+        "rise_10_90_s": first(frac >= 0.9) - first(frac >= 0.1),
+        "overshoot": max(0.0, float(np.max(frac)) - 1.0),
+        "steady_error_1s": err_1s,
+        "steady_error_3s": err_3s,
+        "integrates": bool(err_3s < 0.5 * err_1s) if err_1s > 0.02 else False,
+        "truth_inner_loop": world.imperfections.inner_loop,
     }
 
 
@@ -346,27 +375,36 @@ def calibrate(
 
     The fitted world goes to ``out/paper-rig.toml`` (and to ``write`` if given, e.g. the
     shipped ``sim/worlds/paper-rig.toml``)."""
-    s = Settings(fast=fast, flights=flights if flights is not None else (2 if fast else 6))
+    s = Settings(fast=fast, flights=flights if flights is not None else (1 if fast else 4))
     if fast:
-        s = replace(s, max_iterations=3)
+        s = replace(s, max_iterations=1)
     j = jobs if jobs is not None else default_jobs()
     t0 = time.perf_counter()
+    shipped: WorldSpec | None = None  # what a clean run should reproduce (read before anything is written)
+    shipped_error = ""
+    if (WORLDS_DIR / "paper-rig.toml").is_file():
+        try:
+            shipped = load_world("paper-rig")
+        except ParameterError as e:
+            shipped_error = str(e)
     fitted, history = fit(s, jobs=j, progress=progress)
-    last = history[-1]
+    last = next(h for h in history if h.get("chosen"))
+    n_steps = sum(1 for h in history if h["evaluation"].startswith("step"))
     converged = all(abs(last["residual"][f]) <= s.tolerance for f in FIT.values())
     cmd = "samavatar calibrate" + (" --fast" if fast else "") + (f" --flights {flights}" if flights else "")
     provenance = [
         ("made_by", cmd),
         (
             "method",
-            f"DJI baseline only; {s.flights} flights of the validation sequence per iteration on fixed seeds "
-            f"(from {s.seed}); per-parameter secant on the paper's Table IV DJI row, "
+            f"DJI baseline only; {s.flights} flights of the validation sequence per evaluation on fixed seeds "
+            f"(from {s.seed}); Newton steps with a finite-difference Jacobian on the paper's Table IV DJI row "
+            f"(p_y and p_z predicted), "
             f"tolerance {100 * s.tolerance:.0f} %",
         ),
         ("fitted", ", ".join(f"{k} <- {v}" for k, v in FIT.items())),
         ("tied", ", ".join(f"{k} = {v}" for k, v in TIED.items())),
-        ("predicted", ", ".join(PREDICTED) + " (not fitted: it follows the roll)"),
-        ("converged", f"{converged} after {len(history)} iterations"),
+        ("predicted", ", ".join(PREDICTED) + " (not fitted: p_y follows the roll, p_z is the rig's stop)"),
+        ("converged", f"{converged} after {n_steps} Newton steps ({len(history)} evaluations)"),
         ("residuals", ", ".join(f"{k} {100 * r:+.1f} %" for k, r in last["residual"].items())),
     ]
     provenance += [(f"prior.{k}", f"{v}: {why}") for k, (v, why) in PRIORS.items()]
@@ -379,17 +417,22 @@ def calibrate(
         ),
         provenance=tuple(provenance),
     )
+    if out is not None:  # the fit's product first: nothing below can lose it
+        fitted.save(out / "paper-rig.toml")
+    if write is not None:
+        fitted.save(write)
     if progress:
         sys.stderr.write("calibrate: identification experiments in the fitted world\n")
     exps = experiments(fitted, s)
     wall = time.perf_counter() - t0
-    shipped = load_world("paper-rig") if (WORLDS_DIR / "paper-rig.toml").is_file() else None
+
     fitted_values = {k: float(getattr(fitted.imperfections, k)) for k in FIT}
     report: dict[str, Any] = {
         "world": fitted.name,
         "fast": fast,
         "flights": s.flights,
-        "iterations": len(history),
+        "iterations": n_steps,
+        "evaluations": len(history),
         "converged": converged,
         "tolerance": s.tolerance,
         "target": PAPER["dji"],
@@ -401,13 +444,15 @@ def calibrate(
         "experiments": exps,
         "wall_seconds": wall,
     }
+    if shipped_error:
+        report["shipped_error"] = shipped_error
     if shipped is not None:
         ship = {k: float(getattr(shipped.imperfections, k)) for k in FIT}
         rel = {k: _rel(fitted_values[k], ship[k]) for k in FIT}
         report["shipped"] = ship
         report["shipped_difference"] = rel
         report["reproduces_shipped"] = all(abs(v) <= s.tolerance for v in rel.values()) and all(
-            getattr(shipped.imperfections, f.name) == getattr(fitted.imperfections, f.name)
+            _same(getattr(shipped.imperfections, f.name), getattr(fitted.imperfections, f.name))
             for f in fields(Imperfections)
             if f.name not in FIT and f.name not in TIED
         )
@@ -419,9 +464,15 @@ def calibrate(
         report["world_file"] = str(out / "paper-rig.toml")
         report["figure"] = str(out / "calibration.png")
     if write is not None:
-        fitted.save(write)
         report["written"] = str(write)
     return report
+
+
+def _same(a: Any, b: Any) -> bool:
+    """Equal as a world file stores them (floats to 6 significant digits)."""
+    if isinstance(a, float) and isinstance(b, float):
+        return math.isclose(a, b, rel_tol=1e-5, abs_tol=1e-12)
+    return bool(a == b)
 
 
 def _rel(a: float, b: float) -> float:
@@ -431,8 +482,9 @@ def _rel(a: float, b: float) -> float:
 
 def report_text(r: dict[str, Any]) -> str:
     lines = [
-        f"calibration of world {r['world']}{' (fast mode)' if r['fast'] else ''}: {r['iterations']} iterations of "
-        f"{r['flights']} DJI flights, {'converged' if r['converged'] else 'NOT converged'} "
+        f"calibration of world {r['world']}{' (fast mode)' if r['fast'] else ''}: {r['evaluations']} evaluations "
+        f"of {r['flights']} DJI flights ({r['iterations']} Newton steps), "
+        f"{'converged' if r['converged'] else 'NOT converged'} "
         f"(tolerance {100 * r['tolerance']:.0f} %), {r['wall_seconds']:.0f} s",
         f"{'figure':12s} {'paper DJI':>10s} {'fitted':>10s} {'residual':>9s}   parameter",
     ]
@@ -452,7 +504,9 @@ def report_text(r: dict[str, Any]) -> str:
         f"stiffness {st['tilt_stiffness_nm_rad']:.0f} N m/rad; CoM error x {1000 * st['com_error_x_m']:+.1f} mm "
         f"(truth {1000 * st['truth_com_error_x_m']:+.1f} mm)",
         f"  load cell: {lc['mean_force_n']:.2f} N, counterweight error {lc['counterweight_error_kg']:+.3f} kg "
-        f"(truth {lc['truth_counterweight_error_kg']:+.3f} kg)",
+        f"(truth {lc['truth_counterweight_error_kg']:+.3f} kg); the robot sat "
+        f"{100 * lc['rise_off_reference_m']:+.1f} cm off its reference: lowered "
+        f"{100 * lc['reference_lowered_m']:.1f} cm for the tests below",
         f"  pitch step 5 deg (x{sr['repeats']}): rise {sr['rise_10_90_s']:.3f} s, "
         f"overshoot {100 * sr['overshoot']:.0f} %, "
         f"steady error {100 * sr['steady_error_1s']:.0f} % at 1 s, {100 * sr['steady_error_3s']:.0f} % at 3 s: "
@@ -470,11 +524,11 @@ def plot_fit(r: dict[str, Any], path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(1, 2, figsize=(12, 4.2))
-    its = [h["iteration"] for h in r["history"]]
+    its = list(range(1, len(r["history"]) + 1))
     for k in METRICS:
         ax[0].plot(its, [100 * h["residual"][k] for h in r["history"]], marker="o", label=k)
     ax[0].axhspan(-100 * r["tolerance"], 100 * r["tolerance"], color="0.9")
-    ax[0].set_xlabel("iteration")
+    ax[0].set_xlabel("evaluation (start, Jacobian probes, Newton steps)")
     ax[0].set_ylabel("DJI figure vs paper [%]")
     ax[0].set_title("fit of the DJI row")
     ax[0].legend(fontsize=8)

@@ -55,7 +55,8 @@ WAYPOINTS: list[tuple[str, Array]] = [
 ]
 MOVE_S, HOLD_S, LEAD_S = 5.0, 3.0, 3.0
 RIGHT_LAG_S = 1.5  # the right arm runs this much behind the left: c_y swings during each move
-SETTLE_S = 3.0  # each flight settles at home for this long before the record starts
+SETTLE_S = 8.0  # each flight settles at home for this long before the record starts: a mismatched
+# compensation floats the robot onto the rig's upper stop within ~4-5 s, and that arrival is no part of the test
 DEFAULT_WORLD = "paper-rig"
 PAPER: dict[str, dict[str, float]] = {  # [paper] Table IV, the real robot
     "dji": {"theta_deg": 2.0367, "phi_deg": 0.6338, "psi_deg": 1.2343, "px_m": 0.0190, "py_m": 0.0082, "pz_m": 0.0800},

@@ -342,7 +342,7 @@ class WorldSpec:
             "",
             "[provenance]",
         ]
-        lines += [f"{k} = {_toml(v)}" for k, v in self.provenance]
+        lines += [f"{_toml(k)} = {_toml(v)}" for k, v in self.provenance]  # quoted: keys hold dots
         for group in GROUPS:
             lines += ["", f"[{group}]"]
             for f in fields(Imperfections):
@@ -412,6 +412,8 @@ def parse_world(data: dict[str, Any], source: str = "<world>") -> WorldSpec:
         if k not in sensor_names:
             raise ParameterError(f"{source}: unknown field sensors.{k} (allowed: {', '.join(sorted(sensor_names))})")
     prov = data.get("provenance", {})
+    if not isinstance(prov, dict) or not all(isinstance(v, str) for v in prov.values()):
+        raise ParameterError(f"{source}: [provenance] must map names to strings (quote keys that hold dots)")
     try:
         return WorldSpec(
             name=str(head["name"]),
@@ -444,3 +446,23 @@ def load_world(name_or_path: str | Path) -> WorldSpec:
 
 IDEAL = WorldSpec()
 """The paper's idealised world (the simulator's default)."""
+
+
+def ideal_world() -> WorldSpec:
+    """The ``ideal`` world's file contents: every imperfection off, the default sensor noise."""
+    return WorldSpec(
+        name="ideal",
+        version=1,
+        description=(
+            "The paper's idealised model: the robot exactly as designed, still air, the DJI inner loop "
+            "exactly the P law of the paper, commands taken at once; only white sensor noise."
+        ),
+        provenance=(
+            ("made_by", "python -m samavatar.sim.realism"),
+            ("source", "the defaults of samavatar.params and of Imperfections: no imperfection"),
+        ),
+    )
+
+
+if __name__ == "__main__":
+    print(ideal_world().save(WORLDS_DIR / "ideal.toml"))
