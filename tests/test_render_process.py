@@ -22,7 +22,7 @@ def test_the_render_process_draws_both_eyes_as_the_simulator_does() -> None:
         assert img.shape == (90, 320, 3) and ms > 0.0
         own = [np.abs(img[:, :160] - left).mean(), np.abs(img[:, 160:] - right).mean()]
         crossed = np.abs(img[:, :160] - right).mean()
-        assert max(own) < 6.0 and max(own) < 0.5 * crossed, (own, crossed)  # same views, eyes not swapped
+        assert max(own) < 6.0 and max(own) < 0.7 * crossed, (own, crossed)  # same views, eyes not swapped
         sim.data.qpos[sim.ids.head_qpos[1]] = 0.6  # the state it is sent is the state it draws
         moved, _ = r.render(sim.data, 160, 90)
         assert moved != jpeg

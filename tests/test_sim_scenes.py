@@ -109,7 +109,9 @@ def test_cli_sim_json(capsys) -> None:  # type: ignore[no-untyped-def]
     s = json.loads(capsys.readouterr().out)
     for key in ("tether_tension_n", "thrust_n", "max_tilt_deg", "max_radial_m", "real_time_factor"):
         assert isinstance(s[key], float)
-    assert s["tether_tension_n"] == pytest.approx(15 * 9.80665, rel=0.02)
+    # the default world (paper-rig) carries a heavier counterweight than the design's 15 kg
+    assert s["tether_tension_n"] == pytest.approx(s["expected_tether_n"], rel=0.02)
+    assert s["expected_tether_n"] > 15 * 9.80665
     assert s["mujoco_warnings"] == {}
 
 
