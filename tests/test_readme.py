@@ -481,7 +481,7 @@ RUNS: dict[str, Callable[[Path], None]] = {
 }
 SKIPPED = {  # commands of the README that a test of its own runs
     "bash scripts/test.sh": "CI's own command (.ci/run): it runs this suite",
-    "samavatar calibrate": "~10 min as written; tests/test_calibration.py runs its fast mode and checks the output",
+    "samavatar calibrate": "~3 min as written; tests/test_calibration.py runs its fast mode and checks the output",
 }
 
 
