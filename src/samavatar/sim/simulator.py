@@ -184,6 +184,13 @@ class Simulator:
         self._ext_hands = np.zeros((2, 3))  # world force on each hand (downwash)
         self._ahrs_world = np.zeros(2)  # the A3's own roll/pitch bias this flight [rad]
         self._gyro_bias = np.zeros(3)
+        # the OU process's figures, once (None: still air)
+        self._turb_sd = (
+            np.concatenate([imp.turbulence_force_sd_n, imp.turbulence_torque_sd_nm])
+            if imp is not None and imp.has_turbulence
+            else None
+        )
+        self._turb_decay = math.exp(-self.k_ap * self.dt / imp.turbulence_tau_s) if imp is not None else 0.0
         lay = rotor_layout(self.robot)
         r = self.robot.airframe.rotor_radius_m
         self._rotor_xy = np.array([[r * math.cos(a), r * math.sin(a)] for a, _ in lay])
@@ -476,10 +483,9 @@ class Simulator:
         imp = self._imp
         assert imp is not None
         dt = self.k_ap * self.dt
-        if imp.has_turbulence:
-            a = math.exp(-dt / imp.turbulence_tau_s)
-            sd = np.concatenate([imp.turbulence_force_sd_n, imp.turbulence_torque_sd_nm])
-            self._turb = a * self._turb + sd * math.sqrt(1.0 - a * a) * self._rng_world.standard_normal(6)
+        if self._turb_sd is not None:
+            a = self._turb_decay
+            self._turb = a * self._turb + self._turb_sd * math.sqrt(1.0 - a * a) * self._rng_world.standard_normal(6)
             self._ext_base[:3] = self._turb[:3]
             self._ext_base[3:] = R @ self._turb[3:]
         if imp.ahrs_drift_rad_sqrt_s > 0.0:
