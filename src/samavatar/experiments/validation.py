@@ -330,10 +330,10 @@ def plot(logs: dict[str, RunLog], path: Path, refs: dict[str, Array] | None = No
             ax[i, 0].plot(t, series, color=colors[name], label=labels[name])
             ax[i, 0].set_ylabel(f"{lbl} [mm]")
         for i, (lbl, series) in enumerate(
-            zip(("pitch", "roll", "yaw"), (eul[:, 1], eul[:, 0], eul[:, 2] - eul[0, 2]), strict=True)
+            zip(("pitch", "roll", "yaw"), (eul[:, 1], eul[:, 0], eul[:, 2]), strict=True)
         ):
             ax[i, 1].plot(t, series, color=colors[name], label=labels[name])
-            ax[i, 1].set_ylabel(f"{lbl} [deg]")
+            ax[i, 1].set_ylabel(f"{lbl} [deg]")  # about the zero reference, as the RMS
         for i, lbl in enumerate(("p_x", "p_y", "p_z")):
             ax[i, 2].plot(t, p[:, i], color=colors[name], label=labels[name])
             ax[i, 2].set_ylabel(f"{lbl} - ref [m]")
