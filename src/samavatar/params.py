@@ -746,10 +746,21 @@ class RigGeometry:
     # the tilt stops at atan((0.047 + 0.155) / 0.35) = 30 deg [paper].
     lower_ring_clearance_m: float = 0.155
     ring_tube_m: float = 0.01
-    ring_segments: int = 16
-    # Vertical stops: balls (so that tilting does not shorten the travel) that touch the
-    # upper ring 8.5 cm above and below the nominal height: 17 cm of travel [paper].
-    stop_radius_m: float = 0.08
+    ring_segments: int = 32
+    # Vertical stops: two discs on the rod [paper] that touch the upper ring 8.5 cm above and
+    # below the nominal height: 17 cm of travel [paper]. A disc rests flat on the ring wherever
+    # the rod is in its 4.7 cm of play (a ball would sit in the ring like in a cup: its contact
+    # height falls ~1.6 cm per cm of sideways offset, and every sideways swing would jolt the
+    # counterweight). Radius: the ring's tube at the far side of the play, plus a centimetre.
+    stop_radius_m: float = 0.14
+    stop_thickness_m: float = 0.01
+    # Sliding friction of the rod and its stops on the ring tubes: dry aluminium on steel,
+    # ~0.3. (Both sides of the contact carry it: MuJoCo takes the larger of the two geoms'.)
+    contact_friction: float = 0.3
+    # The stops are padded (rubber rings on the rod): a contact time constant of 50 ms (MuJoCo
+    # solref, critically damped) instead of the rigid default 20 ms, so a robot that floats onto
+    # its stop lands there instead of knocking.
+    stop_pad_timeconst_s: float = 0.05
 
     def __post_init__(self) -> None:
         for name in (
@@ -758,18 +769,24 @@ class RigGeometry:
             "lower_ring_clearance_m",
             "ring_tube_m",
             "stop_radius_m",
+            "stop_thickness_m",
+            "contact_friction",
+            "stop_pad_timeconst_s",
         ):
             _positive(f"rig_geometry.{name}", getattr(self, name))
         if self.ring_segments < 8:
             raise ParameterError(f"rig_geometry.ring_segments must be >= 8, got {self.ring_segments}")
 
     def stop_offset_m(self, rig: RigParams, rod_radius_m: float) -> float:
-        """Rod-axis distance from the ring plane to a stop centre at contact, plus half the travel."""
+        """Rod-axis distance from the ring plane to a stop disc's centre at contact, plus half the travel."""
         tube_centre = rig.radius_m + rod_radius_m + self.ring_tube_m
-        reach = self.stop_radius_m + self.ring_tube_m
-        if reach <= tube_centre:
-            raise ParameterError("rig_geometry.stop_radius_m is too small to stop on the upper ring")
-        return rig.height_m / 2.0 + math.sqrt(reach**2 - tube_centre**2)
+        need = tube_centre + rig.radius_m + self.ring_tube_m
+        if self.stop_radius_m <= need:
+            raise ParameterError(
+                f"rig_geometry.stop_radius_m must exceed {need:.3f} m (the ring's tube across the rod's "
+                f"play) to stop on the upper ring, got {self.stop_radius_m}"
+            )
+        return rig.height_m / 2.0 + self.ring_tube_m + self.stop_thickness_m / 2.0
 
 
 @dataclass(frozen=True)
@@ -1010,6 +1027,9 @@ class HealthParams:
     # altitude loop is slow (k1 m / (m + m_c) ~ 1.7 /s^2), but after 1 s of a 4 cm/s ramp it
     # has moved ~1 cm; a 4 cm reference move changes the thrust by m k1 0.04 ~ 2.7 N, which a
     # rigid rope takes (the load cell's noise is 0.2 N) and a free counterweight does not.
+    # A tare (the load cell's mean taken as F_t) may move F_t by at most this fraction of the
+    # nominal force: a counterweight 2-3 kg off its 15 kg is a mismatch to trim; more is a fault.
+    tare_max_change_fraction: float = 0.25
     tether_rigid_window_s: float = 1.0
     tether_rigid_ref_m: float = 0.03
     tether_rigid_motion_m: float = 0.004

@@ -289,18 +289,21 @@ def robot_xml(robot: RobotParams = DEFAULT_ROBOT, sim: SimParams = DEFAULT_SIM) 
     _airframe(x, robot, sim)
     if robot.rod is not None:
         rod = robot.rod
+        rod_friction = f"{_f(sim.rig.contact_friction)} 0.005 0.0001"
         x.open('<body name="rod" pos="0 0 0">')
         x.add(_inertial(rod.inertial))
         x.add(
             f'<geom name="rod" type="capsule" fromto="0 0 0.08 0 0 {_f(rod.length_m)}" size="{_f(rod.radius_m)}" '
-            f'contype="{ROD}" conaffinity="{RING}" group="2" mass="0" rgba="0.7 0.6 0.3 1"/>'
+            f'contype="{ROD}" conaffinity="{RING}" group="2" mass="0" rgba="0.7 0.6 0.3 1" friction="{rod_friction}"/>'
         )
         off = sim.rig.stop_offset_m(robot.rig, rod.radius_m)
         h0 = sim.rig.upper_ring_rod_height_m
         for name, hgt in (("rod_stop_low", h0 - off), ("rod_stop_high", h0 + off)):
             x.add(
-                f'<geom name="{name}" type="sphere" size="{_f(sim.rig.stop_radius_m)}" pos="0 0 {_f(hgt)}" '
-                f'contype="{ROD}" conaffinity="{RING}" group="2" mass="0" rgba="0.7 0.6 0.3 0.6"/>'
+                f'<geom name="{name}" type="cylinder" pos="0 0 {_f(hgt)}" '
+                f'size="{_f(sim.rig.stop_radius_m)} {_f(sim.rig.stop_thickness_m / 2)}" '
+                f'contype="{ROD}" conaffinity="{RING}" group="2" mass="0" rgba="0.7 0.6 0.3 0.6" '
+                f'friction="{rod_friction}" priority="1" solref="{_f(sim.rig.stop_pad_timeconst_s)} 1"/>'
             )
         x.add(f'<site name="tether_attach" pos="0 0 {_f(robot.tether_attach_height_m)}" size="0.015"/>')
         x.add(f'<site name="rod_ring_point" pos="0 0 {_f(sim.rig.upper_ring_rod_height_m)}" size="0.005"/>')
@@ -382,7 +385,7 @@ def scene_layout(scene: SceneName, robot: RobotParams = DEFAULT_ROBOT, sim: SimP
     return SceneLayout(scene, o, pulley, adjuster, generator, ring)
 
 
-def _ring(x: _Xml, name: str, center: Array, clearance: float, tube: float, n: int) -> None:
+def _ring(x: _Xml, name: str, center: Array, clearance: float, tube: float, n: int, friction: float) -> None:
     """A ring of n capsules around the z axis: inner free radius ``clearance``."""
     R = clearance + tube
     half = math.pi / n
@@ -392,7 +395,8 @@ def _ring(x: _Xml, name: str, center: Array, clearance: float, tube: float, n: i
         p1 = center + R * np.array([math.cos(a1), math.sin(a1), 0.0]) / math.cos(half)
         x.add(
             f'<geom name="{name}_{k}" type="capsule" fromto="{_v(p0)} {_v(p1)}" size="{_f(tube)}" '
-            f'contype="{RING}" conaffinity="{ROD}" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>'
+            f'contype="{RING}" conaffinity="{ROD}" group="2" rgba="0.6 0.6 0.65 1" '
+            f'friction="{_f(friction)} 0.005 0.0001"/>'
         )
 
 
@@ -501,9 +505,25 @@ def scene_xml(
         assert lay.upper_ring_W is not None
         rig = sim.rig
         rod_r = robot.rod.radius_m if robot.rod is not None else 0.02
-        _ring(x, "ring_upper", lay.upper_ring_W, robot.rig.radius_m + rod_r, rig.ring_tube_m, rig.ring_segments)
+        _ring(
+            x,
+            "ring_upper",
+            lay.upper_ring_W,
+            robot.rig.radius_m + rod_r,
+            rig.ring_tube_m,
+            rig.ring_segments,
+            rig.contact_friction,
+        )
         lower = lay.body_origin_W + np.array([0.0, 0.0, rig.lower_ring_rod_height_m])
-        _ring(x, "ring_lower", lower, rig.lower_ring_clearance_m + rod_r, rig.ring_tube_m, rig.ring_segments)
+        _ring(
+            x,
+            "ring_lower",
+            lower,
+            rig.lower_ring_clearance_m + rod_r,
+            rig.ring_tube_m,
+            rig.ring_segments,
+            rig.contact_friction,
+        )
         # support frame holding the rings (visual)
         for ang in (0.0, 2.1, 4.2):
             c, s = math.cos(ang), math.sin(ang)
