@@ -25,6 +25,9 @@ from samavatar.experiments.calibration import (
 from samavatar.experiments.validation import METRICS, PAPER
 from samavatar.sim.realism import load_world
 
+# one worker runs the whole module: its fixture (many flights) is flown once
+pytestmark = pytest.mark.xdist_group("test_calibration")
+
 
 def start_params(history: list[dict]) -> dict:  # type: ignore[type-arg]
     return history[0]["parameters"]  # type: ignore[no-any-return]
@@ -69,14 +72,17 @@ def test_the_fitted_world_file_is_written_and_loads(fast_calibration: dict) -> N
         assert getattr(world.imperfections, k) == pytest.approx(v, rel=1e-5)
     imp = world.imperfections
     assert imp.turbulence_torque_pitch_nm == imp.turbulence_torque_roll_nm  # tied
-    assert imp.turbulence_force_y_n == imp.turbulence_force_x_n
     assert (fast_calibration["_out"] / "calibration.png").stat().st_size > 10_000
 
 
 def test_the_identification_experiments_find_what_the_world_holds() -> None:
     # a world with a known build: the tilt test finds its CoM error, the load cell its
-    # counterweight error, the step response whether the A3 integrates
-    world = prior_world().with_imperfections(com_offset_x_m=0.03, counterweight_error_kg=0.6)
+    # counterweight error, the step response whether the A3 integrates. In a calm room: in
+    # paper-rig's turbulence the free robot's pitch wanders ~2 deg and 40 s holds read the CoM
+    # error only to a few centimetres (the README's calibration report)
+    calm = {k: 0.0 for k in ("turbulence_force_x_n", "turbulence_force_y_n", "turbulence_force_z_n")}
+    calm |= {k: 0.0 for k in ("turbulence_torque_roll_nm", "turbulence_torque_pitch_nm", "turbulence_torque_yaw_nm")}
+    world = prior_world().with_imperfections(com_offset_x_m=0.03, counterweight_error_kg=0.6, **calm)
     e = experiments(world, Settings(fast=True))
     st = e["static_tilt"]
     assert st["tilt_stiffness_nm_rad"] > 0.0

@@ -630,7 +630,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = add("calibrate", "fit the paper-rig world to the real rig: DJI-only experiments, the paper's DJI row")
     p.add_argument("--fast", action="store_true", help="a short, coarse fit (what the tests run)")
-    p.add_argument("--flights", type=int_in(1, 100), default=None, help="DJI flights per fit iteration (default 6)")
+    p.add_argument(
+        "--flights", type=int_in(1, 100), default=None, help="DJI flights per fit iteration (default 4; 1 with --fast)"
+    )
     p.add_argument("--jobs", type=int_in(1, 64), default=None, help="processes in parallel (default: the CPUs, <= 8)")
     p.add_argument("--out", default="runs/calibration", help="where the world file, report and figure go")
     p.add_argument("--write", default=None, metavar="FILE", help="also write the fitted world here")

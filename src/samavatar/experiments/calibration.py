@@ -14,7 +14,7 @@ the experiments a team would run on the rig:
 
 The world's free parameters are fitted so that 5. reproduces the paper's DJI row; each has
 one figure it mostly decides (the roll noise torque the roll RMS, the CoM error the pitch
-RMS, the yaw torque the yaw RMS, the horizontal force noise p_x); p_y and p_z are predicted
+RMS, the yaw torque the yaw RMS, the horizontal force noise p_x and p_y); p_z is predicted
 (see ``TIED``). The fit is Newton's method with a Jacobian measured by finite differences,
 on a fixed set of flight seeds (common random numbers): deterministic, so a clean run
 reproduces the shipped world. The other figures of the world are priors with their reasons
@@ -58,15 +58,14 @@ FIT: dict[str, str] = {
     "com_offset_x_m": "theta_deg",
     "turbulence_torque_yaw_nm": "psi_deg",
     "turbulence_force_x_n": "px_m",
+    "turbulence_force_y_n": "py_m",
 }
-# Tied figures: the hexacopter is near-symmetric in roll and pitch, and the room's flow has no
-# preferred horizontal direction. p_y is then a prediction: it follows the roll (the body pivots
-# about the rope's attachment, 0.8 m above O'), which leaves the y force too weak a handle to fit.
-# p_z is a prediction too: the paper's 8.00 and 7.99 cm in two flights are the rig's upper stop
-# (8.5 cm of travel, less the stop's contact), where a compensation mismatch of more than ~0.9 kg
-# pins the robot; a fit of the mismatch to p_z steps off the stop, where the stop no longer
-# damps the lateral motion and every figure jumps (seen: p_y 2-4x). The mismatch is a prior.
-TIED = {"turbulence_torque_pitch_nm": "turbulence_torque_roll_nm", "turbulence_force_y_n": "turbulence_force_x_n"}
+# Tied figures: the hexacopter is near-symmetric in roll and pitch. The room's flow need not be
+# (walls, the rig's frame on one side): the y force is fitted to p_y on its own. p_z is a
+# prediction: the paper's 8.00 and 7.99 cm in two flights are the rig's upper stop (8.5 cm of
+# travel, less the stop's contact), where a compensation mismatch of more than ~0.9 kg pins the
+# robot. The mismatch is a prior (its load-cell test measures it).
+TIED = {"turbulence_torque_pitch_nm": "turbulence_torque_roll_nm"}
 PREDICTED = tuple(k for k in METRICS if k not in FIT.values())
 # Every fitted figure within 15 % of its target: the standard error of a 4-flight mean is 5-10 %,
 # and the Newton steps are unstable closer in (the stop's contact makes the figures jump; see START).
@@ -106,20 +105,23 @@ PRIORS: dict[str, tuple[Any, str]] = {
     "sdk_latency_s": (0.02, "serial link to the A3 and its scheduling: ~20 ms"),
 }
 START: dict[str, float] = {
-    # where the fit starts, so that a clean run reproduces the shipped world: the result of an
-    # earlier fit (with a 3 s settle before each record). Far from it the Newton
-    # steps are unstable: below ~0.9 kg of counterweight error the robot leaves the rig's upper
-    # stop, where the stop's contact damps its lateral motion, and p_y, phi jump by 2-4x.
-    "turbulence_torque_roll_nm": 0.2012,
-    "com_offset_x_m": 0.03578,
-    "turbulence_torque_yaw_nm": 0.3577,
-    "turbulence_force_x_n": 4.249,
+    # where the fit starts, so that a clean run reproduces the shipped world: the end of a search
+    # by hand (8 pairs of 4-flight evaluations on the fit's seeds, one or two parameters moved at
+    # a time) after the rig's stops became discs; from the previous world (ball stops, whose
+    # cup-like seat on the ring held the robot sideways) the figures were 60-300 % off and the
+    # Newton steps unstable: the stop's contact makes the figures jump between nearby parameters.
+    "turbulence_torque_roll_nm": 2.8,
+    "com_offset_x_m": 0.038,
+    "turbulence_torque_yaw_nm": 0.32,
+    "turbulence_force_x_n": 2.0,
+    "turbulence_force_y_n": 0.8,
 }
 LIMITS: dict[str, tuple[float, float]] = {
     "turbulence_torque_roll_nm": (0.0, 20.0),
     "com_offset_x_m": (-0.1, 0.1),
     "turbulence_torque_yaw_nm": (0.0, 10.0),
     "turbulence_force_x_n": (0.0, 10.0),
+    "turbulence_force_y_n": (0.0, 15.0),
 }
 
 
@@ -136,7 +138,11 @@ class Settings:
         return 0.25 if self.fast else 1.0
 
 
-def prior_world(name: str = "paper-rig", version: int = 1) -> WorldSpec:
+# paper-rig's version: 2 since the rig's stops are discs and the y force is fitted
+WORLD_VERSION = 2
+
+
+def prior_world(name: str = "paper-rig", version: int = WORLD_VERSION) -> WorldSpec:
     """The world before the fit: priors plus the fit's starting values."""
     kwargs: dict[str, Any] = {k: v for k, (v, _) in PRIORS.items()}
     kwargs.update(START)
@@ -398,12 +404,12 @@ def calibrate(
             "method",
             f"DJI baseline only; {s.flights} flights of the validation sequence per evaluation on fixed seeds "
             f"(from {s.seed}); Newton steps with a finite-difference Jacobian on the paper's Table IV DJI row "
-            f"(p_y and p_z predicted), "
+            f"(p_z predicted), "
             f"tolerance {100 * s.tolerance:.0f} %",
         ),
         ("fitted", ", ".join(f"{k} <- {v}" for k, v in FIT.items())),
         ("tied", ", ".join(f"{k} = {v}" for k, v in TIED.items())),
-        ("predicted", ", ".join(PREDICTED) + " (not fitted: p_y follows the roll, p_z is the rig's stop)"),
+        ("predicted", ", ".join(PREDICTED) + " (not fitted: p_z is the rig's stop)"),
         ("converged", f"{converged} after {n_steps} Newton steps ({len(history)} evaluations)"),
         ("residuals", ", ".join(f"{k} {100 * r:+.1f} %" for k, r in last["residual"].items())),
     ]
