@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from samavatar.sim.realism import load_world
 from samavatar.sim.simulator import Simulator
 from samavatar.tasks.monitor import TaskMonitor
 from samavatar.tasks.runner import run_task
@@ -249,9 +250,9 @@ def test_task_scenes_open_for_teleoperation() -> None:
 def test_scripted_operator_completes_the_task_and_the_base_stays_steady(task: str) -> None:
     """Through the protocol only. The contact events: hands pushing bricks over the table, squeezing
     plugs and pushing one onto the other, a hook pushed up onto a bar, a palm lifting the lever."""
-    # in the ideal world: in paper-rig (the CLI's default) these scripts fail at seed 4, the
-    # robot pinned at the rig's upper stop by the compensation mismatch (see the README)
-    r = run_task(task, seed=4, timeout_s=60.0)
+    # in the ideal world, the scene the scripts were built in; their success rates in paper-rig
+    # (the CLI's default) are a measurement: `samavatar tasks sweep all --seeds 0-29` (README)
+    r = run_task(task, seed=4, timeout_s=60.0, world=load_world("ideal"))
     assert r["success"] is True, r["events"]
     assert r["mujoco_warnings"] == {}
     assert r["peak_tilt_deg"] < 5.0  # the rig allows ~30 deg; contact pushes it ~1-2 deg
@@ -297,3 +298,13 @@ def test_a_sweep_summary_counts_successes_and_keeps_the_worst() -> None:
     assert s["duration_s"] == [5.0, 9.0]  # of the successes
     assert s["peak_tilt_deg"] == 3.0 and s["peak_hand_contact_n"] == 20.0
     assert s["tether_tension_range_n"] == [120, 160] and s["failed_seeds"] == [1]
+
+
+def test_a_task_whose_rope_is_cut_refuses_the_tare_and_runs_on() -> None:
+    """The tare reads the load cell; with the rope cut there is nothing valid to read: the run
+    says so and goes on with the nominal F_t instead of stopping."""
+    from samavatar.sim.faults import Fault
+
+    r = run_task("debris", seed=0, timeout_s=4.0, faults=[Fault.parse("tether_cut@0")], world=load_world("ideal"))
+    assert r["tare"].startswith("refused:") and not r["success"]
+    assert "tether_cut" in r["faults_seen"]

@@ -84,3 +84,55 @@ def test_an_out_of_reach_target_does_not_wind_the_controller_up() -> None:
     assert max(abs(a) for a in robot.sim.truth().euler_rad[:2]) < math.radians(5.0)
     back = op.palm_B("right") - np.array([0.08, 0.0, 0.0])
     assert op.move_palm_to("right", back, tol_m=0.005)  # and it answers at once coming back
+
+
+def test_the_tare_takes_the_robot_off_the_stop_a_mismatched_counterweight_pins_it_to() -> None:
+    """paper-rig's counterweight is heavier than the robot needs: the P altitude law leaves the
+    robot dF / (m k1) ~ 20 cm above its reference, on the rig's upper stop (8.5 cm). The tare
+    (the load cell's mean as the model's F_t) brings it back near its reference."""
+    from samavatar.sim.realism import load_world
+
+    world = load_world("paper-rig")
+    robot = RobotSide("rig", world=world, arm_task="pose")
+    op = LocalOperator(robot)
+    z_ref = robot.stack.planner.ref.z_m
+    op.wait(3.0)
+    assert robot.state.p_W[2] - z_ref > 0.07  # on the stop
+    change = op.tare_compensation(2.0)
+    comp = robot.sim.cad.compensation
+    expected = world.imperfections.counterweight_error_kg * robot.sim.cad.g * comp.adjuster_ratio
+    # within the guide's Coulomb friction (the counterweight sits still while it is read)
+    assert abs(change - expected) < world.imperfections.guide_friction_n + 0.5
+    assert robot.stack.health.tether_force_n == pytest.approx(robot.stack.model.tether_force_n)
+    op.wait(4.0)
+    assert abs(robot.state.p_W[2] - z_ref) < 0.04  # off the stop, near its reference
+    assert any("tether_tared" in e for _, e in robot.stack.events)
+    assert robot.sim.warnings() == {}
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -1.0, 1e4])
+def test_a_tare_far_from_the_nominal_force_is_refused_and_changes_nothing(bad: float) -> None:
+    robot = RobotSide("rig")
+    before = robot.stack.model.tether_force_n
+    with pytest.raises(ValueError, match="tare force"):
+        robot.stack.tare_tether(bad)
+    assert robot.stack.model.tether_force_n == before
+    assert robot.stack.health.tether_force_n == before
+
+
+def test_an_anchored_target_stays_put_in_the_room_while_the_body_moves() -> None:
+    """A target seen from the body is a place in the room: while the body sinks on the climb
+    stick under it, the hand is held there (a target fixed to the body would sink with it)."""
+    robot = RobotSide("rig")
+    op = LocalOperator(robot)
+    op.wait(0.3)
+    st = robot.state
+    goal_B = op.palm_B("right") + np.array([0.0, 0.0, 0.05])
+    goal_W = st.p_W + st.R_WB @ goal_B
+    stick = op.ctrl["left"].stick
+    stick[1] = -1.0  # sinking while the hand moves
+    assert op.move_palm_to("right", goal_B, speed_m_s=0.03, tol_m=0.004, anchored=True, timeout_s=5.0)
+    stick[1] = 0.0
+    assert robot.state.p_W[2] < st.p_W[2] - 0.02  # the body did sink
+    palm_W = robot.sim.data.site_xpos[robot.sim.ids.palm_sites[1]]
+    assert np.linalg.norm(palm_W - goal_W) < 0.008

@@ -22,6 +22,7 @@ It never raises and never lets a bad number out:
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -57,6 +58,7 @@ class OnboardStack:
         self.supervisor = Supervisor(params.supervisor)
         self.health = HealthMonitor(robot, model.tether_force_n, params.health)
         self.model = model
+        self._nominal_tether_n = model.tether_force_n  # before any tare
         self.n_rotors = robot.airframe.n_rotors
         self.rotor_max_n = robot.airframe.rotor_max_thrust_n
         self.events: list[tuple[float, str]] = []  # reactions, tick errors, blocked commands
@@ -111,6 +113,33 @@ class OnboardStack:
             return False
         self._take_references(safe.state)
         return self.supervisor.reset(safe.state.t_s, why)
+
+    def tare_tether(self, force_n: float) -> float:
+        """Take a measured compensation force (the load cell's mean over a hover) as the model's
+        F_t: what a team does before work when the counterweight or springs do not match the
+        robot (the altitude law has no integrator: a mismatch dF floats the robot dF / (m k1) off
+        its reference, onto the rig's stop if that is closer). The altitude law, the health
+        monitor's slack and overload thresholds and the hold thrust all follow it. Returns the
+        change [N]. Refused (ValueError, nothing changed) unless finite and within
+        ``health.tare_max_change_fraction`` of the nominal force: a reading that far off is a
+        broken rope or load cell, not a mismatch to trim away."""
+        f = number(force_n)
+        nominal = self._nominal_tether_n
+        limit = self.params.health.tare_max_change_fraction * nominal
+        if f is None or nominal <= 0.0 or abs(f - nominal) > limit:
+            raise ValueError(
+                f"tare force must be a finite reading within {limit:.1f} N of the nominal "
+                f"{nominal:.1f} N; got {force_n!r}"
+            )
+        change = f - self.model.tether_force_n
+        self.model = replace(self.model, tether_force_n=f)
+        self.base.model = self.model
+        self.health.tether_force_n = f
+        robot = self.model.robot
+        self._hover = min(max((self.base.mass_kg * robot.g - f) / self.model.max_thrust_n, 0.0), 1.0)
+        self._hover_bias = 0.0
+        self.events.append((self._last_t, f"tether_tared: F_t {f:.1f} N ({change:+.1f} N)"))
+        return change
 
     def palm_orientation_B(self, side: int) -> Array:
         """Orientation of the palm reference (the CLIK's q_ad) in the body frame."""

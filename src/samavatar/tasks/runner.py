@@ -75,7 +75,12 @@ def run_task(
         result["note"] = "no scripted operator for this task yet"
     try:
         if script is not None:
-            # first to the working height: the robot floats off it where the compensation does not match
+            # first the team's tare (the load cell's mean as the model's F_t: a compensation that does
+            # not match the robot floats it onto the rig's stop), then to the working height
+            try:
+                op.tare_compensation(2.0)
+            except ValueError as e:  # a rope or load cell at fault: work on the nominal F_t
+                result["tare"] = f"refused: {e}"
             op.wait(2.0)
             op.trim_altitude(float(robot.sim.world.layout.body_origin_W[2]))
             script(op, layout, monitor)

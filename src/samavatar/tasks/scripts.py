@@ -52,7 +52,9 @@ def turn_wrist_sideways(op: LocalOperator, side: str) -> bool:
 
 def over(op: LocalOperator, side: str, obj_B: Array) -> bool:
     """Grasp point above the object, ready to sink onto it."""
-    return op.move_palm_to(side, np.asarray(obj_B) + np.array([AHEAD_M, 0.0, ABOVE_M]), speed_m_s=0.1, point="grasp")
+    return op.move_palm_to(
+        side, np.asarray(obj_B) + np.array([AHEAD_M, 0.0, ABOVE_M]), speed_m_s=0.1, point="grasp", anchored=True
+    )
 
 
 def retrieval(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> None:

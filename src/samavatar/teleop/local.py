@@ -121,8 +121,13 @@ class LocalOperator:
         timeout_s: float = 6.0,
         point: str = "palm",
         R_goal_B: Array | None = None,
+        anchored: bool = False,
     ) -> bool:
         """Drag the controller (grip held) until the hand's ``point`` sits at ``target_B``; then let go.
+
+        With ``anchored`` the target is a place in the room, as seen from the body now (an object,
+        a point above it): it is held there while the body drifts and tilts under it, the way a
+        person aims at the object and not at a point fixed to the robot.
 
         ``point`` is ``"palm"`` or ``"grasp"`` (the point between the fingers where a grasped
         object sits). With ``R_goal_B`` the controller also turns, as the hand moves, by the
@@ -139,10 +144,14 @@ class LocalOperator:
         if R_goal_B is not None:
             axis, angle = self._turn(side, R_goal_B)
         goal = np.asarray(target_B, dtype=float)
+        st = self.robot.state
+        goal_W = st.p_W + st.R_WB @ goal
         d0 = float(np.linalg.norm(goal - where(side)))
         ok, turned = False, 0.0 if angle > 0.0 else 1.0
         start, led = where(side).copy(), np.zeros(3)  # led: how far the controller has been moved (body frame)
         for _ in range(round(timeout_s / self.dt)):
+            if anchored:
+                goal = self.to_body(goal_W)
             err = goal - where(side)
             n = float(np.linalg.norm(err))
             if angle > 0.0:  # turn in step with the distance covered (all of it by the last 2 cm)
@@ -214,6 +223,20 @@ class LocalOperator:
         """How much higher the climb stick can still take the robot (the altitude band's top)."""
         planner = self.robot.stack.planner
         return float(planner.z0 + self.robot.stack.params.planner.altitude_band_m - planner.ref.z_m)
+
+    def tare_compensation(self, seconds: float = 2.0) -> float:
+        """Hover still for ``seconds`` and give the stack the load cell's mean as its F_t (what the
+        team does before work: a counterweight that does not match the robot floats it onto the
+        rig's stop). Returns the change of F_t [N]; raises ValueError if no valid reading came."""
+        readings = []
+        for _ in range(max(1, round(seconds / self.dt))):
+            self.send()
+            h = self.robot.stack.last_health
+            if h is not None and h.tether not in ("none", "invalid", "slack", "cut"):
+                readings.append(h.tether_n)
+        if not readings:
+            raise ValueError("tare: no valid load-cell reading while hovering")
+        return self.robot.stack.tare_tether(float(np.mean(readings)))
 
     def trim_altitude(self, z_W: float, tol_m: float = 0.01, tries: int = 4) -> float:
         """Climb stick until the robot's measured height is ``z_W`` (what an operator does when
