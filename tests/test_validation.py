@@ -29,6 +29,9 @@ from samavatar.sim.simulator import Simulator
 
 NOISE_FLOOR_DEG = 0.01  # roll and yaw barely move in this symmetric test: noise decides
 
+# one worker runs the whole module: its fixture (many flights) is flown once
+pytestmark = pytest.mark.xdist_group("test_validation")
+
 
 @pytest.fixture(scope="module")
 def fast_run(tmp_path_factory: pytest.TempPathFactory) -> dict:  # type: ignore[type-arg]
@@ -78,13 +81,10 @@ def test_positions_stay_in_the_rig_and_offsets_are_apart(fast_run: dict) -> None
     assert fast_run["offsets"]["dji"]["pz_offset_m"] > 0.7 * fast_run["dji"]["pz_m"]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known open: in paper-rig the robot knocks against the rig's upper stop when the arms move "
-    "(1.29 m/s^2 max over 20 full flights); the bound is the paper's",
-)
 def test_the_counterweight_accelerates_below_the_papers_bound(fast_run: dict) -> None:  # type: ignore[type-arg]
-    assert fast_run["max_counterweight_accel_m_s2"] < 0.7  # [paper]: |a_c| < 0.7 m/s^2 in normal work
+    # [paper]: |a_c| < 0.7 m/s^2 in normal work; here with the robot resting on the rig's padded
+    # upper stop and the arms moving four times faster than in the full sequence
+    assert 0.0 < fast_run["max_counterweight_accel_m_s2"] < 0.7
 
 
 def test_figure_json_table_and_logs_are_written(fast_run: dict) -> None:  # type: ignore[type-arg]
