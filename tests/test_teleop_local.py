@@ -120,19 +120,23 @@ def test_a_tare_far_from_the_nominal_force_is_refused_and_changes_nothing(bad: f
     assert robot.stack.health.tether_force_n == before
 
 
-def test_an_anchored_target_stays_put_in_the_room_while_the_body_moves() -> None:
+@pytest.mark.parametrize("anchored", [True, False])
+def test_an_anchored_target_stays_put_in_the_room_while_the_body_moves(anchored: bool) -> None:
     """A target seen from the body is a place in the room: while the body sinks on the climb
-    stick under it, the hand is held there (a target fixed to the body would sink with it)."""
+    stick, an anchored target holds the hand there (within the drag's lag of ~v / 2 /s); a
+    target fixed to the body sinks with it."""
     robot = RobotSide("rig")
     op = LocalOperator(robot)
     op.wait(0.3)
     st = robot.state
     goal_B = op.palm_B("right") + np.array([0.0, 0.0, 0.05])
     goal_W = st.p_W + st.R_WB @ goal_B
-    stick = op.ctrl["left"].stick
-    stick[1] = -1.0  # sinking while the hand moves
-    assert op.move_palm_to("right", goal_B, speed_m_s=0.03, tol_m=0.004, anchored=True, timeout_s=5.0)
-    stick[1] = 0.0
-    assert robot.state.p_W[2] < st.p_W[2] - 0.02  # the body did sink
-    palm_W = robot.sim.data.site_xpos[robot.sim.ids.palm_sites[1]]
-    assert np.linalg.norm(palm_W - goal_W) < 0.008
+    op.ctrl["left"].stick[1] = -0.6  # sinking while the hand moves
+    op.move_palm_to("right", goal_B, speed_m_s=0.05, tol_m=0.001, anchored=anchored, timeout_s=3.0)
+    sunk = st.p_W[2] - robot.state.p_W[2]
+    assert sunk > 0.03
+    miss = float(np.linalg.norm(robot.sim.data.site_xpos[robot.sim.ids.palm_sites[1]] - goal_W))
+    if anchored:
+        assert miss < 0.015
+    else:
+        assert miss > 0.6 * sunk
