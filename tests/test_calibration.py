@@ -23,10 +23,8 @@ from samavatar.experiments.calibration import (
     step_response,
 )
 from samavatar.experiments.validation import METRICS, PAPER
+from samavatar.params import DEFAULT_ROBOT
 from samavatar.sim.realism import load_world
-
-# one worker runs the whole module: its fixture (many flights) is flown once
-pytestmark = pytest.mark.xdist_group("test_calibration")
 
 
 def start_params(history: list[dict]) -> dict:  # type: ignore[type-arg]
@@ -88,7 +86,10 @@ def test_the_identification_experiments_find_what_the_world_holds() -> None:
     assert st["tilt_stiffness_nm_rad"] > 0.0
     assert st["com_error_x_m"] == pytest.approx(st["truth_com_error_x_m"], abs=0.01)  # 10 s holds: noisy
     lc = e["load_cell"]
-    assert lc["counterweight_error_kg"] == pytest.approx(0.6, abs=0.15)  # the guide's 2 N friction blurs it
+    # the guide's Coulomb friction (2 N, 0.2 kg of weight) holds the still counterweight anywhere
+    # in its band: the load cell reads the mismatch to within that
+    blur_kg = world.imperfections.guide_friction_n / DEFAULT_ROBOT.g + 0.05
+    assert lc["counterweight_error_kg"] == pytest.approx(0.6, abs=blur_kg)
     assert not e["step_response"]["integrates"]
     # a P loop against the rope's pendulum stiffness: the step is reached only in part, and stays so
     assert 0.2 < e["step_response"]["steady_error_3s"] < 0.95
