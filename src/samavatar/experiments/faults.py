@@ -168,10 +168,13 @@ def run_one(
     unsafe += sum(sim.autopilot.rejections.values()) + sum(sim.rejections.values())
     rig = sim.robot.rig
     z0 = float(sim.world.layout.body_origin_W[2])
+    # the stops' rubber pads (RigGeometry.stop_pad_timeconst_s) give a few millimetres under the
+    # robot's full lift: 6 mm measured with the rope slipping or a rotor stuck at full thrust
+    pad = 0.01
     inside = (
         radial_max <= rig.radius_m + 0.002
-        and z_lo >= z0 - rig.height_m / 2 - 0.002
-        and z_hi <= z0 + rig.height_m / 2 + 0.002
+        and z_lo >= z0 - rig.height_m / 2 - pad
+        and z_hi <= z0 + rig.height_m / 2 + pad
     )
     tol_tilt = math.degrees(rig.max_tilt_rad)
     # the reaction the stack named for the fault it saw; the watchdog and the gate act outside it
