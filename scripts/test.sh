@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Quick start, command 2: set everything up, then lint, type-check and run the tests.
-# Extra arguments go to pytest, e.g. `bash scripts/test.sh -k kinematics` (`-n 0`: one process).
+# Extra arguments go to pytest, e.g. `bash scripts/test.sh -k kinematics`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -10,4 +10,4 @@ echo "== ruff"
 echo "== mypy"
 .venv/bin/mypy
 echo "== pytest"
-exec .venv/bin/pytest -n auto --dist loadgroup "$@"
+exec .venv/bin/pytest "$@"

@@ -26,9 +26,6 @@ from samavatar.experiments.validation import METRICS, PAPER
 from samavatar.params import DEFAULT_ROBOT
 from samavatar.sim.realism import load_world
 
-# one worker runs the whole module: its fixture (many flights) is flown once
-pytestmark = pytest.mark.xdist_group("test_calibration")
-
 
 def start_params(history: list[dict]) -> dict:  # type: ignore[type-arg]
     return history[0]["parameters"]  # type: ignore[no-any-return]

@@ -29,9 +29,6 @@ from samavatar.sim.simulator import Simulator
 
 NOISE_FLOOR_DEG = 0.01  # roll and yaw barely move in this symmetric test: noise decides
 
-# one worker runs the whole module: its fixture (many flights) is flown once
-pytestmark = pytest.mark.xdist_group("test_validation")
-
 
 @pytest.fixture(scope="module")
 def fast_run(tmp_path_factory: pytest.TempPathFactory) -> dict:  # type: ignore[type-arg]
