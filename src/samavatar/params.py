@@ -758,8 +758,9 @@ class RigGeometry:
     # ~0.3. (Both sides of the contact carry it: MuJoCo takes the larger of the two geoms'.)
     contact_friction: float = 0.3
     # The stops are padded (rubber rings on the rod): a contact time constant of 50 ms (MuJoCo
-    # solref, critically damped) instead of the rigid default 20 ms, so a robot that floats onto
-    # its stop lands there instead of knocking.
+    # solref, critically damped) instead of the rigid default 20 ms; they give ~6 mm under the
+    # robot's full lift. (Measured: against a 0.4 m/s open-loop climb the pad barely lowers the
+    # peak; what keeps |a_c| low in the validation is the disc shape and the 0.3 friction.)
     stop_pad_timeconst_s: float = 0.05
 
     def __post_init__(self) -> None:
