@@ -140,3 +140,45 @@ def test_an_anchored_target_stays_put_in_the_room_while_the_body_moves(anchored:
         assert miss < 0.015
     else:
         assert miss > 0.6 * sunk
+
+
+@pytest.mark.parametrize("hold", [True, False])
+def test_a_held_hand_stays_over_its_place_while_the_body_is_pushed_and_sinks_with_it(hold: bool) -> None:
+    """``hold`` keeps the grip on after the move: the operator keeps the hand over the place it
+    reached in the room while a steady push shoves the body sideways, and lets it sink with the
+    robot; a hand let go stays on the body and moves with it."""
+    robot = RobotSide("rig")
+    op = LocalOperator(robot)
+    op.wait(0.3)
+    goal_B = op.grasp_point_B("right") + np.array([0.03, 0.0, 0.03])
+    assert op.move_palm_to("right", goal_B, point="grasp", tol_m=0.002, hold=hold)
+    assert ("right" in op.holds) == hold
+    hand_W = robot.sim.data.site_xpos[robot.sim.ids.grasp_sites[1]].copy()
+    body_W = robot.sim.data.xpos[robot.sim.model.body("base").id].copy()
+    robot.sim.push((6.0, 0.0, 0.0), 10.0)  # shoves the body along x
+    op.wait(2.0)
+    op.climb(-0.04)  # and sinks
+    hand = robot.sim.data.site_xpos[robot.sim.ids.grasp_sites[1]] - hand_W
+    body = robot.sim.data.xpos[robot.sim.model.body("base").id] - body_W
+    assert body[0] > 0.02 and body[2] < -0.03
+    assert abs(hand[2] - body[2]) < 0.01  # the hand sank with the body either way
+    shove, swing = float(np.linalg.norm(body[:2])), float(np.linalg.norm(hand[:2]))
+    if hold:
+        assert swing < 0.25 * shove  # the operator took out most of it
+    else:
+        assert swing > 0.8 * shove
+    op.release("right")
+    assert "right" not in op.holds and op.ctrl["right"].grip == 0.0
+
+
+def test_a_climb_waits_until_the_robot_has_arrived() -> None:
+    """The altitude loop lags its reference by seconds: climb() returns once the measured height
+    has stopped moving, not when the reference got there."""
+    robot = RobotSide("rig")
+    op = LocalOperator(robot)
+    z0 = float(robot.state.p_W[2])
+    op.climb(-0.05)
+    z = float(robot.state.p_W[2])
+    assert abs((z - z0) + 0.05) < 0.008
+    op.wait(1.0)
+    assert abs(float(robot.state.p_W[2]) - z) < 0.004  # it had settled: it stays

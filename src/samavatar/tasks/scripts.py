@@ -45,15 +45,20 @@ def turn_wrist_sideways(op: LocalOperator, side: str) -> bool:
     R0 = op.palm_orientation_B(side)
     sign = 1.0 if side == "left" else -1.0
     goal = rotation_from_axis_angle(R0[:, 2], sign * math.pi / 2) @ R0
-    clear = op.grasp_point_B(side) + np.array([-0.03, 0.0, 0.05])
+    clear = op.home_grasp_B[side] + np.array([-0.03, 0.0, 0.05])
     op.move_palm_to(side, clear, point="grasp", speed_m_s=0.2)
     return op.move_palm_to(side, clear, point="grasp", R_goal_B=goal)
 
 
 def over(op: LocalOperator, side: str, obj_B: Array) -> bool:
-    """Grasp point above the object, ready to sink onto it."""
+    """Grasp point above the object, ready to sink onto it; the hand is then held over it."""
     return op.move_palm_to(
-        side, np.asarray(obj_B) + np.array([AHEAD_M, 0.0, ABOVE_M]), speed_m_s=0.1, point="grasp", anchored=True
+        side,
+        np.asarray(obj_B) + np.array([AHEAD_M, 0.0, ABOVE_M]),
+        speed_m_s=0.1,
+        point="grasp",
+        anchored=True,
+        hold=True,
     )
 
 
@@ -64,10 +69,11 @@ def retrieval(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> No
     for side, body in pairs:
         over(op, side, op.see(body))
     op.climb(-SINK_M)
-    op.wait(1.0)
     for side, _ in pairs:
         op.hand(side, 1.0, seconds=0.0)
     op.wait(2.0)
+    for side, _ in pairs:
+        op.release(side)
     op.climb(2 * SINK_M, timeout_s=6.0)
 
 
@@ -82,8 +88,10 @@ def debris(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> None:
     inward = {"left": -1.0, "right": 1.0}
     for side, brick in covering.items():  # the hand beside the brick, on the inner side, above it, tipped down
         b = op.see(brick)
-        target = np.array([b[0] - 0.02, b[1] + inward[side] * 0.10, op.palm_B(side)[2]])
-        op.move_palm_to(side, target, speed_m_s=0.2, R_goal_B=TIP_DOWN @ op.palm_orientation_B(side))
+        target = np.array([b[0] - 0.02, b[1] + inward[side] * 0.10, op.home_palm_B[side][2]])
+        op.move_palm_to(
+            side, target, speed_m_s=0.2, R_goal_B=TIP_DOWN @ op.palm_orientation_B(side), anchored=True, hold=True
+        )
     op.climb(-0.065)
     op.wait(0.5)
     for side in covering:  # push it out sideways, past the connector's end
@@ -170,10 +178,11 @@ def take_lying(op: LocalOperator, grips: dict[str, Callable[[], Array]], climb_m
             above = grip() - op.palm_orientation_B(side) @ in_mouth + np.array([0.0, 0.0, SINK_M])
             op.move_palm_to(side, above, speed_m_s=0.1, point="grasp", tol_m=0.002)
     op.climb(-SINK_M)
-    op.wait(1.0)
     for side in grips:
         op.hand(side, 1.0, seconds=0.0)
     op.wait(2.0)
+    for side in grips:
+        op.release(side)
     op.climb(climb_m, timeout_s=6.0)
 
 

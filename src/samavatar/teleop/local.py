@@ -23,6 +23,14 @@ from samavatar.teleop.server import RobotSide
 
 SIDES = {"left": 0, "right": 1}
 MAX_LEAD_M = 0.04  # how far ahead of a hand that has stopped following the operator drags its controller
+# A held hand (:meth:`LocalOperator.move_palm_to` with ``hold``): the operator keeps correcting what
+# they see, the hand's drift from its place over the room, with a reaction of a few tenths of a
+# second (gain 5 /s: 63 % of an error gone in 0.2 s) and at most 0.3 m/s of controller motion.
+# It leads the hand by at most HOLD_MAX_LEAD_M: a held hand that touches something gives way to it
+# instead of pressing it aside.
+HOLD_GAIN_1_S = 5.0
+HOLD_MAX_SPEED_M_S = 0.3
+HOLD_MAX_LEAD_M = 0.01
 
 
 @dataclass
@@ -36,6 +44,20 @@ class _Device:
     stick: list[float] = field(default_factory=lambda: [0.0, 0.0])
 
 
+@dataclass
+class _Hold:
+    """A hand kept over a place in the room while the body drifts and tilts under it: its point's
+    horizontal position in the room, and its height over the body (it sinks and climbs with the
+    robot, as an operator keeps a hand over an object while lowering the robot onto it)."""
+
+    point: str
+    x_W: float
+    y_W: float
+    dz_m: float  # the point's height over the body origin (world vertical)
+    start_B: Array  # where the point was, in {B}, when the hold began
+    led: Array = field(default_factory=lambda: np.zeros(3))  # controller motion since then, in {B}
+
+
 class LocalOperator:
     def __init__(self, robot: RobotSide, input_hz: float = 50.0) -> None:
         self.robot = robot
@@ -44,6 +66,10 @@ class LocalOperator:
         self.ctrl = {"left": _Device(np.array([-0.2, 1.0, -0.3])), "right": _Device(np.array([0.2, 1.0, -0.3]))}
         self.seq = 0
         self.on_step: Callable[[], None] | None = None
+        self.holds: dict[str, _Hold] = {}
+        # where the palms started, in {B}: the home pose that scripts measure heights from
+        self.home_palm_B = {side: self.palm_B(side) for side in SIDES}
+        self.home_grasp_B = {side: self.grasp_point_B(side) for side in SIDES}
 
     # --------------------------------------------------------------- sending
 
@@ -55,6 +81,7 @@ class LocalOperator:
 
     def send(self) -> None:
         """One input message through the full protocol path, then one input period of robot time."""
+        self._servo_holds()
         text = input_json(
             InputMessage(
                 self.seq,
@@ -75,6 +102,29 @@ class LocalOperator:
 
     def wait(self, seconds: float) -> None:
         for _ in range(max(1, round(seconds / self.dt))):
+            self.send()
+
+    def _servo_holds(self) -> None:
+        """Each held hand: move its controller (grip held) toward the hand's place in the room."""
+        if not self.holds:
+            return
+        z_body = float(self.robot.state.p_W[2])
+        for side, h in self.holds.items():
+            where = self.palm_B if h.point == "palm" else self.grasp_point_B
+            now = where(side)
+            goal = self.to_body(np.array([h.x_W, h.y_W, z_body + h.dz_m]))
+            step = (goal - now) * min(1.0, HOLD_GAIN_1_S * self.dt)
+            n, cap = float(np.linalg.norm(step)), HOLD_MAX_SPEED_M_S * self.dt
+            if n > cap:
+                step *= cap / n
+            if float(np.linalg.norm(h.led + step - (now - h.start_B))) <= HOLD_MAX_LEAD_M:
+                h.led = h.led + step
+                self.ctrl[side].p = self.ctrl[side].p + R_BX.T @ step / self.robot.mapper.scale
+
+    def release(self, side: str) -> None:
+        """Let go of a held hand's grip: the hand stays where it is on the body."""
+        if self.holds.pop(side, None) is not None:
+            self.ctrl[side].grip = 0.0
             self.send()
 
     # ------------------------------------------------------------ what it sees
@@ -122,6 +172,7 @@ class LocalOperator:
         point: str = "palm",
         R_goal_B: Array | None = None,
         anchored: bool = False,
+        hold: bool = False,
     ) -> bool:
         """Drag the controller (grip held) until the hand's ``point`` sits at ``target_B``; then let go.
 
@@ -132,10 +183,15 @@ class LocalOperator:
         ``point`` is ``"palm"`` or ``"grasp"`` (the point between the fingers where a grasped
         object sits). With ``R_goal_B`` the controller also turns, as the hand moves, by the
         rotation that takes the palm there (the pose task follows it as far as it can).
+        With ``hold`` the grip stays held afterwards and the hand is kept over the place it reached
+        in the room (horizontally; its height stays with the body) until :meth:`release` or the
+        next move of that hand: the operator watching a hand over an object while the robot sinks.
+
         Returns whether the point got within ``tol_m`` before ``timeout_s``.
         """
         if point not in ("palm", "grasp"):
             raise ValueError(f"point must be 'palm' or 'grasp', got {point!r}")
+        self.release(side)
         where = self.palm_B if point == "palm" else self.grasp_point_B
         c = self.ctrl[side]
         c.grip = 1.0
@@ -167,10 +223,17 @@ class LocalOperator:
                 led = led + step
                 c.p = c.p + R_BX.T @ step / self.robot.mapper.scale
             self.send()
+        if hold:
+            st = self.robot.state
+            goal_W = st.p_W + st.R_WB @ goal
+            self.holds[side] = _Hold(
+                point, float(goal_W[0]), float(goal_W[1]), float(goal_W[2] - st.p_W[2]), where(side).copy()
+            )
         if R_goal_B is not None:
             self.wait(0.3)
-        c.grip = 0.0
-        self.send()
+        if not hold:
+            c.grip = 0.0
+            self.send()
         return ok
 
     def _turn(self, side: str, R_goal_B: Array) -> tuple[Array, float]:
@@ -185,6 +248,7 @@ class LocalOperator:
 
     def orient_palm(self, side: str, R_goal_B: Array, seconds: float = 1.5) -> None:
         """Turn the controller (grip held) by the rotation that takes the palm to ``R_goal_B``."""
+        self.release(side)
         c = self.ctrl[side]
         c.grip = 1.0
         self.send()
@@ -262,4 +326,16 @@ class LocalOperator:
             stick[1] = max(-1.0, min(1.0, remaining / (self.robot.stack.params.planner.max_climb_rate_m_s * self.dt)))
             self.send()
         stick[1] = 0.0
-        self.wait(1.0)
+        self.settle()
+
+    def settle(self, min_s: float = 1.0, max_s: float = 4.0, still_m: float = 0.003, window_s: float = 0.5) -> None:
+        """Wait until the robot's measured height has stopped moving (by less than ``still_m`` over
+        ``window_s``): the altitude loop is slow and the counterweight's guide can stick, so after a
+        climb the robot arrives a while after its reference. At least ``min_s``, at most ``max_s``."""
+        zs: list[float] = []
+        n_win = max(1, round(window_s / self.dt))
+        for i in range(max(1, round(max_s / self.dt))):
+            self.send()
+            zs.append(float(self.robot.state.p_W[2]))
+            if (i + 1) * self.dt >= min_s and len(zs) > n_win and abs(zs[-1] - zs[-1 - n_win]) < still_m:
+                break
