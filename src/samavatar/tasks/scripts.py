@@ -45,7 +45,7 @@ def turn_wrist_sideways(op: LocalOperator, side: str) -> bool:
     R0 = op.palm_orientation_B(side)
     sign = 1.0 if side == "left" else -1.0
     goal = rotation_from_axis_angle(R0[:, 2], sign * math.pi / 2) @ R0
-    clear = op.home_grasp_B[side] + np.array([-0.03, 0.0, 0.05])
+    clear = op.grasp_point_B(side) + np.array([-0.03, 0.0, 0.05])
     op.move_palm_to(side, clear, point="grasp", speed_m_s=0.2)
     return op.move_palm_to(side, clear, point="grasp", R_goal_B=goal)
 
@@ -88,7 +88,7 @@ def debris(op: LocalOperator, layout: TaskLayout, monitor: TaskMonitor) -> None:
     inward = {"left": -1.0, "right": 1.0}
     for side, brick in covering.items():  # the hand beside the brick, on the inner side, above it, tipped down
         b = op.see(brick)
-        target = np.array([b[0] - 0.02, b[1] + inward[side] * 0.10, op.home_palm_B[side][2]])
+        target = np.array([b[0] - 0.02, b[1] + inward[side] * 0.10, op.palm_B(side)[2]])
         op.move_palm_to(
             side, target, speed_m_s=0.2, R_goal_B=TIP_DOWN @ op.palm_orientation_B(side), anchored=True, hold=True
         )

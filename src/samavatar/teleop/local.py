@@ -67,9 +67,6 @@ class LocalOperator:
         self.seq = 0
         self.on_step: Callable[[], None] | None = None
         self.holds: dict[str, _Hold] = {}
-        # where the palms started, in {B}: the home pose that scripts measure heights from
-        self.home_palm_B = {side: self.palm_B(side) for side in SIDES}
-        self.home_grasp_B = {side: self.grasp_point_B(side) for side in SIDES}
 
     # --------------------------------------------------------------- sending
 
@@ -117,9 +114,16 @@ class LocalOperator:
             n, cap = float(np.linalg.norm(step)), HOLD_MAX_SPEED_M_S * self.dt
             if n > cap:
                 step *= cap / n
-            if float(np.linalg.norm(h.led + step - (now - h.start_B))) <= HOLD_MAX_LEAD_M:
-                h.led = h.led + step
-                self.ctrl[side].p = self.ctrl[side].p + R_BX.T @ step / self.robot.mapper.scale
+            h.led = self._drag(side, step, now - h.start_B, h.led, HOLD_MAX_LEAD_M)
+
+    def _drag(self, side: str, step_B: Array, moved_B: Array, led_B: Array, max_lead_m: float) -> Array:
+        """Move a controller by ``step_B`` (in {B}) unless that takes it more than ``max_lead_m``
+        ahead of its hand (``led_B``: how far it has been moved, ``moved_B``: how far the hand has);
+        returns the new ``led_B``."""
+        if float(np.linalg.norm(led_B + step_B - moved_B)) > max_lead_m:
+            return led_B
+        self.ctrl[side].p = self.ctrl[side].p + R_BX.T @ step_B / self.robot.mapper.scale
+        return led_B + step_B
 
     def release(self, side: str) -> None:
         """Let go of a held hand's grip: the hand stays where it is on the body."""
@@ -219,9 +223,7 @@ class LocalOperator:
             # a person closes the loop on what they see: move toward it, slower when close, and
             # no further ahead of the hand than MAX_LEAD_M when it stops following (out of reach)
             step = err * min(2.0 * self.dt, speed_m_s * self.dt / max(n, 1e-9))
-            if float(np.linalg.norm(led + step - (where(side) - start))) <= MAX_LEAD_M:
-                led = led + step
-                c.p = c.p + R_BX.T @ step / self.robot.mapper.scale
+            led = self._drag(side, step, where(side) - start, led, MAX_LEAD_M)
             self.send()
         if hold:
             st = self.robot.state
