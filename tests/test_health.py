@@ -190,6 +190,35 @@ def test_rotor_faults_from_esc_telemetry() -> None:
     assert h.rotors_out == 1 and h.rotors_stuck == 1
 
 
+@pytest.mark.parametrize("weak_rotor", [None, 2])
+def test_a_spinning_up_rotor_is_not_weak_a_weak_one_is(weak_rotor: int | None) -> None:
+    """Out of an e-stop the throttle steps from 0 to hover and, one 50 Hz command later, to 0.5
+    (the altitude law's correction); each rotor's thrust follows with the motor's 50 ms lag, so
+    its speed trails sqrt(throttle) below 0.8 for longer than the weak-rotor check's 6 ticks.
+    Compared with the lagged throttle that is no fault; a rotor giving 0.6 of its thrust is."""
+    mon = HealthMonitor(DEFAULT_ROBOT, F_T)
+    tau = DEFAULT_ROBOT.airframe.rotor_time_constant_s
+
+    def throttle(t: float) -> float:
+        return 0.0 if t < 0.1 else (0.27 if t < 0.14 else 0.5)
+
+    thrust, seen = np.zeros(6), set()
+    for i in range(80):  # 0.8 s of 10 ms ticks, the plant integrated at 1 ms in between
+        t = 0.01 * i
+        for k in range(10):
+            thrust += (throttle(t + 0.001 * k) - thrust) * (1.0 - math.exp(-0.001 / tau))
+        s = good_state(t)
+        s.p_W = s.p_W + [0.0, 0.0, 1e-4 * (i % 3)]
+        s.w_B = s.w_B + 1e-4 * (i % 3)
+        s.rotor_cmd_frac = np.full(6, throttle(t))
+        got = thrust.copy()
+        if weak_rotor is not None:
+            got[weak_rotor] *= 0.6
+        s.rotor_speed_frac = np.sqrt(got)
+        seen |= {c for c in mon.check(s).active if c.startswith("rotor")}
+    assert seen == (set() if weak_rotor is None else {f"rotor_degraded_{weak_rotor}"})
+
+
 def test_tether_slack_then_cut() -> None:
     mon = HealthMonitor(DEFAULT_ROBOT, F_T)
     for i in range(150):

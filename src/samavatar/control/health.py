@@ -188,6 +188,9 @@ class HealthMonitor:
         self._rotor_out = _Run(p.rotor_ticks)
         self._rotor_stuck = _Run(p.rotor_ticks)
         self._rotor_weak = _Run(2 * p.rotor_ticks)
+        # each rotor's throttle through the motor's lag: what its thrust should be by now
+        self._rotor_cmd_lag: Array | None = None
+        self._rotor_t: float | None = None
         self._slack = _Run(p.tether_ticks)
         self._overload = _Run(p.tether_ticks)
         self._slack_since: float | None = None
@@ -500,7 +503,19 @@ class HealthMonitor:
         cmd = vector(getattr(state, "rotor_cmd_frac", None), n)
         if speed is None or cmd is None:
             return
-        expected = np.sqrt(np.clip(cmd, 0.0, 1.0))  # thrust ~ speed^2
+        # a rotor follows its throttle with the motor's lag: compare its speed with what the lagged
+        # throttle gives, or a spin-up reads as a weak rotor (out of an e-stop: a step to hover and
+        # one 50 Hz command later a correction keep the speed under 0.8 of sqrt(throttle) for more
+        # than the check's 6 ticks: the e-stop test's flaky rotor_degraded_0 / _5)
+        cmd = np.clip(cmd, 0.0, 1.0)
+        tau = self.robot.airframe.rotor_time_constant_s
+        if self._rotor_cmd_lag is None or self._rotor_t is None:
+            self._rotor_cmd_lag = cmd.copy()
+        elif t_s > self._rotor_t:
+            a = 1.0 - math.exp(-min(t_s - self._rotor_t, 1.0) / tau)
+            self._rotor_cmd_lag = self._rotor_cmd_lag + a * (cmd - self._rotor_cmd_lag)
+        self._rotor_t = t_s
+        expected = np.sqrt(self._rotor_cmd_lag)  # thrust ~ speed^2
         loaded = expected > math.sqrt(p.rotor_min_median)
         ratio = np.where(loaded, speed / np.maximum(expected, 1e-9), 1.0)
         out = loaded & (ratio < p.rotor_out_ratio)
