@@ -318,7 +318,7 @@ def run_tasks_none(cwd: Path) -> None:  # the 60 s timeout as written; 2 s here
     assert out.returncode == 1 and "fail" in out.stdout and "failed: debris" in out.stderr
 
 
-def run_tasks_sweep(cwd: Path) -> None:  # 150 scripted runs as written (~8 min); 5 idle short ones here
+def run_tasks_sweep(cwd: Path) -> None:  # 150 scripted runs as written (~90 min on 2 cores); 5 idle short ones here
     out = _cli("tasks", "sweep", "all", "--seeds", "0", "--operator", "none", "--timeout", "0.5", cwd=cwd)
     assert out.returncode == 0, out.stderr
     lines = out.stdout.splitlines()
