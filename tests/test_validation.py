@@ -27,6 +27,9 @@ from samavatar.params import DEFAULT_ROBOT
 from samavatar.sim.realism import load_world
 from samavatar.sim.simulator import Simulator
 
+# one worker runs the module (pytest-xdist): its module fixture is computed once
+pytestmark = pytest.mark.xdist_group("validation")
+
 NOISE_FLOOR_DEG = 0.01  # roll and yaw barely move in this symmetric test: noise decides
 
 
@@ -43,7 +46,8 @@ def fast_run(tmp_path_factory: pytest.TempPathFactory) -> dict:  # type: ignore[
 
 def test_json_contract(fast_run: dict) -> None:  # type: ignore[type-arg]
     assert fast_run["world"] == "paper-rig" and fast_run["flights"] == 2
-    for row in ("dji", "proposed", "dji_sd", "proposed_sd", "ratio", "ratio_sd"):
+    rows = ("dji", "proposed", "dji_sd", "proposed_sd", "ratio", "ratio_sd")
+    for row in (*rows, "whole_body", "whole_body_sd", "ratio_whole_body", "ratio_whole_body_sd"):
         assert set(fast_run[row]) == set(METRICS), row
     assert set(fast_run["paper"]) == {"dji", "proposed"}
     assert fast_run["paper"]["dji"]["theta_deg"] == 2.0367
@@ -59,6 +63,17 @@ def test_proposed_beats_the_baseline_in_pitch(fast_run: dict) -> None:  # type: 
     assert prop["theta_deg"] < dji["theta_deg"] - fast_run["proposed_sd"]["theta_deg"]
 
 
+def test_whole_body_beats_the_papers_law_on_pitch_and_roll(fast_run: dict) -> None:  # type: ignore[type-arg]
+    # it cancels the torque of the CoM error and of the turbulence that its observer finds
+    wb, prop, dji = fast_run["whole_body"], fast_run["proposed"], fast_run["dji"]
+    spread = fast_run["whole_body_sd"]["theta_deg"] + fast_run["proposed_sd"]["theta_deg"]
+    assert wb["theta_deg"] < prop["theta_deg"] - spread
+    assert fast_run["ratio_whole_body"]["theta_deg"] < 0.5
+    assert wb["phi_deg"] < dji["phi_deg"]
+    for k in ("px_m", "py_m", "pz_m", "psi_deg"):  # no axis worse than DJI beyond the spread
+        assert wb[k] <= dji[k] + 2.0 * (fast_run["whole_body_sd"][k] + fast_run["dji_sd"][k]) + 1e-3, k
+
+
 def test_roll_is_not_worse_beyond_the_spread_and_yaw_stays_bounded(fast_run: dict) -> None:  # type: ignore[type-arg]
     dji, prop = fast_run["dji"], fast_run["proposed"]
     spread = fast_run["dji_sd"]["phi_deg"] + fast_run["proposed_sd"]["phi_deg"]
@@ -71,7 +86,7 @@ def test_roll_is_not_worse_beyond_the_spread_and_yaw_stays_bounded(fast_run: dic
 
 def test_positions_stay_in_the_rig_and_offsets_are_apart(fast_run: dict) -> None:  # type: ignore[type-arg]
     half_height = DEFAULT_ROBOT.rig.height_m / 2.0
-    for ctrl in ("dji", "proposed"):
+    for ctrl in ("dji", "proposed", "whole_body"):
         assert fast_run[ctrl]["px_m"] < 0.05 and fast_run[ctrl]["py_m"] < 0.05
         assert fast_run[ctrl]["pz_m"] < half_height  # the rig's stops are 8.5 cm away
         for k in ("px", "py", "pz"):
@@ -94,7 +109,8 @@ def test_figure_json_table_and_logs_are_written(fast_run: dict) -> None:  # type
     assert saved["proposed"]["theta_deg"] == fast_run["proposed"]["theta_deg"]
     assert len(saved["per_flight"]["dji"]) == 2
     assert "paper dji" in (out / "table.txt").read_text()
-    for name in ("dji.mcap", "proposed.mcap"):
+    assert "ratio whole-body" in (out / "table.txt").read_text()
+    for name in ("dji.mcap", "proposed.mcap", "whole_body.mcap"):
         assert (out / name).stat().st_size > 1000
 
 

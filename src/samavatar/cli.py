@@ -604,7 +604,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_fault_option(p, "its start in simulated seconds")
     p.set_defaults(func=_cmd_sim)
 
-    p = add("validate", "the paper's control-validation experiment: DJI only vs proposed")
+    p = add("validate", "the paper's control-validation experiment: DJI only vs proposed (and whole-body)")
     p.add_argument("--fast", action="store_true", help="a 4x faster, shorter sequence (what the tests run)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--seed", type=SEED, default=0, help="seed of the flights' noise (each flight draws its own)")

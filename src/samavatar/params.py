@@ -889,9 +889,17 @@ class BaseControlParams:
     max_tilt_rate_cmd_rad_s: float = 2.0
     # Use R^T e3 for the gravity direction in the feedforward (exact); False is the paper's e3.
     exact_gravity_direction: bool = True
+    # whole-body mode: the altitude law cancels the observer's lift (load cell + vertical residual)
+    # in place of the model's F_t. Off by default: in paper-rig it takes the robot off the rig's
+    # upper stop (p_z RMS 8.5 -> 1.6 cm), but the free body then swings +-9 cm in x against the
+    # rig's wall and +-5 deg in pitch (one full flight; on the stop, torque alone: 0.32 deg).
+    whole_body_cancels_lift: bool = False
+    # at most this far from the model's F_t [N]: a counterweight 2 kg off its nominal mass is
+    # trimmed, a hand pressed down on a surface cannot wind the thrust down further than that
+    whole_body_max_force_n: float = 20.0
 
     def __post_init__(self) -> None:
-        for name in ("k1", "b1", "k_yaw", "max_tilt_rate_cmd_rad_s"):
+        for name in ("k1", "b1", "k_yaw", "max_tilt_rate_cmd_rad_s", "whole_body_max_force_n"):
             _positive(f"base_control.{name}", getattr(self, name))
         for name in ("K2", "B2", "rate_gain_nms_rad"):
             _tuple_len(f"base_control.{name}", getattr(self, name), 2, positive=True)
@@ -1057,12 +1065,51 @@ class HealthParams:
 
 
 @dataclass(frozen=True)
+class EstimationParams:
+    """The momentum observer of the unexplained wrench (samavatar.control.estimation)."""
+
+    # Torque rows: a first-order lag of 1/8 s. Slower than the rotors' 50 ms lag and the SDK's
+    # ~25 ms path by a factor of 3-5 (the loop that subtracts the estimate keeps its phase
+    # margin), and fast against room turbulence (~1 s correlation: 1/(1 + 8) of its variance is
+    # left). The gyro's 0.003 rad/s noise on I_O' ~ 2.2 kg m^2 makes ~0.05 N m of noise here.
+    torque_bandwidth_rad_s: float = 8.0
+    # Force rows: the momentum m v comes from motion-capture differences (~1 cm/s of noise
+    # at 120 Hz on 24 kg): 2 rad/s keeps the force estimate's noise near 0.5 N.
+    force_bandwidth_rad_s: float = 2.0
+    # The SDK's path to the A3: ~20 ms of serial link and scheduling, plus half a 50 Hz period.
+    command_delay_s: float = 0.025
+    fluctuation_window_s: float = 1.0  # the estimate's reported spread is taken over this long
+    com_time_constant_s: float = 5.0  # the torque that stays this long is read as a CoM error
+    # Larger than these the estimate is not believed (no flag of validity): 20 N m is a CoM 9 cm
+    # off on 24 kg, 100 N the whole compensation gone.
+    max_torque_nm: float = 20.0
+    max_force_n: float = 100.0
+    # Hand forces from the arms' elastic joints: the controller's copy of the bands' design
+    # stiffness (tau_j = K (F q_m - q_a)); the simulator's ArmCompliance is the plant's.
+    arm_joint_stiffness_nm_rad: tuple[float, ...] = (300.0, 150.0, 150.0, 150.0, 20.0)
+    # 0.1 s time constant: the encoders are noiseless to a count, the joints' own ~0.3-of-
+    # critical band damping (ringing at a few Hz after a touch) is what it filters
+    hand_force_bandwidth_rad_s: float = 10.0
+    # the palm's position Jacobian this close to singular (m): a force along the straight arm
+    # moves no joint, so no estimate is given (home: 0.068)
+    hand_min_sigma_m: float = 0.02
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            if f.name == "arm_joint_stiffness_nm_rad":
+                _tuple_len(f"estimation.{f.name}", self.arm_joint_stiffness_nm_rad, 5, positive=True)
+            else:
+                _positive(f"estimation.{f.name}", getattr(self, f.name))
+
+
+@dataclass(frozen=True)
 class ControlParams:
     base: BaseControlParams = field(default_factory=BaseControlParams)
     clik: ClikParams = field(default_factory=ClikParams)
     planner: PlannerParams = field(default_factory=PlannerParams)
     supervisor: SupervisorParams = field(default_factory=SupervisorParams)
     health: HealthParams = field(default_factory=HealthParams)
+    estimation: EstimationParams = field(default_factory=EstimationParams)
 
 
 DEFAULT_CONTROL = ControlParams()

@@ -17,6 +17,15 @@ at the current attitude; the paper's e3 is its small-angle form.
 ``dji`` mode is the paper's baseline: the built-in controller in angle mode with zero
 roll and pitch reference, the same altitude and yaw control.
 
+``whole-body`` mode is the paper's law plus what the onboard
+:class:`~samavatar.control.estimation.WrenchObserver` finds the model does not explain: its
+roll and pitch torque r (the CoM error's torque, turbulence, contact, the rate loop's own
+errors) is subtracted from M_d; with ``whole_body_cancels_lift`` T_sd cancels its estimate of all that holds the body up
+besides the rotors (the load cell plus the vertical residual: a compensation mismatch, a rig
+stop, an object's weight) in place of the model's F_t, at most ``whole_body_max_force_n`` away
+from it (a bound: a hand pressed down on a surface cannot wind the thrust down without end).
+Without a valid estimate it is ``proposed``.
+
 Yaw is handled first and on its own (the paper's priority): a yaw-rate command
 -k_yaw wrap(psi - psi_d) + dpsi_ff.
 """
@@ -29,13 +38,15 @@ from typing import Literal
 
 import numpy as np
 
+from samavatar.control.estimation import WrenchEstimate
 from samavatar.geometry import Array
 from samavatar.interfaces import AutopilotCommand, RobotState
 from samavatar.kinematics import cross_rows
 from samavatar.mass import MassModel
 from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT, BaseControlParams, ParameterError, RobotParams
 
-BaseMode = Literal["proposed", "dji"]
+BaseMode = Literal["proposed", "dji", "whole-body"]
+BASE_MODES: tuple[BaseMode, ...] = ("dji", "proposed", "whole-body")
 
 
 @dataclass(frozen=True)
@@ -83,8 +94,8 @@ class BaseController:
         mode: BaseMode = "proposed",
         params: BaseControlParams = DEFAULT_CONTROL.base,
     ) -> None:
-        if mode not in ("proposed", "dji"):
-            raise ParameterError(f"base controller mode must be 'proposed' or 'dji', got {mode!r}")
+        if mode not in BASE_MODES:
+            raise ParameterError(f"base controller mode must be one of {', '.join(BASE_MODES)}, got {mode!r}")
         if not model.mass_scale > 0.0:
             raise ParameterError(f"mass_scale must be > 0, got {model.mass_scale}")
         self.model = model
@@ -104,6 +115,9 @@ class BaseController:
         self.tether_force_n: float | None = None
         # a known moment to cancel on top of the law (roll, pitch) [N m]: a stuck rotor's
         self.moment_ff_B = np.zeros(2)
+        # the observer's estimate of this tick (whole-body mode uses it; the stack sets it)
+        self.estimate: WrenchEstimate | None = None
+        self.last_inertia_B = np.zeros((3, 3))
 
     # -------------------------------------------------------------- altitude / yaw
 
@@ -111,6 +125,14 @@ class BaseController:
         m, p = self.mass_kg, self.p
         z, dz = float(state.p_W[2]), float(state.v_W[2])
         f_t = self.model.tether_force_n if self.tether_force_n is None else self.tether_force_n
+        if (
+            self.mode == "whole-body"
+            and p.whole_body_cancels_lift
+            and self.estimate is not None
+            and self.estimate.valid
+        ):
+            lim = p.whole_body_max_force_n
+            f_t += min(max(self.estimate.lift_n - f_t, -lim), lim)
         return m * self.model.robot.g - f_t + m * (-p.b1 * dz - p.k1 * (z - ref.z_m))
 
     def yaw_rate(self, state: RobotState, ref: BaseReferences) -> float:
@@ -136,10 +158,13 @@ class BaseController:
         pd[:2] = -self._B2 * w[:2] - self._K2 * err[:2]
         M_d = ff + I @ pd
         M_d[:2] += self.moment_ff_B
+        if self.mode == "whole-body" and self.estimate is not None and self.estimate.torque_valid:
+            M_d[:2] -= self.estimate.torque_B[:2]
         rates = M_d[:2] / self._b + w[:2]
         lim = self.p.max_tilt_rate_cmd_rad_s
         self.last_feedforward_B = ff
         self.last_com_B = c
+        self.last_inertia_B = I
         if abs(float(rates[0])) > lim or abs(float(rates[1])) > lim:
             self.saturated = True
         return (min(max(float(rates[0]), -lim), lim), min(max(float(rates[1]), -lim), lim))

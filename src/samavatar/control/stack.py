@@ -28,6 +28,7 @@ import numpy as np
 
 from samavatar.control.arm import ArmClik, ArmTask
 from samavatar.control.base import BaseController, BaseMode, BaseReferences, ControllerModel
+from samavatar.control.estimation import HandForceEstimator, WrenchObserver
 from samavatar.control.hand import HandCommand
 from samavatar.control.head import HeadIK
 from samavatar.control.health import Health, HealthMonitor, number, vector
@@ -51,6 +52,16 @@ class OnboardStack:
         self.params = params
         self.dt = 1.0 / params.supervisor.control_rate_hz
         self.base = BaseController(model, mode, params.base)
+        self.observer = WrenchObserver(
+            params.estimation,
+            self.dt,
+            model.max_thrust_n,
+            params.base.rate_gain_nms_rad,
+            robot.airframe.rotor_time_constant_s,
+            robot.tether_attach_height_m,
+            robot.g,
+        )
+        self.hand_forces = HandForceEstimator(robot, params.estimation, self.dt)
         self.arms = [ArmClik(robot, params.clik, self.dt, arm_task) for _ in range(2)]
         self.head = HeadIK(robot)
         self.hands = HandCommand(params.planner.max_closure_rate_1_s)
@@ -158,7 +169,39 @@ class OnboardStack:
             self.errors_in_a_row = 0
         except Exception as exc:  # the loop that flies must not die: hold, say so, go on
             cmd = self._on_error(exc)
-        return self._guard(cmd)
+        cmd = self._guard(cmd)
+        try:
+            self._observe(cmd)
+        except Exception as exc:  # an estimate that cannot be made is not used; the command stands
+            self.observer.reset()
+            self.events.append((self._last_t, f"estimation_error: {type(exc).__name__}: {exc}"[:200]))
+        return cmd
+
+    def _observe(self, cmd: Command) -> None:
+        """Feed the observer this tick's validated state and the command that leaves the stack;
+        its estimate is what the base controller uses next tick."""
+        h = self.last_health
+        if h is None:
+            return
+        s = h.state
+        ok = h.mocap_ok and h.gyro_ok and all(h.arms_ok) and h.tether != "invalid"
+        ok = ok and self.supervisor.mode in ("flying", "hold") and bool(self.base.last_inertia_B.any())
+        hands = self.hand_forces.update(s.t_s, s.R_WB, s.q_lb, s.q_motors_rad, (h.arms_ok[0], h.arms_ok[1]))
+        if not h.mocap_ok:  # the arms' forces are known without the pose, their direction in the room is not
+            hands.valid[:] = False
+        self.base.estimate = self.observer.update(
+            s.t_s,
+            s.R_WB,
+            s.v_W,
+            s.w_B,
+            self.base.mass_kg,
+            self.base.last_com_B,
+            self.base.last_inertia_B,
+            h.tether_n,
+            cmd.autopilot,
+            ok,
+            self.hand_forces.contact_torque_B(),
+        )
 
     def _on_error(self, exc: BaseException) -> Command:
         t = self._last_t

@@ -19,6 +19,10 @@ the means with its spread, max |a_c| of the counterweight, and the paper's Table
 The DJI row is what ``samavatar calibrate`` fits the world to; the proposed row is a
 prediction of the physics, not a fit. :func:`sensitivity` reports how that prediction moves
 with what the DJI row cannot identify.
+
+Beyond the paper, a third row flies the ``whole-body`` base controller (the paper's law plus the
+onboard momentum observer's estimate of the torque its model misses, see
+:mod:`samavatar.control.estimation`), with its ratio to DJI.
 """
 
 from __future__ import annotations
@@ -209,6 +213,7 @@ def run_controller(
         log_path=log_path,
         progress=progress,
         label=f"validate {mode:8s}",
+        stack=stack,
         meta={"seed": seed, "controller": mode, "world": world.label if world else "none"},
     )
     log.data["t_s"] = log.t_s - t0
@@ -278,7 +283,7 @@ def default_jobs() -> int:
 
 def flight_seeds(seed: int, mode: str, n: int) -> list[int]:
     """Independent noise seeds of the n flights of one controller (different per controller)."""
-    ss = np.random.SeedSequence([seed, 1 if mode == "dji" else 2])
+    ss = np.random.SeedSequence([seed, {"dji": 1, "proposed": 2}.get(mode, 3)])
     return [int(x) for x in ss.generate_state(n)]
 
 
@@ -318,8 +323,8 @@ def plot(logs: dict[str, RunLog], path: Path, refs: dict[str, Array] | None = No
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    colors = {"dji": "tab:blue", "proposed": "tab:red"}
-    labels = {"dji": "DJI only", "proposed": "proposed"}
+    colors = {"dji": "tab:blue", "proposed": "tab:red", "whole-body": "tab:green"}
+    labels = {"dji": "DJI only", "proposed": "proposed", "whole-body": "whole-body"}
     fig, ax = plt.subplots(3, 3, figsize=(13, 8), sharex=True)
     for name, log in logs.items():
         t = log.t_s
@@ -346,7 +351,8 @@ def plot(logs: dict[str, RunLog], path: Path, refs: dict[str, Array] | None = No
     ax[0, 1].set_title("attitude")
     ax[0, 2].set_title("position of O'")
     fig.suptitle(
-        f"Control validation in the simulated test rig{title}: DJI only (blue) vs proposed (red), first flight each"
+        f"Control validation in the simulated test rig{title}: DJI only (blue), proposed (red), whole-body (green); "
+        "first flight each"
     )
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -371,6 +377,9 @@ def table(summary: dict[str, Any]) -> str:
     rows.append(line(f"dji (n={n})", summary["dji"], summary["dji_sd"]))
     rows.append(line(f"proposed (n={n})", summary["proposed"], summary["proposed_sd"]))
     rows.append(line("ratio", summary["ratio"], summary["ratio_sd"], 3))
+    if "whole_body" in summary:
+        rows.append(line(f"whole-body (n={n})", summary["whole_body"], summary["whole_body_sd"]))
+        rows.append(line("ratio whole-body", summary["ratio_whole_body"], summary["ratio_whole_body_sd"], 3))
     rows.append(line("paper dji", summary["paper"]["dji"], None))
     rows.append(line("paper proposed", summary["paper"]["proposed"], None))
     paper_ratio = {k: summary["paper"]["proposed"][k] / summary["paper"]["dji"][k] for k in METRICS}
@@ -378,7 +387,7 @@ def table(summary: dict[str, Any]) -> str:
     off = summary["offsets"]
     rows.append(
         "static offsets [m] (mean error, part of the RMS above): "
-        + "; ".join(f"{c} " + " ".join(f"{off[c][k]:+.4f}" for k in OFFSETS) for c in ("dji", "proposed"))
+        + "; ".join(f"{c} " + " ".join(f"{off[c][k]:+.4f}" for k in OFFSETS) for c in off)
     )
     return "\n".join(rows)
 
@@ -402,10 +411,10 @@ def validate(
     scale = 0.25 if fast else 1.0
     t0 = time.perf_counter()
     plan: list[Flight] = []
-    modes: tuple[BaseMode, ...] = ("dji", "proposed")
+    modes: tuple[BaseMode, ...] = ("dji", "proposed", "whole-body")
     for mode in modes:
         for i, s in enumerate(flight_seeds(seed, mode, n)):
-            path = out_dir / f"{mode}.mcap" if out_dir is not None and i == 0 else None
+            path = out_dir / f"{mode.replace('-', '_')}.mcap" if out_dir is not None and i == 0 else None
             plan.append(Flight(mode, s, scale, spec, log_path=path, keep_log=i == 0))
     rows = fly_all(plan, jobs=jobs if jobs is not None else default_jobs(), progress=progress, label="validate")
     wall = time.perf_counter() - t0
@@ -414,6 +423,8 @@ def validate(
     dji, dji_sd = stats["dji"]
     prop, prop_sd = stats["proposed"]
     ratio, ratio_sd = ratio_stats(prop, prop_sd, dji, dji_sd)
+    wb, wb_sd = stats["whole-body"]
+    ratio_wb, ratio_wb_sd = ratio_stats(wb, wb_sd, dji, dji_sd)
     sim_s = sum(r["sim_s"] for r in rows)
     summary: dict[str, Any] = {
         "world": spec.name,
@@ -425,13 +436,20 @@ def validate(
         "proposed_sd": {k: prop_sd[k] for k in METRICS},
         "ratio": ratio,
         "ratio_sd": ratio_sd,
-        "offsets": {m: {k: stats[m][0][k] for k in OFFSETS} for m in modes},
+        # beyond the paper: its law plus the onboard estimate of what its model misses
+        "whole_body": {k: wb[k] for k in METRICS},
+        "whole_body_sd": {k: wb_sd[k] for k in METRICS},
+        "ratio_whole_body": ratio_wb,
+        "ratio_whole_body_sd": ratio_wb_sd,
+        "offsets": {m.replace("-", "_"): {k: stats[m][0][k] for k in OFFSETS} for m in modes},
         "paper": PAPER,
         "dji_vs_paper": {k: dji[k] / PAPER["dji"][k] - 1.0 for k in METRICS},
         "proposed_vs_paper": {k: prop[k] / PAPER["proposed"][k] - 1.0 for k in METRICS},
         "max_counterweight_accel_m_s2": max(r["max_counterweight_accel_m_s2"] for r in rows),
         "per_flight": {
-            m: [{k: r[k] for k in (*METRICS, "max_counterweight_accel_m_s2", "seed")} for r in by_mode[m]]
+            m.replace("-", "_"): [
+                {k: r[k] for k in (*METRICS, "max_counterweight_accel_m_s2", "seed")} for r in by_mode[m]
+            ]
             for m in modes
         },
         "sim_seconds": sim_s,
@@ -449,7 +467,7 @@ def validate(
         refs: dict[str, Array] = {str(m): by_mode[m][0]["ref_W"] for m in modes}
         plot(logs, out_dir / "validation.png", refs, f" (world {spec.label})")
         summary["figure"] = str(out_dir / "validation.png")
-        summary["logs"] = [str(out_dir / "dji.mcap"), str(out_dir / "proposed.mcap")]
+        summary["logs"] = [str(out_dir / f"{m.replace('-', '_')}.mcap") for m in modes]
         (out_dir / "validation.json").write_text(json.dumps(summary, indent=2))
         (out_dir / "table.txt").write_text(table(summary) + "\n")
     return summary

@@ -53,6 +53,12 @@ SIGNALS: dict[str, int] = {
     "cmd_yaw_rate": 1,
     "cmd_rate_mode": 1,
     "autopilot_saturated": 1,
+    # the onboard estimates (samavatar.control.estimation); zeros and valid 0 where none ran
+    "est_force_W": 3,
+    "est_torque_B": 3,
+    "est_valid": 1,
+    "est_hand_force_W": 6,
+    "est_hand_valid": 2,
 }
 
 _SCHEMA = {
@@ -148,8 +154,8 @@ def read_log(path: str | Path) -> RunLog:
                     topic_ids.add(record.id)
                 elif isinstance(record, Message) and record.channel_id in topic_ids:
                     row = json.loads(record.data)
-                    for k in SIGNALS:
-                        rows[k].append(row[k])
+                    for k, w in SIGNALS.items():  # a field an older log lacks reads as zeros
+                        rows[k].append(row[k] if k in row else (0.0 if w == 1 else [0.0] * w))
         except Exception:  # the end of a file cut short: keep every whole record before it
             truncated = True
     if truncated:
@@ -158,11 +164,37 @@ def read_log(path: str | Path) -> RunLog:
     return RunLog({k: np.array(v[:n], dtype=float) for k, v in rows.items()}, meta)
 
 
-def tick_row(sim: Simulator, state: RobotState) -> dict[str, Any]:
-    """One row of :data:`SIGNALS`: the world's truth, what the sensors said, what was commanded."""
+def estimate_row(stack: Any | None) -> dict[str, Any]:
+    """The estimate fields of :data:`SIGNALS` from an :class:`~samavatar.control.stack.OnboardStack`
+    (zeros, not valid, for None)."""
+    if stack is None:
+        return {
+            "est_force_W": _Z3,
+            "est_torque_B": _Z3,
+            "est_valid": 0.0,
+            "est_hand_force_W": _Z6,
+            "est_hand_valid": _Z2,
+        }
+    e, h = stack.observer.estimate, stack.hand_forces.estimate
+    return {
+        "est_force_W": e.force_W,
+        "est_torque_B": e.torque_B,
+        "est_valid": 1.0 if e.valid else 0.0,
+        "est_hand_force_W": h.force_W.reshape(6),
+        "est_hand_valid": h.valid.astype(float),
+    }
+
+
+_Z2, _Z3, _Z6 = np.zeros(2), np.zeros(3), np.zeros(6)
+
+
+def tick_row(sim: Simulator, state: RobotState, stack: Any | None = None) -> dict[str, Any]:
+    """One row of :data:`SIGNALS`: the world's truth, what the sensors said, what was commanded,
+    and (given the onboard stack) what it estimated."""
     tr = sim.truth()
     ap = sim.autopilot.command
     return {
+        **estimate_row(stack),
         "t_s": tr.t_s,
         "p_W": tr.p_W,
         "euler_rad": tr.euler_rad,
@@ -230,10 +262,12 @@ def run(
     on_tick: TickHook | None = None,
     label: str = "sim",
     meta: dict[str, Any] | None = None,
+    stack: Any | None = None,
 ) -> tuple[RunLog, float]:
     """Run the loop for ``duration_s`` from the simulator's current state.
 
     ``on_tick(sim, i)`` runs before each control tick (for scripted pushes, references...).
+    ``stack``: the onboard stack the controller runs, whose estimates are logged.
     Returns the log and the wall-clock seconds the loop took.
     """
     if not math.isfinite(duration_s) or duration_s <= 0.0:
@@ -251,7 +285,7 @@ def run(
                 on_tick(sim, i)
             cmd = controller(state)
             state = sim.step(cmd)
-            row = tick_row(sim, state)
+            row = tick_row(sim, state, stack)
             for k, v in row.items():
                 buf[k][i] = v
             if sink is not None:

@@ -225,7 +225,7 @@ class RobotSide:
             self.ticks += 1
             if self._sink is not None:
                 try:
-                    self._sink.write(tick_row(self.sim, self.state), self.sim.time)
+                    self._sink.write(tick_row(self.sim, self.state, self.stack), self.sim.time)
                 except (OSError, ValueError) as exc:  # a full disk stops the log, not the robot
                     log.warning("log stopped: %s", exc)
                     self._sink = None

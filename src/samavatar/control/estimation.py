@@ -1,0 +1,327 @@
+"""Online estimation of what the controller's model does not explain ([paper] Sec. VII lists the
+estimation of external forces as future work).
+
+:class:`WrenchObserver` is a generalised-momentum observer (De Luca and Mattone, ICRA 2003; for
+flying robots Tomic, Ott and Haddadin, IEEE T-RO 33(6), 2017) on the lumped rigid body of
+:mod:`samavatar.dynamics`. With the momentum p = M(R, q) nu, nu = [v_W; w_B], the model says
+
+    d/dt p = W(command, tether, gravity) - b(nu) + dM/dt nu + r_true
+
+and the observer's residual
+
+    r = K (p - p(0) - int (W - b + r) dt - sum dM nu)
+
+follows r_true through a first-order lag of time constant 1/K per row: dr/dt = K (r_true - r).
+It uses only what the robot has: motion capture (pose, its finite-difference velocity), the gyro,
+the joint encoders (for c and I_O' in the controller's own mass model), the tether load cell and
+the commands the onboard computer sent, passed through its own model of the command path (the
+SDK's latency, the rate loop M = b_Phi (w_d - w) with the controller's b_Phi, the rotors' lag).
+So r holds the CoM error's torque, turbulence, contact at the hands, and every error of that
+model (a b_Phi that is wrong, an integrating A3 loop): what a controller that subtracts it cancels.
+
+:class:`HandForceEstimator` reads the force at each palm from the arm's elastic joints: the
+transmission torque tau = K (F q_m - q_a) (motor and joint encoders, the bands' design
+stiffness) against the links' gravity, through the palm's position Jacobian,
+
+    tau + G(q, R) + J_v^T f = 0   ->   f = -(J_v J_v^T)^-1 J_v (tau + G)
+
+(least squares over five joints; quasi-static: the arms move slowly, their inertia and band
+damping are left to the low-pass filter).
+
+The torque rows need the moment the autopilot makes, which the controller knows only in rate
+mode; in angle mode (DJI's own attitude loop, or a hold) and while a sensor is bad the observer
+stops and starts again when it can (``valid`` False in between).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from samavatar.geometry import Array
+from samavatar.interfaces import AutopilotCommand
+from samavatar.kinematics import DHChain, mount_transform
+from samavatar.params import EstimationParams, RobotParams
+from samavatar.tendons import tendon_matrix
+
+
+@dataclass
+class WrenchEstimate:
+    """The observer's output at one tick (world force, body torque, both about O')."""
+
+    t_s: float = 0.0
+    force_W: Array = field(default_factory=lambda: np.zeros(3))  # [N] unexplained force on the body, world frame
+    torque_B: Array = field(default_factory=lambda: np.zeros(3))  # [N m] unexplained torque about O', body frame
+    force_sd_W: Array = field(default_factory=lambda: np.zeros(3))  # its fluctuation over ~1 s (1 sigma) [N]
+    torque_sd_B: Array = field(default_factory=lambda: np.zeros(3))  # [N m]
+    com_error_B: Array = field(default_factory=lambda: np.zeros(3))  # slow torque read as a CoM error [m] (x, y)
+    # everything that holds the body up besides its rotors (the load cell, through the force
+    # rows' lag, plus their vertical residual: a rig stop, a hand on a surface, an object's weight) [N]
+    lift_n: float = 0.0
+    valid: bool = False  # running long enough (3 time constants) on good signals in rate mode
+    torque_valid: bool = False  # the torque rows (need rate mode)
+
+    def as_dict(self) -> dict[str, object]:
+        return {
+            "t_s": self.t_s,
+            "force_W": [float(x) for x in self.force_W],
+            "torque_B": [float(x) for x in self.torque_B],
+            "force_sd_W": [float(x) for x in self.force_sd_W],
+            "torque_sd_B": [float(x) for x in self.torque_sd_B],
+            "com_error_B": [float(x) for x in self.com_error_B],
+            "lift_n": self.lift_n,
+            "valid": self.valid,
+        }
+
+
+def _skew(v: Array) -> Array:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+class WrenchObserver:
+    """Momentum observer of the unexplained wrench; ``update`` once per control tick."""
+
+    def __init__(
+        self,
+        params: EstimationParams,
+        dt: float,
+        max_thrust_n: float,
+        rate_gain_nms_rad: tuple[float, float],
+        rotor_time_constant_s: float,
+        tether_attach_height_m: float,
+        g: float,
+    ) -> None:
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt must be > 0, got {dt}")
+        self.p = params
+        self.dt = dt
+        self.max_thrust_n = max_thrust_n
+        self.b = np.array(rate_gain_nms_rad, dtype=float)
+        self.alpha = 1.0 - math.exp(-dt / rotor_time_constant_s)  # the rotors' first-order lag per tick
+        self.l_B = np.array([0.0, 0.0, tether_attach_height_m])
+        self.g = g
+        self.K = np.array([params.force_bandwidth_rad_s] * 3 + [params.torque_bandwidth_rad_s] * 3)
+        self._delay = max(0, round(params.command_delay_s / dt))
+        self._fluct = 1.0 - math.exp(-dt / params.fluctuation_window_s)
+        self._slow = 1.0 - math.exp(-dt / params.com_time_constant_s)
+        self.estimate = WrenchEstimate()
+        self.resets = 0
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything (a gap in the signals, a mode change): start again from zero."""
+        self._queue: deque[tuple[float, float, float] | None] = deque([None] * self._delay)
+        self._thrust: float | None = None  # the rotors' lagged collective [N]
+        self._moment: Array | None = None  # their lagged roll/pitch moment [N m]
+        self._p0: Array | None = None
+        self._acc = np.zeros(6)
+        self._prev_M: Array | None = None
+        self._r = np.zeros(6)
+        self._mean = np.zeros(6)
+        self._var = np.zeros(6)
+        self._slow_torque = np.zeros(3)
+        self._tether_lp: float | None = None
+        self._running_s = 0.0
+        self.estimate = WrenchEstimate(t_s=self.estimate.t_s)
+        self.resets += 1
+
+    def _mass_matrix(self, m: float, c: Array, I: Array, R: Array) -> Array:
+        Sc = _skew(c)
+        M = np.empty((6, 6))
+        M[:3, :3] = m * np.eye(3)
+        M[:3, 3:] = -m * R @ Sc
+        M[3:, :3] = m * Sc @ R.T
+        M[3:, 3:] = I
+        return M
+
+    def update(
+        self,
+        t_s: float,
+        R_WB: Array,
+        v_W: Array,
+        w_B: Array,
+        mass_kg: float,
+        com_B: Array,
+        inertia_B: Array,
+        tether_n: float,
+        sent: AutopilotCommand | None,
+        signals_ok: bool,
+        contact_torque_B: Array | None = None,
+    ) -> WrenchEstimate:
+        """One tick: the state (already validated), the controller's mass model at the measured
+        joints, the load cell, and the command sent this tick (None or ``signals_ok`` False: the
+        observer stops and starts again once both are good). ``contact_torque_B``: the hands'
+        share of the torque, known from their own estimate: what is left of the slow torque
+        is read as the CoM error."""
+        ok = (
+            signals_ok
+            and sent is not None
+            and not sent.motors_off
+            and sent.horizontal_mode == "rate"
+            and math.isfinite(tether_n)
+            and math.isfinite(sent.thrust_fraction)
+        )
+        if not ok:
+            if self._p0 is not None:
+                self.reset()
+            self.estimate.t_s = t_s
+            return self.estimate
+        assert sent is not None
+        # the command the autopilot flies now: sent a delay ago (None before the line is full)
+        self._queue.append((sent.thrust_fraction * self.max_thrust_n, sent.roll, sent.pitch))
+        flown = self._queue.popleft()
+        if flown is None:
+            return self.estimate
+        thrust_cmd, rx, ry = flown
+        moment_cmd = self.b * (np.array([rx, ry]) - w_B[:2])
+        if self._thrust is None or self._moment is None:
+            self._thrust, self._moment = thrust_cmd, moment_cmd.copy()
+        else:
+            self._thrust += self.alpha * (thrust_cmd - self._thrust)
+            self._moment += self.alpha * (moment_cmd - self._moment)
+
+        m, c, R = mass_kg, com_B, R_WB
+        M = self._mass_matrix(m, c, inertia_B, R)
+        nu = np.concatenate([v_W, w_B])
+        mom = M @ nu
+        e3 = np.array([0.0, 0.0, 1.0])
+        up_B = R[2, :]  # R^T e3: the world's up in {B}
+        F = self._thrust * R[:, 2] + (tether_n - m * self.g) * e3
+        tau = np.zeros(3)
+        tau[:2] = self._moment  # yaw: DJI's own loop, unknown here: its row takes it up
+        tau += np.cross(self.l_B, tether_n * up_B) - np.cross(c, m * self.g * up_B)
+        Sw = _skew(w_B)
+        bias = np.concatenate([m * R @ Sw @ Sw @ c, Sw @ inertia_B @ w_B])
+        W = np.concatenate([F, tau])
+        if self._p0 is None or self._prev_M is None:
+            self._p0, self._prev_M = mom, M
+            return self.estimate
+        self._acc += (W - bias + self._r) * self.dt + (M - self._prev_M) @ nu
+        self._prev_M = M
+        r = self.K * (mom - self._p0 - self._acc)
+        if not np.all(np.isfinite(r)):
+            self.reset()
+            return self.estimate
+        self._r = r
+        self._running_s += self.dt
+        a = self._fluct
+        self._mean += a * (r - self._mean)
+        self._var += a * ((r - self._mean) ** 2 - self._var)
+        rest = r[3:] if contact_torque_B is None else r[3:] - contact_torque_B
+        self._slow_torque += self._slow * (rest - self._slow_torque)
+        if self._tether_lp is None:
+            self._tether_lp = tether_n
+        self._tether_lp += (1.0 - math.exp(-self.dt * float(self.K[2]))) * (tether_n - self._tether_lp)
+        mg = m * self.g
+        settled = self._running_s >= 3.0 / float(self.K.min())
+        bounded = bool(np.all(np.abs(r[:3]) <= self.p.max_force_n) and np.all(np.abs(r[3:5]) <= self.p.max_torque_nm))
+        est = self.estimate
+        est.t_s = t_s
+        est.force_W = r[:3].copy()
+        est.torque_B = r[3:].copy()
+        sd = np.sqrt(np.maximum(self._var, 0.0))
+        est.force_sd_W, est.torque_sd_B = sd[:3], sd[3:]
+        # a steady torque about x, y is what a CoM off the model by dc makes: up x dc m g
+        est.com_error_B = np.array([self._slow_torque[1] / mg, -self._slow_torque[0] / mg, 0.0])
+        est.lift_n = self._tether_lp + float(r[2])
+        est.valid = est.torque_valid = settled and bounded
+        return est
+
+
+@dataclass
+class HandForces:
+    """Both palms' estimated contact forces (what the surface does to the hand)."""
+
+    t_s: float = 0.0
+    force_B: Array = field(default_factory=lambda: np.zeros((2, 3)))  # [N] left, right, body frame
+    force_W: Array = field(default_factory=lambda: np.zeros((2, 3)))  # [N] world frame
+    palm_B: Array = field(default_factory=lambda: np.zeros((2, 3)))  # where it acts [m], body frame
+    sd_n: Array = field(default_factory=lambda: np.zeros(2))  # fluctuation of |f| over ~1 s [N]
+    valid: Array = field(default_factory=lambda: np.zeros(2, dtype=bool))
+
+    def as_dict(self) -> dict[str, object]:
+        return {
+            "t_s": self.t_s,
+            "force_W": [[float(x) for x in f] for f in self.force_W],
+            "sd_n": [float(x) for x in self.sd_n],
+            "valid": [bool(v) for v in self.valid],
+        }
+
+
+class HandForceEstimator:
+    """Contact force at each palm from the arms' joint torques (see the module's docstring)."""
+
+    def __init__(self, robot: RobotParams, params: EstimationParams, dt: float) -> None:
+        self.p = params
+        self.chain = DHChain.from_params(robot.arm.chain)
+        self.F = tendon_matrix(robot.arm.tendons.ratio)
+        self.K = np.array(params.arm_joint_stiffness_nm_rad)
+        self.mounts = [mount_transform(robot.left_arm_mount), mount_transform(robot.right_arm_mount)]
+        links = robot.arm.chain.inertials  # link k + 1 rides on DH frame k + 1
+        self.masses = np.array([b.mass_kg for b in links])
+        self.com_local = np.array([b.com_m for b in links])
+        self.g = robot.g
+        self.alpha = 1.0 - math.exp(-dt * params.hand_force_bandwidth_rad_s)
+        self._fluct = 1.0 - math.exp(-dt / params.fluctuation_window_s)
+        self.estimate = HandForces()
+        self._f: list[Array | None] = [None, None]
+        self._mean = np.zeros(2)
+        self._var = np.zeros(2)
+
+    def static_force(self, q_arm: Array, q_motors: Array, g_base: Array) -> tuple[Array, float, Array]:
+        """(f in the arm base frame, smallest singular value of J_v, the palm in that frame)."""
+        T = self.chain.frames(q_arm)
+        z, o = T[:-1, :3, 2], T[:-1, :3, 3]
+        p_links = np.einsum("kij,kj->ki", T[1:, :3, :3], self.com_local) + T[1:, :3, 3]
+        tau = self.K * (self.F @ q_motors - q_arm)
+        G = np.zeros(5)
+        for j in range(5):  # gravity of the links beyond joint j about its axis
+            arm = p_links[j:] - o[j]
+            G[j] = float(z[j] @ np.cross(arm, self.masses[j:, None] * g_base).sum(axis=0))
+        Jv = np.cross(z, T[-1, :3, 3] - o).T  # (3, 5)
+        sigma = float(np.linalg.svd(Jv, compute_uv=False)[-1])
+        f = np.asarray(-np.linalg.solve(Jv @ Jv.T + 1e-6 * np.eye(3), Jv @ (tau + G)), dtype=np.float64)
+        return f, sigma, T[-1, :3, 3]
+
+    def contact_torque_B(self) -> Array:
+        """Torque about O' of the valid palm forces (body frame) [N m]."""
+        e = self.estimate
+        out = np.zeros(3)
+        for side in range(2):
+            if e.valid[side]:
+                out += np.cross(e.palm_B[side], e.force_B[side])
+        return out
+
+    def update(self, t_s: float, R_WB: Array, q_lb: Array, q_motors: Array, arms_ok: tuple[bool, bool]) -> HandForces:
+        est = self.estimate
+        est.t_s = t_s
+        g_B = R_WB.T @ np.array([0.0, 0.0, -self.g])
+        for side in range(2):
+            if not arms_ok[side]:
+                self._f[side] = None
+                est.valid[side] = False
+                continue
+            Tm = self.mounts[side]
+            Rm = Tm[:3, :3]
+            q_arm, q_m = q_lb[5 * side : 5 * side + 5], q_motors[6 * side : 6 * side + 6]
+            f_base, sigma, palm = self.static_force(q_arm, q_m, Rm.T @ g_B)
+            f_B = Rm @ f_base
+            est.palm_B[side] = Rm @ palm + Tm[:3, 3]
+            if not np.all(np.isfinite(f_B)):
+                self._f[side] = None
+                est.valid[side] = False
+                continue
+            prev = self._f[side]
+            f = f_B if prev is None else prev + self.alpha * (f_B - prev)
+            self._f[side] = f
+            n = float(np.linalg.norm(f))
+            self._mean[side] += self._fluct * (n - self._mean[side])
+            self._var[side] += self._fluct * ((n - self._mean[side]) ** 2 - self._var[side])
+            est.force_B[side] = f
+            est.force_W[side] = R_WB @ f
+            est.sd_n[side] = math.sqrt(max(self._var[side], 0.0))
+            est.valid[side] = sigma >= self.p.hand_min_sigma_m
+        return est
