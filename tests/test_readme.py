@@ -173,6 +173,20 @@ def run_validate_sensitivity(cwd: Path) -> None:  # 6 x 6 full flights as writte
     assert (cwd / "runs/validation/sensitivity.png").stat().st_size > 10_000
 
 
+def run_validate_push(cwd: Path) -> None:  # the full ramp and hold as written; the fast profile here
+    out = _cli("validate", "--experiment", "push", "--fast", cwd=cwd)
+    assert out.returncode == 0, out.stderr
+    assert "peak tilt whole-body / proposed" in out.stdout
+    r = json.loads((cwd / "runs/validation/push.json").read_text())
+    assert r["world"] == "paper-rig" and set(r["controllers"]) == {"dji", "proposed", "whole_body"}
+    wb = r["controllers"]["whole_body"]
+    assert wb["true_force_hold_n"] > 10.0  # the hand really pressed
+    assert wb["estimate_within_bound"], wb  # within 10 % (or 1 N) of MuJoCo's contact force
+    assert wb["estimate_time_constant_s"] <= 0.3
+    assert r["tilt_ratio_whole_body_proposed"] <= 0.5  # whole-body leans at most half as much
+    assert (cwd / "runs/validation/push.png").stat().st_size > 10_000
+
+
 def run_worlds(cwd: Path) -> None:
     out = _cli("worlds", cwd=cwd)
     assert out.returncode == 0 and "ideal" in out.stdout and "paper-rig" in out.stdout
@@ -452,6 +466,7 @@ RUNS: dict[str, Callable[[Path], None]] = {
     "samavatar validate --sweep": run_validate_sweep,
     "samavatar validate --world ideal": run_validate_ideal,
     "samavatar validate --sensitivity": run_validate_sensitivity,
+    "samavatar validate --experiment push": run_validate_push,
     "samavatar worlds": run_worlds,
     "samavatar worlds paper-rig": run_worlds,
     "samavatar teleop --scene rig": run_teleop_rig,

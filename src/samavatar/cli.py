@@ -159,6 +159,17 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
     out_dir = None if args.no_output else Path(args.out)
     progress = not args.json
+    if args.experiment == "push":
+        from samavatar.experiments.push import push_experiment, push_table
+
+        result = push_experiment(world=args.world, seed=args.seed, fast=args.fast, out_dir=out_dir)
+        if args.json:
+            print(json.dumps(result))
+        else:
+            print(push_table(result))
+            if out_dir is not None:
+                print(f"figure {result['figure']}, summary {out_dir / 'push.json'}")
+        return 0
     if args.sweep:
         result = sweep(
             fast=args.fast,
@@ -625,6 +636,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--error", type=float_in(0.0, 0.9, open_lo=True), default=0.2, help="relative model error of the sweep"
+    )
+    p.add_argument(
+        "--experiment",
+        choices=["table", "push"],
+        default="table",
+        help="table: the paper's Table IV flights; push: one hand pressed on a wall to 20 N, per base controller",
     )
     p.set_defaults(func=_cmd_validate)
 

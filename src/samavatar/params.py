@@ -1093,6 +1093,9 @@ class EstimationParams:
     # the palm's position Jacobian this close to singular (m): a force along the straight arm
     # moves no joint, so no estimate is given (home: 0.068)
     hand_min_sigma_m: float = 0.02
+    # where the force is taken to act, along the palm frame's z5 [m]: the middle of the fingers,
+    # where a grasped object sits (HandModel.grasp_point_z_m); the fingertips are at ~0.075
+    hand_contact_z_m: float = 0.05
 
     def __post_init__(self) -> None:
         for f in fields(self):

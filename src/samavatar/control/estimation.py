@@ -21,7 +21,8 @@ model (a b_Phi that is wrong, an integrating A3 loop): what a controller that su
 
 :class:`HandForceEstimator` reads the force at each palm from the arm's elastic joints: the
 transmission torque tau = K (F q_m - q_a) (motor and joint encoders, the bands' design
-stiffness) against the links' gravity, through the palm's position Jacobian,
+stiffness) against the links' gravity, through the position Jacobian of the hand's contact
+point (``hand_contact_z_m`` along the palm's z5: where a grasped object sits),
 
     tau + G(q, R) + J_v^T f = 0   ->   f = -(J_v J_v^T)^-1 J_v (tau + G)
 
@@ -238,7 +239,7 @@ class HandForces:
     t_s: float = 0.0
     force_B: Array = field(default_factory=lambda: np.zeros((2, 3)))  # [N] left, right, body frame
     force_W: Array = field(default_factory=lambda: np.zeros((2, 3)))  # [N] world frame
-    palm_B: Array = field(default_factory=lambda: np.zeros((2, 3)))  # where it acts [m], body frame
+    palm_B: Array = field(default_factory=lambda: np.zeros((2, 3)))  # where it is taken to act [m], body frame
     sd_n: Array = field(default_factory=lambda: np.zeros(2))  # fluctuation of |f| over ~1 s [N]
     valid: Array = field(default_factory=lambda: np.zeros(2, dtype=bool))
 
@@ -272,7 +273,7 @@ class HandForceEstimator:
         self._var = np.zeros(2)
 
     def static_force(self, q_arm: Array, q_motors: Array, g_base: Array) -> tuple[Array, float, Array]:
-        """(f in the arm base frame, smallest singular value of J_v, the palm in that frame)."""
+        """(f in the arm base frame, smallest singular value of J_v, where it acts in that frame)."""
         T = self.chain.frames(q_arm)
         z, o = T[:-1, :3, 2], T[:-1, :3, 3]
         p_links = np.einsum("kij,kj->ki", T[1:, :3, :3], self.com_local) + T[1:, :3, 3]
@@ -281,10 +282,11 @@ class HandForceEstimator:
         for j in range(5):  # gravity of the links beyond joint j about its axis
             arm = p_links[j:] - o[j]
             G[j] = float(z[j] @ np.cross(arm, self.masses[j:, None] * g_base).sum(axis=0))
-        Jv = np.cross(z, T[-1, :3, 3] - o).T  # (3, 5)
+        point = T[-1, :3, 3] + self.p.hand_contact_z_m * T[-1, :3, 2]
+        Jv = np.cross(z, point - o).T  # (3, 5)
         sigma = float(np.linalg.svd(Jv, compute_uv=False)[-1])
         f = np.asarray(-np.linalg.solve(Jv @ Jv.T + 1e-6 * np.eye(3), Jv @ (tau + G)), dtype=np.float64)
-        return f, sigma, T[-1, :3, 3]
+        return f, sigma, point
 
     def contact_torque_B(self) -> Array:
         """Torque about O' of the valid palm forces (body frame) [N m]."""
