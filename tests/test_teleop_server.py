@@ -303,6 +303,10 @@ def test_telemetry_says_what_the_operator_must_know(server: TeleopServer) -> Non
             assert key in t, key
         assert len(t["hand_targets_B"]) == 2 and len(t["neck_rad"]) == 2
         assert "workspace_right" not in t["warnings"]
+        # the hands' contact forces (the onboard estimate): nothing touches them here
+        assert len(t["hand_forces_B"]) == 2 and all(len(f) == 3 for f in t["hand_forces_B"])
+        assert t["hand_force_valid"] == [True, True]
+        assert all(abs(x) < 2.0 for f in t["hand_forces_B"] for x in f), t["hand_forces_B"]
         for i in range(40):  # drag the right controller a metre forward: beyond the arm's reach
             ws.send(_input(i, right_p=(0.2, 1.0, -0.3 - 1.0 * min(i, 10) / 10)))
             time.sleep(0.02)

@@ -18,6 +18,8 @@ Robot -> operator
     welcome    {session, role, version, control_rate_hz, video: {width, height, fps}}
     telemetry  {t_s, mode, armed: bool, mode_cause, attitude_deg [3], altitude_m, tether_n,
                 thrust_fraction, hands [2], hand_targets_B [2][3], neck_rad [2],
+                hand_forces_B [2][3] (N: what touches each hand pushes on it, body frame, the
+                onboard estimate), hand_force_valid [2],
                 input_seq, input_to_command_ms, lease: bool, lease_free: bool,
                 rejected: int (this connection's protocol violations), input_dropped: int (its input
                 the gate let go: over the rate or stale), lag_ticks: int, warnings: [str] (stable codes:

@@ -307,6 +307,8 @@ class RobotSide:
                 hands=[round(float(x), 3) for x in st.hand_closure],
                 hand_targets_B=np.round(self.stack.planner.ref.hand_targets_B, 4).tolist(),
                 neck_rad=[round(float(x), 4) for x in st.q_lb[10:12]],
+                hand_forces_B=np.round(self.stack.hand_forces.estimate.force_B, 2).tolist(),
+                hand_force_valid=[bool(v) for v in self.stack.hand_forces.estimate.valid],
                 input_seq=self._input_seq,
                 input_to_command_ms=round(self.input_to_command_ms, 2),
                 lease=lease,
