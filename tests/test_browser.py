@@ -423,3 +423,69 @@ def test_the_page_names_a_fault_and_the_lease_can_be_released(browser: Any) -> N
         assert len(shot) > 5000
     finally:
         s.shutdown()
+
+
+def _lean_on_right_hand(server: TeleopServer, force_n: float, seconds: float) -> None:
+    """Something pushes on the right hand (a world-frame force where it holds things, in the simulator)."""
+    import mujoco
+
+    with server.robot.lock:
+        sim = server.robot.sim
+        site = int(mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_SITE, "right_grasp_site"))
+        body = mujoco.mj_id2name(sim.model, mujoco.mjtObj.mjOBJ_BODY, int(sim.model.site_bodyid[site]))
+        sim.push((0.0, 0.0, force_n), seconds, body=body, point_local=sim.model.site_pos[site].copy())
+
+
+def _last_pulse(page: Any, side: str) -> Any:
+    """What the emulated controller's haptic actuator was last asked (IWER keeps it)."""
+    return page.evaluate(
+        f"""() => {{ const a = window.__xr.controllers.{side}.inputSource.gamepad.hapticActuators[0];
+            const k = Object.getOwnPropertySymbols(a)[0]; return a[k].lastPulse; }}"""
+    )
+
+
+def test_a_pressed_hand_shows_its_force_and_pulses_the_headsets_controller(server: TeleopServer, browser: Any) -> None:
+    assert IWER.exists(), "run `npm ci --prefix tests/browser` (scripts/setup.sh does) for IWER"
+    context = browser.new_context()
+    context.add_init_script(path=str(IWER))
+    context.add_init_script(XR_CAPTURE)  # the emulated Quest 3 and its two controllers
+    page = _operator_page(context, server.url)
+    assert page.inner_text("#t-force-r").endswith(" N")  # the estimate is shown from the start
+    idle = float(page.inner_text("#t-force-r").split()[0])
+    assert idle < 2.0  # nothing touches the hands yet
+    _lean_on_right_hand(server, 12.0, 30.0)
+    page.wait_for_function("parseFloat(document.getElementById('t-force-r').textContent) > 9", timeout=10000)
+    time.sleep(1.5)  # settled (the estimate's time constant is 0.1 s; the arm rings a little after a touch)
+    shown = float(page.inner_text("#t-force-r").split()[0])
+    assert shown == pytest.approx(12.0, abs=2.0)
+    assert float(page.inner_text("#t-force-l").split()[0]) < 2.0  # the other hand felt nothing
+    bar = page.locator("#f-r").bounding_box()
+    track = page.locator("#f-r").locator("..").bounding_box()
+    assert bar is not None and track is not None
+    assert bar["width"] / track["width"] == pytest.approx(shown / 30.0, abs=0.05)  # the bar: full at 30 N
+    import io
+
+    from PIL import Image
+
+    # what the operator sees: the track's pixels are blue (#3b9be0) up to the force's share of 30 N
+    img = np.asarray(Image.open(io.BytesIO(page.locator("#f-r").locator("..").screenshot())).convert("RGB"), float)
+    blue_cols = ((img[..., 2] > 180) & (img[..., 0] < 110)).any(axis=0)
+    assert blue_cols.mean() == pytest.approx(shown / 30.0, abs=0.06)
+    # the headset: the right controller pulses with the force, capped; the left one does not
+    page.wait_for_selector("#xr:not([hidden])", timeout=10000)
+    page.click("#xr")
+    page.wait_for_function("window.samavatar.xrInputs > 5", timeout=15000)
+    assert _wait(lambda: _last_pulse(page, "right") is not None, timeout=5.0)
+    pulse = _last_pulse(page, "right")
+    assert pulse["value"] == pytest.approx(min(shown / 20.0, 0.6), abs=0.12) and 0 < pulse["duration"] <= 100
+    assert _last_pulse(page, "left") is None
+    t1 = pulse["startTime"]
+    assert _wait(lambda: _last_pulse(page, "right")["startTime"] > t1, timeout=2.0)  # it keeps pulsing
+    # the off switch (IWER's view of the session covers the page: the click is dispatched to the box)
+    page.locator("#haptics").dispatch_event("click")
+    assert not page.is_checked("#haptics")
+    time.sleep(0.3)
+    t2 = _last_pulse(page, "right")["startTime"]
+    time.sleep(0.8)
+    assert _last_pulse(page, "right")["startTime"] == t2
+    context.close()

@@ -27,7 +27,8 @@ point (``hand_contact_z_m`` along the palm's z5: where a grasped object sits),
     tau + G(q, R) + J_v^T f = 0   ->   f = -(J_v J_v^T)^-1 J_v (tau + G)
 
 (least squares over five joints; quasi-static: the arms move slowly, their inertia and band
-damping are left to the low-pass filter).
+damping are left to the low-pass filter). A force elsewhere on the hand reads with an error:
+12 N straight up at the palm's centre, 5 cm from that point, reads ~9.4 N.
 
 The torque rows need the moment the autopilot makes, which the controller knows only in rate
 mode; in angle mode (DJI's own attitude loop, or a hold) and while a sensor is bad the observer

@@ -135,6 +135,36 @@ function warningText(code, m) {
   for (const [prefix, f] of FAULT_TEXT) if (code.startsWith(prefix)) return f(code);
   return code;
 }
+// The hands' contact forces: a bar full at the arm's rated 30 N, red from 20 N. The headset's
+// controllers pulse with them: strength |f| / HAPTIC_FULL_N, never above HAPTIC_CAP, nothing under
+// HAPTIC_MIN_N (the estimate's noise); the page's "headset haptics" box turns it off.
+const FORCE_BAR_FULL_N = 30, FORCE_HIGH_N = 20;
+const HAPTIC_FULL_N = 20, HAPTIC_CAP = 0.6, HAPTIC_MIN_N = 1.5, HAPTIC_PULSE_MS = 60, HAPTIC_PERIOD_MS = 100;
+function handForce(m, side) {
+  if (!m || !m.hand_forces_B || !m.hand_force_valid || !m.hand_force_valid[side]) return null;
+  const f = m.hand_forces_B[side];
+  return Math.hypot(f[0], f[1], f[2]);
+}
+function hapticStrength(force) {
+  if (force === null || force < HAPTIC_MIN_N || !$("haptics").checked) return 0;
+  return Math.min(force / HAPTIC_FULL_N, HAPTIC_CAP);
+}
+let lastPulseMs = 0;
+function pulseControllers(sources, time) {
+  if (time - lastPulseMs < HAPTIC_PERIOD_MS || stats.linkLost) return;
+  lastPulseMs = time;
+  for (const src of sources) {
+    const side = src.handedness === "left" ? 0 : src.handedness === "right" ? 1 : -1;
+    if (side < 0 || !src.gamepad) continue;
+    const act = (src.gamepad.hapticActuators && src.gamepad.hapticActuators[0]) || src.gamepad.vibrationActuator;
+    const s = hapticStrength(handForce(stats.telemetry, side));
+    if (act && s > 0 && act.pulse) {
+      act.pulse(s, HAPTIC_PULSE_MS);
+      stats.hapticPulses = (stats.hapticPulses || 0) + 1;
+    }
+  }
+}
+
 function fmt(x, d) { return x === null || x === undefined ? "–" : Number(x).toFixed(d); }
 
 function modeText(m) {
@@ -198,6 +228,12 @@ function onTelemetry(m) {
   $("t-tether").textContent = fmt(m.tether_n, 1) + " N";
   $("t-thrust").textContent = fmt(100 * m.thrust_fraction, 1) + " %";
   $("t-hands").textContent = m.hands.map((h) => fmt(h, 2)).join(" / ");
+  for (const [i, side] of [[0, "l"], [1, "r"]]) {  // the hands' contact forces (the robot's estimate)
+    const f = handForce(m, i), bar = $("f-" + side);
+    $("t-force-" + side).textContent = f === null ? "–" : fmt(f, 1) + " N";
+    bar.style.width = (f === null ? 0 : Math.min(f / FORCE_BAR_FULL_N, 1) * 100) + "%";
+    bar.className = f !== null && f > FORCE_HIGH_N ? "high" : "";
+  }
   $("t-target-l").textContent = m.hand_targets_B[0].map((h) => fmt(h, 3)).join(", ") + " m";
   $("t-target-r").textContent = m.hand_targets_B[1].map((h) => fmt(h, 3)).join(", ") + " m";
   $("t-neck").textContent = m.neck_rad ? m.neck_rad.map((a) => fmt(a * 180 / Math.PI, 1)).join(" / ") + " deg" : "–";
@@ -394,7 +430,18 @@ function drawHud() {
   c.font = "20px sans-serif";
   const ev = m && m.task ? `${m.task.name}: ${m.task.success ? "DONE" : "in progress"} ` +
     m.task.events.slice(-3).map(([, e]) => e).join(", ") : (stats.events.length ? stats.events[stats.events.length - 1] : "");
-  c.fillText(ev.slice(0, 64), 14, 168);
+  c.fillText(ev.slice(0, 40), 14, 168);
+  for (const [i, name] of [[0, "L"], [1, "R"]]) {  // the hands' forces: a bar each, right of the events
+    const f = handForce(m, i), x = 380 + 130 * i;
+    c.fillStyle = "#333";
+    c.fillRect(x + 22, 152, 100, 18);
+    c.fillStyle = f !== null && f > FORCE_HIGH_N ? "#e05a3b" : "#3b9be0";
+    c.fillRect(x + 22, 152, f === null ? 0 : 100 * Math.min(f / FORCE_BAR_FULL_N, 1), 18);
+    c.fillStyle = "#ddd";
+    c.fillText(name, x, 168);
+    c.fillText(f === null ? "–" : fmt(f, 0) + " N", x + 30, 192);
+  }
+  c.fillStyle = "#ddd";
   c.fillText("B/Y: E-STOP   A+X hold: reset / arm", 14, 194);
   stats.hudDraws = (stats.hudDraws || 0) + 1;
 }
@@ -455,6 +502,7 @@ function onXrFrame(time, frame) {
   session.requestAnimationFrame(onXrFrame);
   const viewer = frame.getViewerPose(xrRef);
   xrSafetyButtons(session.inputSources);
+  pulseControllers(session.inputSources, time);
   if (time - lastXrSend >= 1000 / INPUT_HZ - 1) {
     lastXrSend = time;
     const msg = { head: viewer ? poseOf(viewer) : null, left: null, right: null };
