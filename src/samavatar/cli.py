@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -145,6 +145,20 @@ def add_world_option(p: argparse.ArgumentParser, default: str = "paper-rig") -> 
     )
 
 
+def _print_study(
+    args: argparse.Namespace, result: dict[str, Any], text: Callable[[dict[str, Any]], str], out_dir: Any, name: str
+) -> int:
+    """A study's JSON (--json), or its table and where its files went."""
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(text(result))
+        if out_dir is not None:
+            files = [f"figure {result['figure']}"] + ([f"table {result['table']}"] if "table" in result else [])
+            print(", ".join([*files, f"summary {out_dir / name}"]))
+    return 0
+
+
 def _cmd_validate(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -163,13 +177,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         from samavatar.experiments.push import push_experiment, push_table
 
         result = push_experiment(world=args.world, seed=args.seed, fast=args.fast, out_dir=out_dir)
-        if args.json:
-            print(json.dumps(result))
-        else:
-            print(push_table(result))
-            if out_dir is not None:
-                print(f"figure {result['figure']}, summary {out_dir / 'push.json'}")
-        return 0
+        return _print_study(args, result, push_table, out_dir, "push.json")
     if args.sweep:
         result = sweep(
             fast=args.fast,
@@ -181,13 +189,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
             progress=progress,
             out_dir=out_dir,
         )
-        if args.json:
-            print(json.dumps(result))
-        else:
-            print(sweep_table(result))
-            if out_dir is not None:
-                print(f"figure {result['figure']}, table {result['table']}, summary {out_dir / 'sweep.json'}")
-        return 0
+        return _print_study(args, result, sweep_table, out_dir, "sweep.json")
     if args.sensitivity:
         result = sensitivity(
             fast=args.fast,
@@ -198,13 +200,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
             progress=progress,
             out_dir=out_dir,
         )
-        if args.json:
-            print(json.dumps(result))
-        else:
-            print(sensitivity_table(result))
-            if out_dir is not None:
-                print(f"figure {result['figure']}, summary {out_dir / 'sensitivity.json'}")
-        return 0
+        return _print_study(args, result, sensitivity_table, out_dir, "sensitivity.json")
     summary = validate(
         fast=args.fast,
         seed=args.seed,
