@@ -42,6 +42,7 @@ def fly_synthetic(
     step_at_s: float = 1.0,
     model_com_error_B: np.ndarray | None = None,
     angle_mode_between: tuple[float, float] | None = None,
+    params: EstimationParams = P,
 ) -> tuple[WrenchObserver, list[tuple[float, np.ndarray, np.ndarray, bool, np.ndarray]]]:
     """A rigid body (dynamics.forward_dynamics, 1 ms steps) flown at 100 Hz by a level-keeping
     rate law through the command path the observer assumes (delay, M = b (w_d - w), rotor lag);
@@ -50,7 +51,7 @@ def fly_synthetic(
     body = RigidBody(m, np.array([0.01, -0.005, -0.2]), np.diag([2.2, 2.4, 1.5]), np.array([0.0, 0.0, 0.8]), g)
     model_c = body.com_B + (np.zeros(3) if model_com_error_B is None else -model_com_error_B)
     f_t = m * g - 100.0
-    obs = WrenchObserver(P, DT, MAX_THRUST, (20.0, 20.0), TAU_ROTOR, 0.8, g)
+    obs = WrenchObserver(params, DT, MAX_THRUST, (20.0, 20.0), TAU_ROTOR, 0.8, g)
     R, w, v = np.eye(3), np.zeros(3), np.zeros(3)
     line: list[tuple[float, np.ndarray] | None] = [None] * round(P.command_delay_s / DT)
     thrust, moment = m * g - f_t, np.zeros(2)
@@ -99,7 +100,8 @@ def test_the_observer_follows_a_step_wrench_through_its_first_order_lag() -> Non
 
 def test_a_steady_torque_from_a_com_off_the_model_is_read_as_that_com_error() -> None:
     dc = np.array([0.02, -0.01, 0.0])  # the body's CoM is 2 cm ahead and 1 cm right of the model's
-    _, out = fly_synthetic(30.0, np.zeros(3), np.zeros(3), model_com_error_B=dc)
+    quick = EstimationParams(com_time_constant_s=1.0)  # 1 s instead of 5: the same maths, a shorter flight
+    _, out = fly_synthetic(8.0, np.zeros(3), np.zeros(3), model_com_error_B=dc, params=quick)
     last = out[-1]
     assert last[4][:2] == pytest.approx(dc[:2], abs=0.0005)  # within half a millimetre
     mg = 24.0 * 9.81
