@@ -27,9 +27,6 @@ from samavatar.params import DEFAULT_ROBOT
 from samavatar.sim.realism import load_world
 from samavatar.sim.simulator import Simulator
 
-# one worker runs the module (pytest-xdist): its module fixture is computed once
-pytestmark = pytest.mark.xdist_group("validation")
-
 NOISE_FLOOR_DEG = 0.01  # roll and yaw barely move in this symmetric test: noise decides
 
 
