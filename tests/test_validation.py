@@ -97,6 +97,10 @@ def test_the_counterweight_accelerates_below_the_papers_bound(fast_run: dict) ->
     # [paper]: |a_c| < 0.7 m/s^2 in normal work; here with the robot resting on the rig's padded
     # upper stop and the arms moving four times faster than in the full sequence
     assert 0.0 < fast_run["max_counterweight_accel_m_s2"] < 0.7
+    per = fast_run["max_counterweight_accel_by_controller"]
+    assert (
+        set(per) == {"dji", "proposed", "whole_body"} and max(per.values()) == fast_run["max_counterweight_accel_m_s2"]
+    )
 
 
 def test_figure_json_table_and_logs_are_written(fast_run: dict) -> None:  # type: ignore[type-arg]

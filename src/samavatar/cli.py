@@ -221,7 +221,8 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         f"({summary['real_time_factor']:.1f}x real time)"
     )
     print(table(summary))
-    print(f"max |a_c| of the counterweight: {summary['max_counterweight_accel_m_s2']:.3f} m/s^2 (paper: < 0.7)")
+    per = ", ".join(f"{k} {v:.3f}" for k, v in summary["max_counterweight_accel_by_controller"].items())
+    print(f"max |a_c| of the counterweight: {summary['max_counterweight_accel_m_s2']:.3f} m/s^2 ({per}; paper: < 0.7)")
     print(f"note: {summary['note']}")
     if out_dir is not None:
         print(f"figure {summary['figure']}, summary {out_dir / 'validation.json'}, logs {', '.join(summary['logs'])}")

@@ -446,6 +446,9 @@ def validate(
         "dji_vs_paper": {k: dji[k] / PAPER["dji"][k] - 1.0 for k in METRICS},
         "proposed_vs_paper": {k: prop[k] / PAPER["proposed"][k] - 1.0 for k in METRICS},
         "max_counterweight_accel_m_s2": max(r["max_counterweight_accel_m_s2"] for r in rows),
+        "max_counterweight_accel_by_controller": {
+            m.replace("-", "_"): max(r["max_counterweight_accel_m_s2"] for r in by_mode[m]) for m in modes
+        },
         "per_flight": {
             m.replace("-", "_"): [
                 {k: r[k] for k in (*METRICS, "max_counterweight_accel_m_s2", "seed")} for r in by_mode[m]
