@@ -158,7 +158,7 @@ class BaseController:
         pd[:2] = -self._B2 * w[:2] - self._K2 * err[:2]
         M_d = ff + I @ pd
         M_d[:2] += self.moment_ff_B
-        if self.mode == "whole-body" and self.estimate is not None and self.estimate.torque_valid:
+        if self.mode == "whole-body" and self.estimate is not None and self.estimate.valid:
             M_d[:2] -= self.estimate.torque_B[:2]
         rates = M_d[:2] / self._b + w[:2]
         lim = self.p.max_tilt_rate_cmd_rad_s

@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from samavatar.geometry import Array
+from samavatar.geometry import Array, skew
 from samavatar.interfaces import AutopilotCommand
 from samavatar.kinematics import DHChain, mount_transform
 from samavatar.params import EstimationParams, RobotParams
@@ -64,23 +64,6 @@ class WrenchEstimate:
     # rows' lag, plus their vertical residual: a rig stop, a hand on a surface, an object's weight) [N]
     lift_n: float = 0.0
     valid: bool = False  # running long enough (3 time constants) on good signals in rate mode
-    torque_valid: bool = False  # the torque rows (need rate mode)
-
-    def as_dict(self) -> dict[str, object]:
-        return {
-            "t_s": self.t_s,
-            "force_W": [float(x) for x in self.force_W],
-            "torque_B": [float(x) for x in self.torque_B],
-            "force_sd_W": [float(x) for x in self.force_sd_W],
-            "torque_sd_B": [float(x) for x in self.torque_sd_B],
-            "com_error_B": [float(x) for x in self.com_error_B],
-            "lift_n": self.lift_n,
-            "valid": self.valid,
-        }
-
-
-def _skew(v: Array) -> Array:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
 class WrenchObserver:
@@ -130,15 +113,6 @@ class WrenchObserver:
         self.estimate = WrenchEstimate(t_s=self.estimate.t_s)
         self.resets += 1
 
-    def _mass_matrix(self, m: float, c: Array, I: Array, R: Array) -> Array:
-        Sc = _skew(c)
-        M = np.empty((6, 6))
-        M[:3, :3] = m * np.eye(3)
-        M[:3, 3:] = -m * R @ Sc
-        M[3:, :3] = m * Sc @ R.T
-        M[3:, 3:] = I
-        return M
-
     def update(
         self,
         t_s: float,
@@ -185,8 +159,15 @@ class WrenchObserver:
             self._thrust += self.alpha * (thrust_cmd - self._thrust)
             self._moment += self.alpha * (moment_cmd - self._moment)
 
+        # the lumped model of samavatar.dynamics (mass_matrix, bias, applied_wrench), written out
+        # here without their per-call validation: this runs every tick on validated signals
         m, c, R = mass_kg, com_B, R_WB
-        M = self._mass_matrix(m, c, inertia_B, R)
+        Sc = skew(c)
+        M = np.empty((6, 6))
+        M[:3, :3] = m * np.eye(3)
+        M[:3, 3:] = -m * R @ Sc
+        M[3:, :3] = m * Sc @ R.T
+        M[3:, 3:] = inertia_B
         nu = np.concatenate([v_W, w_B])
         mom = M @ nu
         e3 = np.array([0.0, 0.0, 1.0])
@@ -195,7 +176,7 @@ class WrenchObserver:
         tau = np.zeros(3)
         tau[:2] = self._moment  # yaw: DJI's own loop, unknown here: its row takes it up
         tau += np.cross(self.l_B, tether_n * up_B) - np.cross(c, m * self.g * up_B)
-        Sw = _skew(w_B)
+        Sw = skew(w_B)
         bias = np.concatenate([m * R @ Sw @ Sw @ c, Sw @ inertia_B @ w_B])
         W = np.concatenate([F, tau])
         if self._p0 is None or self._prev_M is None:
@@ -217,7 +198,7 @@ class WrenchObserver:
         if self._tether_lp is None:
             self._tether_lp = tether_n
         self._tether_lp += (1.0 - math.exp(-self.dt * float(self.K[2]))) * (tether_n - self._tether_lp)
-        mg = m * self.g
+        mg = mass_kg * self.g
         settled = self._running_s >= 3.0 / float(self.K.min())
         bounded = bool(np.all(np.abs(r[:3]) <= self.p.max_force_n) and np.all(np.abs(r[3:5]) <= self.p.max_torque_nm))
         est = self.estimate
@@ -229,7 +210,7 @@ class WrenchObserver:
         # a steady torque about x, y is what a CoM off the model by dc makes: up x dc m g
         est.com_error_B = np.array([self._slow_torque[1] / mg, -self._slow_torque[0] / mg, 0.0])
         est.lift_n = self._tether_lp + float(r[2])
-        est.valid = est.torque_valid = settled and bounded
+        est.valid = settled and bounded
         return est
 
 
@@ -241,16 +222,7 @@ class HandForces:
     force_B: Array = field(default_factory=lambda: np.zeros((2, 3)))  # [N] left, right, body frame
     force_W: Array = field(default_factory=lambda: np.zeros((2, 3)))  # [N] world frame
     palm_B: Array = field(default_factory=lambda: np.zeros((2, 3)))  # where it is taken to act [m], body frame
-    sd_n: Array = field(default_factory=lambda: np.zeros(2))  # fluctuation of |f| over ~1 s [N]
     valid: Array = field(default_factory=lambda: np.zeros(2, dtype=bool))
-
-    def as_dict(self) -> dict[str, object]:
-        return {
-            "t_s": self.t_s,
-            "force_W": [[float(x) for x in f] for f in self.force_W],
-            "sd_n": [float(x) for x in self.sd_n],
-            "valid": [bool(v) for v in self.valid],
-        }
 
 
 class HandForceEstimator:
@@ -267,11 +239,8 @@ class HandForceEstimator:
         self.com_local = np.array([b.com_m for b in links])
         self.g = robot.g
         self.alpha = 1.0 - math.exp(-dt * params.hand_force_bandwidth_rad_s)
-        self._fluct = 1.0 - math.exp(-dt / params.fluctuation_window_s)
         self.estimate = HandForces()
         self._f: list[Array | None] = [None, None]
-        self._mean = np.zeros(2)
-        self._var = np.zeros(2)
 
     def static_force(self, q_arm: Array, q_motors: Array, g_base: Array) -> tuple[Array, float, Array]:
         """(f in the arm base frame, smallest singular value of J_v, where it acts in that frame)."""
@@ -320,11 +289,7 @@ class HandForceEstimator:
             prev = self._f[side]
             f = f_B if prev is None else prev + self.alpha * (f_B - prev)
             self._f[side] = f
-            n = float(np.linalg.norm(f))
-            self._mean[side] += self._fluct * (n - self._mean[side])
-            self._var[side] += self._fluct * ((n - self._mean[side]) ** 2 - self._var[side])
             est.force_B[side] = f
             est.force_W[side] = R_WB @ f
-            est.sd_n[side] = math.sqrt(max(self._var[side], 0.0))
             est.valid[side] = sigma >= self.p.hand_min_sigma_m
         return est

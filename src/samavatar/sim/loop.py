@@ -56,6 +56,8 @@ SIGNALS: dict[str, int] = {
     # the onboard estimates (samavatar.control.estimation); zeros and valid 0 where none ran
     "est_force_W": 3,
     "est_torque_B": 3,
+    "est_force_sd_W": 3,
+    "est_torque_sd_B": 3,
     "est_valid": 1,
     "est_hand_force_W": 6,
     "est_hand_valid": 2,
@@ -179,6 +181,8 @@ def estimate_row(stack: Any | None) -> dict[str, Any]:
     return {
         "est_force_W": e.force_W,
         "est_torque_B": e.torque_B,
+        "est_force_sd_W": e.force_sd_W,
+        "est_torque_sd_B": e.torque_sd_B,
         "est_valid": 1.0 if e.valid else 0.0,
         "est_hand_force_W": h.force_W.reshape(6),
         "est_hand_valid": h.valid.astype(float),
