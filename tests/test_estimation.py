@@ -197,3 +197,43 @@ def test_a_push_on_a_hand_is_read_from_the_arms_joints_within_a_tenth_and_in_und
         assert left[k] == pytest.approx(push[k], abs=max(0.1 * abs(push[k]), 1.0)), k
     assert np.abs(right).max() < 0.5  # the other hand felt nothing
     assert rise is not None and rise <= 0.3  # a time constant of at most 0.3 s
+
+
+def test_the_hand_forces_equal_the_statics_written_out_link_by_link() -> None:
+    # tau + G = -J_v^T f for each arm, with G the links' gravity torque summed link by link with
+    # np.cross in the arm's own base frame and J_v the Jacobian of the contact point, both rotated
+    # into {B} by the mount: what the estimator computes in one pass in {B}
+    from samavatar.control.estimation import HandForceEstimator
+    from samavatar.kinematics import DHChain, mount_transform
+    from samavatar.params import DEFAULT_ROBOT
+    from samavatar.tendons import motors_from_joints, tendon_matrix
+
+    robot, p = DEFAULT_ROBOT, DEFAULT_CONTROL.estimation
+    est = HandForceEstimator(robot, p, 0.01)
+    chain, Ft = DHChain.from_params(robot.arm.chain), tendon_matrix(robot.arm.tendons.ratio)
+    links = robot.arm.chain.inertials
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        q_lb = rng.uniform(-1.0, 1.0, 12)  # the motors a few degrees off the joints: a few N m
+        r = robot.arm.tendons.ratio
+        q_m = np.concatenate([motors_from_joints(q_lb[5 * s : 5 * s + 5] + rng.normal(0, 0.05, 5), r) for s in (0, 1)])
+        g_B = rng.normal(size=3) * 4.0
+        f, sigma, palm = est.static_forces(q_lb, q_m, g_B)
+        for side, mount in enumerate((robot.left_arm_mount, robot.right_arm_mount)):
+            Tm = mount_transform(mount)
+            Rm = Tm[:3, :3]
+            q, g = q_lb[5 * side : 5 * side + 5], Rm.T @ g_B
+            T = chain.frames(q)
+            tau = np.array(p.arm_joint_stiffness_nm_rad) * (Ft @ q_m[6 * side : 6 * side + 6] - q)
+            G = np.zeros(5)
+            for j in range(5):
+                for k in range(j, 5):
+                    p_k = T[k + 1, :3, :3] @ np.array(links[k].com_m) + T[k + 1, :3, 3]
+                    G[j] += T[j, :3, 2] @ np.cross(p_k - T[j, :3, 3], links[k].mass_kg * g)
+            point = T[-1, :3, 3] + p.hand_contact_z_m * T[-1, :3, 2]
+            Jv = np.column_stack([np.cross(T[j, :3, 2], point - T[j, :3, 3]) for j in range(5)])
+            # 5 equations, 3 unknowns: damped least squares (1e-6 m^2, as the estimator's)
+            f_ref = -np.linalg.solve(Jv @ Jv.T + 1e-6 * np.eye(3), Jv @ (tau + G))
+            np.testing.assert_allclose(f[side], Rm @ f_ref, rtol=1e-9, atol=1e-9)
+            np.testing.assert_allclose(palm[side], Rm @ point + Tm[:3, 3], atol=1e-12)
+            assert sigma[side] == pytest.approx(np.linalg.svd(Jv, compute_uv=False)[-1], rel=1e-9)

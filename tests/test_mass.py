@@ -107,3 +107,13 @@ def test_wrist_roll_leaves_the_com_unchanged() -> None:
     q2 = q.copy()
     q2[4] += 1.0
     np.testing.assert_allclose(com(q), com(q2), atol=1e-12)
+
+
+def test_frames_are_shared_for_one_configuration_and_recomputed_for_another(rng: np.random.Generator) -> None:
+    model, fresh = MassModel(), MassModel()
+    q = random_q_lb(rng)
+    F = model.frames(q)
+    assert model.frames(q.copy()) is F and not F.flags.writeable  # one forward kinematics per tick
+    q[3] += 0.2  # the caller's array changes in place: the next call must see it
+    np.testing.assert_array_equal(model.frames(q), fresh.frames(q))
+    assert model.frames(q) is not F

@@ -169,3 +169,18 @@ def test_watchdog_holds_within_half_a_second_in_simulation() -> None:
     assert closure[0][0] > 0.2
     assert np.ptp(z_refs) == 0.0 and max(np.abs(yaw_rates)) == 0.0  # altitude held, yaw rate zero
     assert sim.warnings() == {}
+
+
+def test_the_process_count_follows_samavatar_jobs_and_a_bad_value_is_named(monkeypatch: pytest.MonkeyPatch) -> None:
+    import os
+
+    from samavatar.experiments.validation import default_jobs
+
+    monkeypatch.delenv("SAMAVATAR_JOBS", raising=False)
+    assert default_jobs() == min(8, len(os.sched_getaffinity(0)))  # the CPUs this process may use
+    monkeypatch.setenv("SAMAVATAR_JOBS", "1")
+    assert default_jobs() == 1
+    for bad in ("0", "two", "-3"):
+        monkeypatch.setenv("SAMAVATAR_JOBS", bad)
+        with pytest.raises(ValueError, match="SAMAVATAR_JOBS must be a whole number"):
+            default_jobs()

@@ -441,9 +441,9 @@ def _cmd_faults_run(args: argparse.Namespace) -> int:
         for m in FAULT_NAMES if n == "all" else [n]:
             if m not in names:
                 names.append(m)
-    import os
+    from samavatar.experiments.validation import default_jobs
 
-    jobs = args.jobs if args.jobs is not None else min(os.cpu_count() or 1, len(names))
+    jobs = args.jobs if args.jobs is not None else min(default_jobs(), len(names))
     results = run_all(names, seed=args.seed, after_s=args.after, progress=not args.json, jobs=jobs, world=args.world)
     print(json.dumps(results) if args.json else table(results))
     bad = [n for n, r in results.items() if n != "none" and not (r["detected"] and r["survived"])]
@@ -470,14 +470,13 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def _cmd_tasks_sweep(args: argparse.Namespace) -> int:
-    import os
-
+    from samavatar.experiments.validation import default_jobs
     from samavatar.tasks.runner import sweep
     from samavatar.tasks.scenes import TASKS
 
     seeds = parse_seeds(args.seeds)
     names = list(TASKS) if args.name == "all" else [args.name]
-    jobs = args.jobs if args.jobs is not None else min(os.cpu_count() or 1, len(names) * len(seeds))
+    jobs = args.jobs if args.jobs is not None else min(default_jobs(cap=1024), len(names) * len(seeds))
 
     def progress(done: int, total: int, r: dict[str, Any]) -> None:
         if not args.quiet:
@@ -621,7 +620,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--flights", type=int_in(1, 1000), default=None, help="flights per controller (default 10; --fast: 3)"
     )
-    p.add_argument("--jobs", type=int_in(1, 64), default=None, help="processes in parallel (default: the CPUs, <= 8)")
+    p.add_argument(
+        "--jobs",
+        type=int_in(1, 64),
+        default=None,
+        help="processes in parallel (default: $SAMAVATAR_JOBS, else the CPUs, <= 8)",
+    )
     p.add_argument(
         "--sensitivity",
         action="store_true",
@@ -647,7 +651,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--flights", type=int_in(1, 100), default=None, help="DJI flights per fit iteration (default 4; 1 with --fast)"
     )
-    p.add_argument("--jobs", type=int_in(1, 64), default=None, help="processes in parallel (default: the CPUs, <= 8)")
+    p.add_argument(
+        "--jobs",
+        type=int_in(1, 64),
+        default=None,
+        help="processes in parallel (default: $SAMAVATAR_JOBS, else the CPUs, <= 8)",
+    )
     p.add_argument("--out", default="runs/calibration", help="where the world file, report and figure go")
     p.add_argument("--write", default=None, metavar="FILE", help="also write the fitted world here")
     p.add_argument("--no-output", action="store_true", help="write no files (unless --write)")
@@ -734,7 +743,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--timeout", type=float_in(0.0, DAY_S, open_lo=True), default=60.0, help="simulated seconds per task"
     )
-    p.add_argument("--jobs", type=int_in(1, 1024), default=None, help="processes in parallel (None: one per CPU)")
+    p.add_argument(
+        "--jobs",
+        type=int_in(1, 1024),
+        default=None,
+        help="processes in parallel (default: $SAMAVATAR_JOBS, else one per CPU)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object keyed by task")
     p.add_argument("--quiet", action="store_true", help="no line per finished run")
     add_world_option(p)
@@ -751,7 +765,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=SEED, default=0, help="seed of the sensor noise")
     p.add_argument("--after", type=float_in(0.5, 60.0), default=3.0, help="seconds simulated after the fault begins")
     p.add_argument("--json", action="store_true", help="print one JSON object keyed by fault name")
-    p.add_argument("--jobs", type=int_in(1, 1024), default=None, help="processes in parallel (None: one per CPU)")
+    p.add_argument(
+        "--jobs",
+        type=int_in(1, 1024),
+        default=None,
+        help="processes in parallel (default: $SAMAVATAR_JOBS, else one per CPU)",
+    )
     add_world_option(p, default="ideal")
     p.set_defaults(func=_cmd_faults_run, command="faults")
 

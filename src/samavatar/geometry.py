@@ -28,6 +28,15 @@ def skew(v: ArrayLike) -> Array:
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
+def cross_rows(a: Array, b: Array) -> Array:
+    """Cross product of (..., 3) arrays, broadcast row by row (np.cross costs ~15 us on small arrays)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
 def transform(R: ArrayLike, p: ArrayLike) -> Array:
     """Homogeneous 4x4 transform from a rotation and a translation."""
     T = np.eye(4)

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
-from samavatar.geometry import Array, as_vector
+from samavatar.geometry import Array, as_vector, cross_rows
 from samavatar.params import DEFAULT_ROBOT, ChainParams, DHLink, Mount, RobotParams
 
 
@@ -34,15 +34,6 @@ def dh_transform(link: DHLink, q: float) -> Array:
             [0.0, 0.0, 0.0, 1.0],
         ]
     )
-
-
-def cross_rows(a: Array, b: Array) -> Array:
-    """Row-wise cross product of (n, 3) arrays (np.cross is slow on small arrays)."""
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
-    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
-    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-    return out
 
 
 @dataclass(frozen=True)

@@ -73,10 +73,15 @@ class MassModel:
             joint += c.dof
         self._n_frames = slot
         self._n_joints = joint
+        # frames 0..n of each arm in {B} (the mount, then its DH frames): the hand-force estimator's
+        self.arm_frame_slots = np.array([np.arange(s, s + n + 1) for s, _, n, _ in self._chains[:2]])
+        self._memo: tuple[Array, Array] | None = None  # (q_lb, frames) of the last call
 
     def frames(self, q_lb: ArrayLike) -> Array:
-        """(1 + 6 + 6 + 3, 4, 4): identity, then each chain's frames 0..n in {B}."""
+        """(1 + 6 + 6 + 3, 4, 4): identity, then each chain's frames 0..n in {B} (read-only)."""
         q = as_vector("q_lb", q_lb, self._n_joints)
+        if self._memo is not None and np.array_equal(self._memo[0], q):
+            return self._memo[1]  # the base law and the hand-force estimate of one tick share them
         theta = self._theta0 + q
         A = self._K0 + np.cos(theta)[:, None, None] * self._Kc + np.sin(theta)[:, None, None] * self._Ks
         F = np.empty((self._n_frames, 4, 4))
@@ -85,6 +90,8 @@ class MassModel:
             F[slot] = mount
             for i in range(n):
                 np.matmul(F[slot + i], A[joint + i], out=F[slot + i + 1])
+        F.flags.writeable = False  # shared with the next caller of the same q_lb
+        self._memo = (q.copy(), F)
         return F
 
     def body_poses_B(self, q_lb: ArrayLike) -> tuple[Array, Array]:
@@ -96,14 +103,11 @@ class MassModel:
 
     def evaluate(self, q_lb: ArrayLike) -> MassProperties:
         R, p = self.body_poses_B(q_lb)
-        m = self.masses
-        c = (m[:, None] * p).sum(axis=0) / self.mass_kg
-        # rotated central inertias + parallel axis about O'
-        I_rot = np.einsum("kij,kjl,kml->kim", R, self.central_inertias_local, R)
-        sq = np.einsum("ki,ki->k", p, p)
-        I_O = I_rot.sum(axis=0) + np.einsum(
-            "k,kij->ij", m, sq[:, None, None] * np.eye(3) - p[:, :, None] * p[:, None, :]
-        )
+        mp = self.masses[:, None] * p
+        c = mp.sum(axis=0) / self.mass_kg
+        # rotated central inertias + parallel axis about O': sum m (|p|^2 I - p p^T)
+        I_O = (R @ self.central_inertias_local @ R.transpose(0, 2, 1)).sum(axis=0)
+        I_O += float(np.sum(mp * p)) * np.eye(3) - mp.T @ p
         I_O = 0.5 * (I_O + I_O.T)
         I_c = I_O - self.mass_kg * (float(c @ c) * np.eye(3) - np.outer(c, c))
         return MassProperties(self.mass_kg, c, I_O, I_c)

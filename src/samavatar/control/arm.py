@@ -28,8 +28,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from samavatar.geometry import Array, as_vector
-from samavatar.kinematics import DHChain, cross_rows
+from samavatar.geometry import Array, as_vector, cross_rows
+from samavatar.kinematics import DHChain
 from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT, ClikParams, RobotParams
 from samavatar.tendons import tendon_pinv
 

@@ -39,9 +39,8 @@ from typing import Literal
 import numpy as np
 
 from samavatar.control.estimation import WrenchEstimate
-from samavatar.geometry import Array
+from samavatar.geometry import Array, cross_rows
 from samavatar.interfaces import AutopilotCommand, RobotState
-from samavatar.kinematics import cross_rows
 from samavatar.mass import MassModel
 from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT, BaseControlParams, ParameterError, RobotParams
 
@@ -101,8 +100,8 @@ class BaseController:
         self.model = model
         self.mode: BaseMode = mode
         self.p = params
-        self._mass = MassModel(model.robot)
-        self.mass_kg = self._mass.mass_kg * model.mass_scale
+        self.mass_model = MassModel(model.robot)
+        self.mass_kg = self.mass_model.mass_kg * model.mass_scale
         self._com_offset = np.array(model.com_offset_B, dtype=float)
         self._b = np.array(params.rate_gain_nms_rad)
         self._K2 = np.array(params.K2)
@@ -142,7 +141,7 @@ class BaseController:
     # -------------------------------------------------------------------- attitude
 
     def com_and_inertia(self, q_lb: Array) -> tuple[Array, Array]:
-        mp = self._mass.evaluate(q_lb)
+        mp = self.mass_model.evaluate(q_lb)
         return mp.com_B * self.model.com_scale + self._com_offset, mp.inertia_O_B * self.model.mass_scale
 
     def attitude_rates(self, state: RobotState, ref: BaseReferences) -> tuple[float, float]:

@@ -43,9 +43,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from samavatar.geometry import Array, skew
+from samavatar.geometry import Array, cross_rows, skew
 from samavatar.interfaces import AutopilotCommand
-from samavatar.kinematics import DHChain, mount_transform
+from samavatar.mass import MassModel
 from samavatar.params import EstimationParams, RobotParams
 from samavatar.tendons import tendon_matrix
 
@@ -175,7 +175,7 @@ class WrenchObserver:
         F = self._thrust * R[:, 2] + (tether_n - m * self.g) * e3
         tau = np.zeros(3)
         tau[:2] = self._moment  # yaw: DJI's own loop, unknown here: its row takes it up
-        tau += np.cross(self.l_B, tether_n * up_B) - np.cross(c, m * self.g * up_B)
+        tau += cross_rows(self.l_B, tether_n * up_B) - cross_rows(c, m * self.g * up_B)
         Sw = skew(w_B)
         bias = np.concatenate([m * R @ Sw @ Sw @ c, Sw @ inertia_B @ w_B])
         W = np.concatenate([F, tau])
@@ -226,36 +226,44 @@ class HandForces:
 
 
 class HandForceEstimator:
-    """Contact force at each palm from the arms' joint torques (see the module's docstring)."""
+    """Contact force at each palm from the arms' joint torques (see the module's docstring).
 
-    def __init__(self, robot: RobotParams, params: EstimationParams, dt: float) -> None:
+    Both arms in one pass, in {B}, on the frames of a :class:`~samavatar.mass.MassModel` (the base
+    law's, where the stack passes it: one forward kinematics per tick serves both)."""
+
+    def __init__(
+        self, robot: RobotParams, params: EstimationParams, dt: float, mass_model: MassModel | None = None
+    ) -> None:
         self.p = params
-        self.chain = DHChain.from_params(robot.arm.chain)
+        self.mass_model = mass_model if mass_model is not None else MassModel(robot)
         self.F = tendon_matrix(robot.arm.tendons.ratio)
         self.K = np.array(params.arm_joint_stiffness_nm_rad)
-        self.mounts = [mount_transform(robot.left_arm_mount), mount_transform(robot.right_arm_mount)]
         links = robot.arm.chain.inertials  # link k + 1 rides on DH frame k + 1
         self.masses = np.array([b.mass_kg for b in links])
         self.com_local = np.array([b.com_m for b in links])
+        self._mass_beyond = np.cumsum(self.masses[::-1])[::-1]  # sum of m_k for k >= j
         self.g = robot.g
         self.alpha = 1.0 - math.exp(-dt * params.hand_force_bandwidth_rad_s)
         self.estimate = HandForces()
         self._f: list[Array | None] = [None, None]
 
-    def static_force(self, q_arm: Array, q_motors: Array, g_base: Array) -> tuple[Array, float, Array]:
-        """(f in the arm base frame, smallest singular value of J_v, where it acts in that frame)."""
-        T = self.chain.frames(q_arm)
-        z, o = T[:-1, :3, 2], T[:-1, :3, 3]
-        p_links = np.einsum("kij,kj->ki", T[1:, :3, :3], self.com_local) + T[1:, :3, 3]
-        tau = self.K * (self.F @ q_motors - q_arm)
-        G = np.zeros(5)
-        for j in range(5):  # gravity of the links beyond joint j about its axis
-            arm = p_links[j:] - o[j]
-            G[j] = float(z[j] @ np.cross(arm, self.masses[j:, None] * g_base).sum(axis=0))
-        point = T[-1, :3, 3] + self.p.hand_contact_z_m * T[-1, :3, 2]
-        Jv = np.cross(z, point - o).T  # (3, 5)
-        sigma = float(np.linalg.svd(Jv, compute_uv=False)[-1])
-        f = np.asarray(-np.linalg.solve(Jv @ Jv.T + 1e-6 * np.eye(3), Jv @ (tau + G)), dtype=np.float64)
+    def static_forces(self, q_lb: Array, q_motors: Array, g_B: Array) -> tuple[Array, Array, Array]:
+        """Per arm (left, right): f in {B} (2, 3), the smallest singular value of J_v (2,), and
+        where f is taken to act, in {B} (2, 3)."""
+        T = self.mass_model.frames(q_lb)[self.mass_model.arm_frame_slots]  # (2, 6, 4, 4)
+        z, o = T[:, :-1, :3, 2], T[:, :-1, :3, 3]
+        p_links = np.einsum("skij,kj->ski", T[:, 1:, :3, :3], self.com_local) + T[:, 1:, :3, 3]
+        tau = self.K * (q_motors[:12].reshape(2, 6) @ self.F.T - q_lb[:10].reshape(2, 5))
+        # gravity of the links beyond joint j about its axis: z_j . sum_k>=j (p_k - o_j) x m_k g,
+        # that is z_j . ((S_j - M_j o_j) x g) with S_j, M_j the suffix sums of m_k p_k and m_k
+        S = np.cumsum((self.masses[:, None] * p_links)[:, ::-1], axis=1)[:, ::-1]
+        G = np.einsum("sij,sij->si", z, cross_rows(S - self._mass_beyond[:, None] * o, g_B))
+        point = T[:, -1, :3, 3] + self.p.hand_contact_z_m * T[:, -1, :3, 2]  # (2, 3)
+        C = cross_rows(z, point[:, None, :] - o)  # (2, 5, 3): the columns of J_v
+        JJ = C.transpose(0, 2, 1) @ C  # J_v J_v^T, (2, 3, 3)
+        sigma = np.sqrt(np.maximum(np.linalg.eigvalsh(JJ)[:, 0], 0.0))
+        rhs = np.einsum("sji,sj->si", C, tau + G)  # J_v (tau + G)
+        f = -np.linalg.solve(JJ + 1e-6 * np.eye(3), rhs[..., None])[..., 0]
         return f, sigma, point
 
     def contact_torque_B(self) -> Array:
@@ -264,32 +272,26 @@ class HandForceEstimator:
         out = np.zeros(3)
         for side in range(2):
             if e.valid[side]:
-                out += np.cross(e.palm_B[side], e.force_B[side])
+                out += cross_rows(e.palm_B[side], e.force_B[side])
         return out
 
     def update(self, t_s: float, R_WB: Array, q_lb: Array, q_motors: Array, arms_ok: tuple[bool, bool]) -> HandForces:
         est = self.estimate
         est.t_s = t_s
         g_B = R_WB.T @ np.array([0.0, 0.0, -self.g])
+        q = np.where(np.isfinite(q_lb), q_lb, 0.0)  # an arm that is not ok is not read below
+        qm = np.where(np.isfinite(q_motors), q_motors, 0.0)
+        f_B, sigma, palm = self.static_forces(q, qm, g_B)
         for side in range(2):
-            if not arms_ok[side]:
-                self._f[side] = None
-                est.valid[side] = False
-                continue
-            Tm = self.mounts[side]
-            Rm = Tm[:3, :3]
-            q_arm, q_m = q_lb[5 * side : 5 * side + 5], q_motors[6 * side : 6 * side + 6]
-            f_base, sigma, palm = self.static_force(q_arm, q_m, Rm.T @ g_B)
-            f_B = Rm @ f_base
-            est.palm_B[side] = Rm @ palm + Tm[:3, 3]
-            if not np.all(np.isfinite(f_B)):
+            est.palm_B[side] = palm[side]
+            if not arms_ok[side] or not np.all(np.isfinite(f_B[side])):
                 self._f[side] = None
                 est.valid[side] = False
                 continue
             prev = self._f[side]
-            f = f_B if prev is None else prev + self.alpha * (f_B - prev)
+            f = f_B[side] if prev is None else prev + self.alpha * (f_B[side] - prev)
             self._f[side] = f
             est.force_B[side] = f
             est.force_W[side] = R_WB @ f
-            est.valid[side] = sigma >= self.p.hand_min_sigma_m
+            est.valid[side] = sigma[side] >= self.p.hand_min_sigma_m
         return est

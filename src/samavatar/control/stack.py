@@ -61,7 +61,7 @@ class OnboardStack:
             robot.tether_attach_height_m,
             robot.g,
         )
-        self.hand_forces = HandForceEstimator(robot, params.estimation, self.dt)
+        self.hand_forces = HandForceEstimator(robot, params.estimation, self.dt, self.base.mass_model)
         self.arms = [ArmClik(robot, params.clik, self.dt, arm_task) for _ in range(2)]
         self.head = HeadIK(robot)
         self.hands = HandCommand(params.planner.max_closure_rate_1_s)

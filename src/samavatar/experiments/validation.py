@@ -275,10 +275,25 @@ def fly_all(
     return [r for r in results if r is not None]
 
 
-def default_jobs() -> int:
+JOBS_ENV = "SAMAVATAR_JOBS"
+
+
+def default_jobs(cap: int = 8) -> int:
+    """Processes a study runs in parallel unless told: ``$SAMAVATAR_JOBS`` where it is set (a test
+    runner that already runs one process per CPU sets 1), else the CPUs this process may run on
+    (its affinity, which a container or ``taskset`` narrows), at most ``cap``."""
     import os
 
-    return max(1, min(8, os.cpu_count() or 1))
+    env = os.environ.get(JOBS_ENV, "").strip()
+    if env:
+        if not env.isdigit() or int(env) < 1:
+            raise ValueError(f"{JOBS_ENV} must be a whole number >= 1, got {env!r}")
+        return int(env)
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cpus = os.cpu_count() or 1
+    return max(1, min(cap, cpus))
 
 
 def flight_seeds(seed: int, mode: str, n: int) -> list[int]:
