@@ -6,6 +6,10 @@ import os
 
 # offscreen rendering without a GPU (Debian: libosmesa6); must be set before mujoco loads
 os.environ.setdefault("MUJOCO_GL", "osmesa")
+# pytest-xdist runs one test process per CPU: a study's own process pool (validate, calibrate,
+# the sweeps, the CLI runs of the README) would oversubscribe the CPUs, so each flies in-process
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    os.environ.setdefault("SAMAVATAR_JOBS", "1")
 
 import numpy as np
 import pytest
@@ -36,3 +40,15 @@ def random_rotation(rng: np.random.Generator) -> np.ndarray:
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20240613)
+
+
+# the longest modules first, so the two processes do not wait on one long test at the end
+FIRST = ("test_readme.py", "test_calibration.py", "test_tasks.py", "test_validation.py", "test_browser.py")
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    def rank(item: pytest.Item) -> int:
+        name = item.path.name
+        return FIRST.index(name) if name in FIRST else len(FIRST)
+
+    items.sort(key=rank)  # stable: the order within a module stays

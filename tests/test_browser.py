@@ -29,6 +29,9 @@ import pytest
 from samavatar.teleop.headless import CHROMIUM, HEADLESS_ARGS, WEBGL_ARGS
 from samavatar.teleop.server import RobotSide, TeleopServer, VideoConfig
 
+# one test process runs the module (pytest-xdist): one browser, and the pages' real-time loops do not compete
+pytestmark = pytest.mark.xdist_group("browser")
+
 IWER = Path(__file__).parent / "browser" / "node_modules" / "iwer" / "build" / "iwer.min.js"
 ARGS = [*HEADLESS_ARGS, *WEBGL_ARGS]
 VIDEO = VideoConfig(width=320, height=180, fps=6.0)

@@ -26,6 +26,9 @@ from samavatar.experiments.validation import METRICS, PAPER
 from samavatar.params import DEFAULT_ROBOT
 from samavatar.sim.realism import load_world
 
+# one test process runs the module (pytest-xdist): its module fixture is computed once
+pytestmark = pytest.mark.xdist_group("calibration")
+
 
 def start_params(history: list[dict]) -> dict:  # type: ignore[type-arg]
     return history[0]["parameters"]  # type: ignore[no-any-return]

@@ -115,49 +115,45 @@ def _telemetry(url: str, ssl: Any = None, hello: bool = False) -> dict[str, Any]
 # ------------------------------------------------------------------- the runs
 
 
-def run_scripts_run(cwd: Path) -> None:
+# As written `samavatar validate` flies 3 x 10 full flights (~6 min on 2 cores). One run here
+# serves the README's `bash scripts/run.sh`, `samavatar validate` and `--fast` (the script execs
+# `samavatar validate` with its arguments): the fast mode, one flight per controller, the output in
+# the scratch folder. tests/test_validation.py checks the figures with more flights.
+
+
+def run_validate(cwd: Path) -> None:
     out = subprocess.run(
-        ["bash", str(ROOT / "scripts" / "run.sh"), "--fast", "--flights", "1", "--json", "--no-output"],
+        ["bash", str(ROOT / "scripts" / "run.sh"), "--fast", "--flights", "1", "--out", str(cwd / "runs/validation")],
         capture_output=True,
         text=True,
         timeout=600,
     )
     assert out.returncode == 0, out.stderr
-    summary = json.loads(out.stdout.strip().splitlines()[-1])
-    assert summary["world"] == "paper-rig"  # the main job runs in the calibrated rig
-    assert summary["ratio"]["theta_deg"] < 1.0  # and the proposed controller wins in pitch
-
-
-# As written `samavatar validate` flies 2 x 10 full flights (~4 min on 2 cores); the runs below
-# fly the same job in its fast mode with one flight per controller (tests/test_validation.py
-# checks the figures with more flights).
-
-
-def run_validate(cwd: Path) -> None:
-    out = _cli("validate", "--fast", "--flights", "1", cwd=cwd)
-    assert out.returncode == 0, out.stderr
     for row in ("RMS errors", "dji (n=1)", "proposed (n=1)", "ratio", "paper dji", "paper proposed", "max |a_c|"):
         assert row in out.stdout, row
     assert (cwd / "runs/validation/validation.png").stat().st_size > 10_000
-    assert json.loads((cwd / "runs/validation/validation.json").read_text())["ratio"]["theta_deg"] < 1.0
+    summary = json.loads((cwd / "runs/validation/validation.json").read_text())
+    assert summary["world"] == "paper-rig"  # the main job runs in the calibrated rig
+    assert summary["ratio"]["theta_deg"] < 1.0  # and the proposed controller wins in pitch
     assert "paper ratio" in (cwd / "runs/validation/table.txt").read_text()
+    for name in ("dji", "proposed", "whole_body"):
+        assert (cwd / f"runs/validation/{name}.mcap").stat().st_size > 10_000
+
+
+# One run serves `samavatar validate --json` and `--world ideal`: the JSON form, in the ideal world.
 
 
 def run_validate_json(cwd: Path) -> None:
-    out = _cli("validate", "--fast", "--flights", "1", "--json", "--no-output", cwd=cwd)
-    s = json.loads(out.stdout)
-    need = {"world", "flights", "dji", "proposed", "dji_sd", "proposed_sd", "ratio", "paper"}
-    assert need | {"max_counterweight_accel_m_s2", "sim_seconds", "wall_seconds"} <= set(s)
-    assert s["world"] == "paper-rig" and s["flights"] == 1
-
-
-def run_validate_ideal(cwd: Path) -> None:
     out = _cli("validate", "--world", "ideal", "--fast", "--flights", "1", "--json", "--no-output", cwd=cwd)
-    s = json.loads(out.stdout)
-    assert s["world"] == "ideal"
+    assert out.returncode == 0, out.stderr
+    s = json.loads(out.stdout)  # stdout is the JSON object alone
+    need = {"world", "flights", "dji", "proposed", "whole_body", "dji_sd", "proposed_sd", "ratio", "paper"}
+    assert need | {"max_counterweight_accel_m_s2", "sim_seconds", "wall_seconds"} <= set(s)
+    assert s["world"] == "ideal" and s["flights"] == 1
     assert s["ratio"]["theta_deg"] < 0.4  # the feedforward cancels most of the CoM torque
     assert s["dji"]["phi_deg"] < 0.1  # no turbulence: roll barely moves
     assert abs(s["offsets"]["dji"]["pz_offset_m"]) < 0.005  # no compensation mismatch
+    assert not (cwd / "runs").exists()  # --no-output
 
 
 def run_validate_sensitivity(cwd: Path) -> None:  # 6 x 6 full flights as written; 1 fast flight each here
@@ -459,12 +455,12 @@ def run_teleop_fault(cwd: Path) -> None:  # the fault 20 s in as written; 1 s in
 
 
 RUNS: dict[str, Callable[[Path], None]] = {
-    "bash scripts/run.sh": run_scripts_run,
+    "bash scripts/run.sh": run_validate,
     "samavatar validate": run_validate,
     "samavatar validate --fast": run_validate,
     "samavatar validate --json": run_validate_json,
+    "samavatar validate --world ideal": run_validate_json,
     "samavatar validate --sweep": run_validate_sweep,
-    "samavatar validate --world ideal": run_validate_ideal,
     "samavatar validate --sensitivity": run_validate_sensitivity,
     "samavatar validate --experiment push": run_validate_push,
     "samavatar worlds": run_worlds,

@@ -61,6 +61,15 @@ MOVE_S, HOLD_S, LEAD_S = 5.0, 3.0, 3.0
 RIGHT_LAG_S = 1.5  # the right arm runs this much behind the left: c_y swings during each move
 SETTLE_S = 8.0  # each flight settles at home for this long before the record starts: a mismatched
 # compensation floats the robot onto the rig's upper stop within ~4-5 s, and that arrival is no part of the test
+SETTLE_FAST_S = 4.0  # the fast mode's settle (the tests'): in paper-rig the robot is on the stop 1.5 s after
+# the start (z traced every 0.5 s, 2 seeds, dji and proposed) and the arrival's pitch bump is over by 4 s
+
+
+def settle_s(time_scale: float) -> float:
+    """How long a flight of this time scale settles at home before its record starts [s]."""
+    return SETTLE_S if time_scale >= 1.0 else SETTLE_FAST_S
+
+
 DEFAULT_WORLD = "paper-rig"
 PAPER: dict[str, dict[str, float]] = {  # [paper] Table IV, the real robot
     "dji": {"theta_deg": 2.0367, "phi_deg": 0.6338, "psi_deg": 1.2343, "px_m": 0.0190, "py_m": 0.0082, "pz_m": 0.0800},
@@ -204,7 +213,7 @@ def run_controller(
 
         return f
 
-    run(sim, controller(1e9), SETTLE_S)  # settle at home (the sequence holds home before t0)
+    run(sim, controller(1e9), settle_s(sequence.time_scale))  # at home (the sequence holds home before t0)
     t0 = sim.time
     log, wall = run(
         sim,
@@ -236,7 +245,7 @@ def fly(f: Flight) -> dict[str, Any]:
         **rms_metrics(log, ref),
         "max_counterweight_accel_m_s2": float(np.max(np.abs(counterweight_accel(log)))),
         "wall_s": wall,
-        "sim_s": Sequence(f.time_scale).duration_s + SETTLE_S,
+        "sim_s": Sequence(f.time_scale).duration_s + settle_s(f.time_scale),
         "seed": f.seed,
     }
     if f.keep_log:

@@ -492,19 +492,14 @@ class Simulator:
             self._ahrs_world += imp.ahrs_drift_rad_sqrt_s * math.sqrt(dt) * self._rng_world.standard_normal(2)
         if imp.downwash_cda_m2 > 0.0:
             d, ids = self.data, self.ids
-            thrust = d.actuator_force[ids.rotor_act]
+            thrust = np.maximum(d.actuator_force[ids.rotor_act], 0.0)
             area = math.pi * imp.prop_radius_m**2
-            base = d.xpos[ids.base_body]
-            down = -R[:, 2]
-            for h in range(2):
-                p_B = R.T @ (d.site_xpos[ids.palm_sites[h]] - base)
-                f = 0.0
-                if p_B[2] < 0.0:
-                    dist2 = np.sum((self._rotor_xy - p_B[:2]) ** 2, axis=1)
-                    under = dist2 < imp.prop_radius_m**2
-                    # fully developed wake: dynamic pressure 2 rho v_i^2 = T / A (momentum theory)
-                    f = float(np.sum(np.maximum(thrust[under], 0.0))) * imp.downwash_cda_m2 / area
-                self._ext_hands[h] = f * down
+            p_B = (d.site_xpos[ids.palm_sites] - d.xpos[ids.base_body]) @ R  # both palms in {B}
+            dist2 = ((self._rotor_xy[None, :, :] - p_B[:, None, :2]) ** 2).sum(axis=2)  # (palm, rotor)
+            under = (dist2 < imp.prop_radius_m**2) & (p_B[:, 2:3] < 0.0)  # a palm below the disk
+            # fully developed wake: dynamic pressure 2 rho v_i^2 = T / A (momentum theory)
+            f = (under * thrust).sum(axis=1) * (imp.downwash_cda_m2 / area)
+            self._ext_hands[:] = f[:, None] * -R[:, 2]
 
     def _autopilot_tick(self) -> None:
         d, ids, s = self.data, self.ids, self.sim.sensors
