@@ -335,6 +335,17 @@ def run_tasks_sweep(cwd: Path) -> None:  # 150 scripted runs as written (~90 min
     assert lines[0].startswith("task") and len(lines) == 6 and all("0/1" in line for line in lines[1:])
 
 
+def run_tasks_sweep_whole_body(cwd: Path) -> None:  # 50 scripted runs as written; 5 idle short ones here
+    args = ("tasks", "sweep", "all", "--seeds", "0", "--operator", "none", "--timeout", "0.5", "--json")
+    out = _cli(*args, "--controller", "whole-body", cwd=cwd)
+    assert out.returncode == 0, out.stderr
+    r = json.loads(out.stdout)
+    assert set(r) == {"debris", "retrieval", "reconnection", "securing", "power"}
+    assert all(v["controller"] == "whole-body" and v["runs"] == 1 for v in r.values())
+    bad = _cli("tasks", "run", "debris", "--controller", "pid", cwd=cwd)
+    assert bad.returncode == 2 and "invalid choice: 'pid'" in bad.stderr
+
+
 def run_sim(cwd: Path) -> None:
     out = _cli("sim", "--scene", "rig", "--duration", "10", cwd=cwd)
     assert out.returncode == 0 and "tether tension" in out.stdout and "MuJoCo warnings  none" in out.stdout
@@ -474,6 +485,7 @@ RUNS: dict[str, Callable[[Path], None]] = {
     "samavatar tasks run power --video runs/power.mp4": run_tasks_video,
     "samavatar tasks run debris --operator none": run_tasks_none,
     "samavatar tasks sweep all --seeds 0-29": run_tasks_sweep,
+    "samavatar tasks sweep all --seeds 0-9 --controller whole-body": run_tasks_sweep_whole_body,
     "samavatar teleop --scene power": run_teleop_task("power"),
     "samavatar faults list": run_faults_list,
     "samavatar faults run all": run_faults_all,

@@ -145,6 +145,17 @@ def add_world_option(p: argparse.ArgumentParser, default: str = "paper-rig") -> 
     )
 
 
+def add_controller_option(p: argparse.ArgumentParser) -> None:
+    from samavatar.control.base import BASE_MODES
+
+    p.add_argument(
+        "--controller",
+        choices=list(BASE_MODES),
+        default="proposed",
+        help="the base controller: the paper's law (proposed), DJI's alone (dji), or whole-body",
+    )
+
+
 def _print_study(
     args: argparse.Namespace, result: dict[str, Any], text: Callable[[dict[str, Any]], str], out_dir: Any, name: str
 ) -> int:
@@ -283,7 +294,14 @@ def _cmd_worlds(args: argparse.Namespace) -> int:
     return 0
 
 
-def robot_side_for(scene: str, seed: int = 0, scale: float = 1.0, arm_task: str = "position", world: Any = None) -> Any:
+def robot_side_for(
+    scene: str,
+    seed: int = 0,
+    scale: float = 1.0,
+    arm_task: str = "position",
+    world: Any = None,
+    controller: str = "proposed",
+) -> Any:
     """The robot for `samavatar teleop --scene`: a plain scene, or a task scene in the rig."""
     from samavatar.tasks.scenes import TASKS, build
     from samavatar.teleop.server import RobotSide
@@ -300,6 +318,7 @@ def robot_side_for(scene: str, seed: int = 0, scale: float = 1.0, arm_task: str 
             scale=scale,
             arm_task=arm_task,  # type: ignore[arg-type]
             world=world,
+            controller=controller,  # type: ignore[arg-type]
         )
         # the referee runs for a person too: plugs mate, the hook snaps on, the switch latches
         monitor = TaskMonitor(robot.sim, layout)
@@ -310,7 +329,7 @@ def robot_side_for(scene: str, seed: int = 0, scale: float = 1.0, arm_task: str 
             "events": [[round(t, 2), e] for t, e in monitor.events[-8:]],
         }
         return robot
-    return RobotSide(scene, seed=seed, scale=scale, arm_task=arm_task, world=world)  # type: ignore[arg-type]
+    return RobotSide(scene, seed=seed, scale=scale, arm_task=arm_task, world=world, controller=controller)  # type: ignore[arg-type]
 
 
 def _default_gl_backend() -> None:
@@ -327,7 +346,14 @@ def _cmd_teleop(args: argparse.Namespace) -> int:
     from samavatar.teleop.server import TeleopServer, VideoConfig
 
     video = VideoConfig(args.video_width, args.video_height, args.fps, enabled=not args.no_video)
-    robot = robot_side_for(args.scene, seed=args.seed, scale=args.scale, arm_task=args.arm_task, world=args.world)
+    robot = robot_side_for(
+        args.scene,
+        seed=args.seed,
+        scale=args.scale,
+        arm_task=args.arm_task,
+        world=args.world,
+        controller=args.controller,
+    )
     for fault in args.fault:
         robot.sim.inject(fault)
     if args.log:
@@ -394,6 +420,7 @@ def _cmd_tasks(args: argparse.Namespace) -> int:
             video_camera=args.camera,
             faults=args.fault,
             world=args.world,
+            controller=args.controller,
             log=None
             if args.log is None
             else (
@@ -484,7 +511,14 @@ def _cmd_tasks_sweep(args: argparse.Namespace) -> int:
             print(f"[{done}/{total}] {r['task']} seed {r['seed']}: {verdict} {r['duration_s']:.1f} s", file=sys.stderr)
 
     out = sweep(
-        names, seeds, operator=args.operator, timeout_s=args.timeout, jobs=jobs, progress=progress, world=args.world
+        names,
+        seeds,
+        operator=args.operator,
+        timeout_s=args.timeout,
+        jobs=jobs,
+        progress=progress,
+        world=args.world,
+        controller=args.controller,
     )
     if args.json:
         print(json.dumps(out))
@@ -704,6 +738,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_fault_option(p, "its start in seconds after the server starts")
     p.add_argument("--log", default=None, help="write every signal at 100 Hz to this MCAP file")
     add_world_option(p)
+    add_controller_option(p)
     p.set_defaults(func=_cmd_teleop)
 
     p = add("replay", "send a recorded operator session to a running `samavatar teleop`")
@@ -735,6 +770,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="write every signal at 100 Hz to this MCAP file (with 'all': PATH_task.mcap)",
     )
     add_world_option(p)
+    add_controller_option(p)
     p.set_defaults(func=_cmd_tasks, command="tasks")
     p = add("sweep", "run tasks over many seeds: success rate and worst figures per task", tsub)
     p.add_argument("name", nargs="?", default="all", choices=["all", *TASK_NAMES], help="which task")
@@ -752,6 +788,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object keyed by task")
     p.add_argument("--quiet", action="store_true", help="no line per finished run")
     add_world_option(p)
+    add_controller_option(p)
     p.set_defaults(func=_cmd_tasks_sweep, command="tasks")
 
     p = add("faults", "inject faults into the flying robot: detected, survived, and what the stack did")

@@ -6,6 +6,8 @@ yaw in ZYX order, so R = Rz(psi) Ry(theta) Rx(phi); quaternions are (w, x, y, z)
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -68,10 +70,9 @@ def rotation_from_euler(phi: float, theta: float, psi: float) -> Array:
 def euler_from_rotation(R: ArrayLike) -> Array:
     """(phi, theta, psi) of a rotation matrix, ZYX; theta in [-pi/2, pi/2]."""
     M = np.asarray(R, dtype=np.float64)
-    theta = float(np.arcsin(np.clip(-M[2, 0], -1.0, 1.0)))
-    phi = float(np.arctan2(M[2, 1], M[2, 2]))
-    psi = float(np.arctan2(M[1, 0], M[0, 0]))
-    return np.array([phi, theta, psi])
+    (r00, _, _), (r10, _, _), (r20, r21, r22) = M.tolist()
+    theta = math.asin(min(max(-r20, -1.0), 1.0))
+    return np.array([math.atan2(r21, r22), theta, math.atan2(r10, r00)])
 
 
 def quat_from_rotation(R: ArrayLike) -> Array:
@@ -105,11 +106,11 @@ def rotation_from_axis_angle(axis: ArrayLike, angle: float) -> Array:
 
 def rotation_from_quat(q: ArrayLike) -> Array:
     """Rotation matrix of a quaternion (w, x, y, z); the quaternion is normalised first."""
-    v = as_vector("quaternion", q, 4)
-    n = float(np.linalg.norm(v))
+    w, x, y, z = as_vector("quaternion", q, 4).tolist()  # Python floats: ~3x faster than numpy scalars here
+    n = math.sqrt(w * w + x * x + y * y + z * z)
     if n < 1e-12:
         raise ValueError("quaternion must be non-zero")
-    w, x, y, z = v / n
+    w, x, y, z = w / n, x / n, y / n, z / n
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],

@@ -1096,6 +1096,10 @@ class EstimationParams:
     # where the force is taken to act, along the palm frame's z5 [m]: the middle of the fingers,
     # where a grasped object sits (HandModel.grasp_point_z_m); the fingertips are at ~0.075
     hand_contact_z_m: float = 0.05
+    # how often the hand forces are read [Hz]: 30 x their 10 rad/s bandwidth, the SDK's own
+    # command rate, above the page's 30 Hz telemetry; every control tick (100 Hz) costs 12 % of
+    # a validation flight's CPU for no change a person or the observer could see
+    hand_force_rate_hz: float = 50.0
 
     def __post_init__(self) -> None:
         for f in fields(self):

@@ -61,7 +61,12 @@ class OnboardStack:
             robot.tether_attach_height_m,
             robot.g,
         )
-        self.hand_forces = HandForceEstimator(robot, params.estimation, self.dt, self.base.mass_model)
+        # the hand forces every k-th tick (at most the control rate)
+        self._hand_every = max(1, round(params.supervisor.control_rate_hz / params.estimation.hand_force_rate_hz))
+        self._hand_ticks = self._hand_every - 1  # the first tick reads them
+        self.hand_forces = HandForceEstimator(
+            robot, params.estimation, self.dt * self._hand_every, self.base.mass_model
+        )
         self.arms = [ArmClik(robot, params.clik, self.dt, arm_task) for _ in range(2)]
         self.head = HeadIK(robot)
         self.hands = HandCommand(params.planner.max_closure_rate_1_s)
@@ -186,7 +191,12 @@ class OnboardStack:
         s = h.state
         ok = h.mocap_ok and h.gyro_ok and all(h.arms_ok) and h.tether != "invalid"
         ok = ok and self.supervisor.mode in ("flying", "hold") and bool(self.base.last_inertia_B.any())
-        hands = self.hand_forces.update(s.t_s, s.R_WB, s.q_lb, s.q_motors_rad, (h.arms_ok[0], h.arms_ok[1]))
+        hands = self.hand_forces.estimate
+        arms_ok = (h.arms_ok[0], h.arms_ok[1])
+        self._hand_ticks += 1
+        if self._hand_ticks >= self._hand_every or not all(arms_ok) or not h.mocap_ok:
+            self._hand_ticks = 0
+            hands = self.hand_forces.update(s.t_s, s.R_WB, s.q_lb, s.q_motors_rad, arms_ok)
         if not h.mocap_ok:  # the arms' forces are known without the pose, their direction in the room is not
             hands.valid[:] = False
         self.base.estimate = self.observer.update(

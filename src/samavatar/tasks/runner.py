@@ -17,6 +17,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from samavatar.control.base import BASE_MODES, BaseMode
 from samavatar.sim.faults import Fault
 from samavatar.sim.realism import WorldSpec
 from samavatar.sim.video import VideoRecorder
@@ -37,6 +38,7 @@ def run_task(
     faults: Sequence[Fault] = (),
     log: str | Path | None = None,
     world: WorldSpec | None = None,
+    controller: BaseMode = "proposed",
 ) -> dict[str, Any]:
     """Run one task; with ``video`` an MP4 of it from the chase camera (or the robot's head) is written there.
     ``faults`` are injected into the world (their start times count from the task's start); what the
@@ -45,9 +47,17 @@ def run_task(
         raise ValueError(f"task must be one of {', '.join(TASKS)}; got {task!r}")
     if operator not in ("scripted", "none"):
         raise ValueError(f"operator must be 'scripted' or 'none', got {operator!r}")
+    if controller not in BASE_MODES:
+        raise ValueError(f"controller must be one of {', '.join(BASE_MODES)}; got {controller!r}")
     layout = build(task, seed)
     robot = RobotSide(
-        "rig", seed=seed, props_xml=layout.props_xml, arm_task="pose", extra_xml=layout.extra_xml, world=world
+        "rig",
+        seed=seed,
+        props_xml=layout.props_xml,
+        arm_task="pose",
+        extra_xml=layout.extra_xml,
+        world=world,
+        controller=controller,
     )
     for f in faults:
         robot.sim.inject(replace(f, start_s=f.start_s + robot.sim.time))
@@ -69,6 +79,7 @@ def run_task(
         "seed": seed,
         "operator": operator,
         "world": world.name if world is not None else "none",
+        "controller": robot.stack.base.mode,  # what the onboard stack flies with
     }
     script = SCRIPTS.get(task) if operator == "scripted" else None
     if operator == "scripted" and script is None:
@@ -110,15 +121,16 @@ def run_task(
     return result
 
 
-def _run_one(job: tuple[str, int, str, float, WorldSpec | None]) -> dict[str, Any]:
-    task, seed, operator, timeout_s, world = job
-    return run_task(task, seed=seed, operator=operator, timeout_s=timeout_s, world=world)
+def _run_one(job: tuple[str, int, str, float, WorldSpec | None, BaseMode]) -> dict[str, Any]:
+    task, seed, operator, timeout_s, world, controller = job
+    return run_task(task, seed=seed, operator=operator, timeout_s=timeout_s, world=world, controller=controller)
 
 
 def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
     """Success rate and the worst figures over several runs of one task."""
     ok = [r for r in runs if r["success"]]
     return {
+        "controller": runs[0].get("controller", "proposed") if runs else "proposed",
         "runs": len(runs),
         "successes": len(ok),
         "success_rate": round(len(ok) / len(runs), 3) if runs else 0.0,
@@ -143,6 +155,7 @@ def sweep(
     jobs: int = 1,
     progress: Callable[[int, int, dict[str, Any]], None] | None = None,
     world: WorldSpec | None = None,
+    controller: BaseMode = "proposed",
 ) -> dict[str, dict[str, Any]]:
     """Every task over every seed (in ``jobs`` processes); per task, :func:`summarise` of its runs.
     ``progress(done, total, result)`` is called as each run finishes."""
@@ -153,7 +166,7 @@ def sweep(
         raise ValueError("seeds: give at least one")
     if jobs < 1:
         raise ValueError(f"jobs must be at least 1, got {jobs}")
-    todo = [(t, s, operator, timeout_s, world) for t in tasks for s in seeds]
+    todo = [(t, s, operator, timeout_s, world, controller) for t in tasks for s in seeds]
     results: list[dict[str, Any]] = []
 
     def done(r: dict[str, Any]) -> None:

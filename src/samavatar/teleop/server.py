@@ -48,7 +48,7 @@ from urllib.parse import parse_qs, urlparse
 import numpy as np
 
 from samavatar.control.arm import ArmTask
-from samavatar.control.base import ControllerModel
+from samavatar.control.base import BaseMode, ControllerModel
 from samavatar.control.link import InputGate
 from samavatar.control.stack import OnboardStack
 from samavatar.sim.loop import McapSink, tick_row
@@ -141,11 +141,12 @@ class RobotSide:
         arm_task: ArmTask = "position",
         extra_xml: str = "",
         world: WorldSpec | None = None,
+        controller: BaseMode = "proposed",
     ) -> None:
         self.sim = Simulator(scene, seed=seed, props_xml=props_xml, extra_xml=extra_xml, spec=world)
         # the onboard software flies the robot as designed, never the plant's true figures
         model = ControllerModel.nominal(self.sim.cad, self.sim.cad_tether_force_n)
-        self.stack = OnboardStack(model, "proposed", arm_task=arm_task)
+        self.stack = OnboardStack(model, controller, arm_task=arm_task)
         state = self.sim.state()
         self.stack.start(state)
         self.mapper = TeleopMapper(self.stack.planner.ref.hand_targets_B, scale=scale)
