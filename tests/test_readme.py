@@ -207,7 +207,7 @@ def run_validate_sweep(cwd: Path) -> None:  # 9 full flights as written; 9 fast 
 def run_teleop_rig(cwd: Path) -> None:
     s = Served(["--scene", "rig", "--port", "0", "--no-video"], cwd)
     try:
-        assert s.url.startswith("http://127.0.0.1:")
+        assert s.url.startswith("http://127.0.0.1:") and "controller proposed" in s.lines[-1]
         t = _telemetry(s.ws_url(), hello=True)
         assert t["mode"] in ("flying", "hold") and t["lease"] is True
     finally:

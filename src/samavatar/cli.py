@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 from samavatar import __version__
 
 if TYPE_CHECKING:
+    from samavatar.control.base import BaseMode
     from samavatar.control.hold import HoldController
     from samavatar.sim.simulator import Simulator
 
@@ -142,6 +143,16 @@ def add_world_option(p: argparse.ArgumentParser, default: str = "paper-rig") -> 
         type=_world_arg,
         default=default,
         help=f"the simulated world: {' or '.join(world_names())} (shipped) or a world file (.toml); default {default}",
+    )
+
+
+def add_jobs_option(p: argparse.ArgumentParser, most: int, default_text: str) -> None:
+    p.add_argument(
+        "--jobs",
+        type=int_in(1, most),
+        default=None,
+        # the variable is samavatar.experiments.validation.JOBS_ENV (not imported: the parser stays light)
+        help=f"processes in parallel (default: $SAMAVATAR_JOBS, else {default_text})",
     )
 
 
@@ -300,7 +311,7 @@ def robot_side_for(
     scale: float = 1.0,
     arm_task: str = "position",
     world: Any = None,
-    controller: str = "proposed",
+    controller: BaseMode = "proposed",
 ) -> Any:
     """The robot for `samavatar teleop --scene`: a plain scene, or a task scene in the rig."""
     from samavatar.tasks.scenes import TASKS, build
@@ -318,7 +329,7 @@ def robot_side_for(
             scale=scale,
             arm_task=arm_task,  # type: ignore[arg-type]
             world=world,
-            controller=controller,  # type: ignore[arg-type]
+            controller=controller,
         )
         # the referee runs for a person too: plugs mate, the hook snaps on, the switch latches
         monitor = TaskMonitor(robot.sim, layout)
@@ -371,8 +382,8 @@ def _cmd_teleop(args: argparse.Namespace) -> int:
 
     def ready() -> None:
         print(
-            f"samavatar teleop: scene {args.scene}, world {args.world.label}, arm task {args.arm_task}, "
-            f"hand scale {args.scale:g}; "
+            f"samavatar teleop: scene {args.scene}, world {args.world.label}, controller {robot.stack.base.mode}, "
+            f"arm task {args.arm_task}, hand scale {args.scale:g}; "
             f"operator page at {server.url}",
             flush=True,
         )
@@ -470,7 +481,7 @@ def _cmd_faults_run(args: argparse.Namespace) -> int:
                 names.append(m)
     from samavatar.experiments.validation import default_jobs
 
-    jobs = args.jobs if args.jobs is not None else min(default_jobs(), len(names))
+    jobs = args.jobs if args.jobs is not None else min(default_jobs(cap=1024), len(names))
     results = run_all(names, seed=args.seed, after_s=args.after, progress=not args.json, jobs=jobs, world=args.world)
     print(json.dumps(results) if args.json else table(results))
     bad = [n for n, r in results.items() if n != "none" and not (r["detected"] and r["survived"])]
@@ -654,12 +665,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--flights", type=int_in(1, 1000), default=None, help="flights per controller (default 10; --fast: 3)"
     )
-    p.add_argument(
-        "--jobs",
-        type=int_in(1, 64),
-        default=None,
-        help="processes in parallel (default: $SAMAVATAR_JOBS, else the CPUs, <= 8)",
-    )
+    add_jobs_option(p, 64, "the CPUs, <= 8")
     p.add_argument(
         "--sensitivity",
         action="store_true",
@@ -685,12 +691,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--flights", type=int_in(1, 100), default=None, help="DJI flights per fit iteration (default 4; 1 with --fast)"
     )
-    p.add_argument(
-        "--jobs",
-        type=int_in(1, 64),
-        default=None,
-        help="processes in parallel (default: $SAMAVATAR_JOBS, else the CPUs, <= 8)",
-    )
+    add_jobs_option(p, 64, "the CPUs, <= 8")
     p.add_argument("--out", default="runs/calibration", help="where the world file, report and figure go")
     p.add_argument("--write", default=None, metavar="FILE", help="also write the fitted world here")
     p.add_argument("--no-output", action="store_true", help="write no files (unless --write)")
@@ -779,12 +780,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--timeout", type=float_in(0.0, DAY_S, open_lo=True), default=60.0, help="simulated seconds per task"
     )
-    p.add_argument(
-        "--jobs",
-        type=int_in(1, 1024),
-        default=None,
-        help="processes in parallel (default: $SAMAVATAR_JOBS, else one per CPU)",
-    )
+    add_jobs_option(p, 1024, "one per CPU")
     p.add_argument("--json", action="store_true", help="print one JSON object keyed by task")
     p.add_argument("--quiet", action="store_true", help="no line per finished run")
     add_world_option(p)
@@ -802,12 +798,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=SEED, default=0, help="seed of the sensor noise")
     p.add_argument("--after", type=float_in(0.5, 60.0), default=3.0, help="seconds simulated after the fault begins")
     p.add_argument("--json", action="store_true", help="print one JSON object keyed by fault name")
-    p.add_argument(
-        "--jobs",
-        type=int_in(1, 1024),
-        default=None,
-        help="processes in parallel (default: $SAMAVATAR_JOBS, else one per CPU)",
-    )
+    add_jobs_option(p, 1024, "one per CPU")
     add_world_option(p, default="ideal")
     p.set_defaults(func=_cmd_faults_run, command="faults")
 
