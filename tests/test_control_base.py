@@ -129,3 +129,43 @@ def test_proposed_levels_the_rigid_body_where_dji_tilts() -> None:
     theta_prop = _simulate_rigid_body("proposed")
     assert abs(theta_dji) > math.radians(0.5)
     assert abs(theta_prop) < 0.02 * abs(theta_dji)
+
+
+def test_whole_body_holds_what_it_cancels_while_the_rod_is_at_the_rigs_wall() -> None:
+    # Against the rig's wall the observer's torque is the wall's reaction to the robot's own
+    # moment: cancelling it would wind up like an integrator against a stop. The cancelled torque
+    # stays at its value from before the contact, and for whole_body_wall_release_s after it.
+    from dataclasses import replace
+
+    from samavatar.control.estimation import WrenchEstimate
+
+    p = DEFAULT_CONTROL.base
+    wb = BaseController(ControllerModel.nominal(), "whole-body")
+    q = np.array(POSES["home"])
+
+    def rates(t: float, x: float, tilt: float, torque: float) -> float:
+        s = _state(q, euler=(0.0, tilt, 0.0))
+        s = replace(s, t_s=t, p_W=np.array([x, 0.0, 1.5]))
+        wb.estimate = WrenchEstimate(t_s=t, torque_B=np.array([0.0, torque, 0.0]), valid=True)
+        return wb.attitude_rates(s, BaseReferences(1.5))[1]
+
+    rates(0.0, 0.0, 0.0, 2.0)
+    assert not wb.at_rig_wall and wb.last_cancelled_B[1] == 2.0
+    edge = DEFAULT_ROBOT.rig.radius_m - p.whole_body_wall_margin_m
+    # at the wall by its x alone, then by the tilt that swings the rod's ring point out to it
+    for x, tilt in ((edge + 0.001, 0.0), (0.0, math.asin((edge + 0.001) / p.rig_ring_height_m))):
+        wb._hold_until = -math.inf
+        rates(1.0, 0.0, 0.0, 2.0)
+        rates(1.01, x, tilt, 15.0)  # the wall's reaction: not followed
+        assert wb.at_rig_wall and wb.last_cancelled_B[1] == 2.0, (x, tilt)
+        rates(1.01 + 0.5 * p.whole_body_wall_release_s, 0.0, 0.0, 9.0)  # just off it: still held
+        assert not wb.at_rig_wall and wb.last_cancelled_B[1] == 2.0
+        rates(1.02 + p.whole_body_wall_release_s, 0.0, 0.0, 9.0)  # released: followed again
+        assert wb.last_cancelled_B[1] == 9.0
+    # off the rig (no rod: the crane, free flight) nothing is held
+    free_robot = replace(DEFAULT_ROBOT, rod=None)
+    wbf = BaseController(ControllerModel.nominal(free_robot, 100.0), "whole-body")
+    s = replace(_state(q), p_W=np.array([0.5, 0.0, 1.5]))
+    wbf.estimate = WrenchEstimate(torque_B=np.array([0.0, 7.0, 0.0]), valid=True)
+    wbf.attitude_rates(s, BaseReferences(1.5))
+    assert not wbf.at_rig_wall and wbf.last_cancelled_B[1] == 7.0

@@ -164,21 +164,29 @@ def test_in_the_simulator_the_estimate_finds_a_push_on_a_hand_and_whole_body_sta
     assert math.degrees(max(pitch)) < 0.2
 
 
-def test_a_push_on_a_hand_is_read_from_the_arms_joints_within_a_tenth_and_in_under_0_3_s() -> None:
+@pytest.mark.parametrize("where", ["grasp point", "ring fingertip"])
+def test_a_push_on_a_hand_is_read_from_the_arms_joints_within_a_tenth_and_in_under_0_3_s(where: str) -> None:
     import mujoco
 
-    # the push acts where a grasped object sits, where the estimate takes the force to act (a
-    # force 5 cm off that point reads with an error: 12 N straight up on the palm's centre
-    # reads ~9.4 N)
+    from samavatar.params import DEFAULT_SIM
+
+    # the push acts where a grasped object sits, or on the end of the ring finger's pad: two of
+    # the places the estimate may take a force to act (a force 5 cm off every one of them, on
+    # the palm's centre, still reads with an error: 12 N straight up there reads ~9.4 N)
     sim = Simulator("rig", seed=0, spec=load_world("ideal"))
-    site = int(mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_SITE, "left_grasp_site"))
-    body = mujoco.mj_id2name(sim.model, mujoco.mjtObj.mjOBJ_BODY, int(sim.model.site_bodyid[site]))
+    if where == "grasp point":
+        site = int(mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_SITE, "left_grasp_site"))
+        body = mujoco.mj_id2name(sim.model, mujoco.mjtObj.mjOBJ_BODY, int(sim.model.site_bodyid[site]))
+        point = sim.model.site_pos[site].copy()
+    else:
+        h = DEFAULT_SIM.hand
+        body, point = "left_ring_2", np.array([0.0, 0.0, h.phalanx_length_m + h.phalanx_radius_m])
     stack = OnboardStack(ControllerModel.nominal(sim.cad, sim.cad_tether_force_n), "whole-body", DEFAULT_CONTROL)
     state = sim.state()
     stack.start(state)
     push = np.array([4.0, -3.0, 8.0])  # world frame, 9.4 N
     t_push = sim.time + 2.0
-    sim.push(push, 3.0, body=body, point_local=sim.model.site_pos[site].copy(), start_s=t_push)
+    sim.push(push, 3.0, body=body, point_local=point, start_s=t_push)
     rest, steady, rise = [], [], None
     while sim.time < t_push + 3.0:
         state = sim.step(stack.tick(state, OperatorIntent(state.t_s)))
@@ -237,3 +245,76 @@ def test_the_hand_forces_equal_the_statics_written_out_link_by_link() -> None:
             np.testing.assert_allclose(f[side], Rm @ f_ref, rtol=1e-9, atol=1e-9)
             np.testing.assert_allclose(palm[side], Rm @ point + Tm[:3, 3], atol=1e-12)
             assert sigma[side] == pytest.approx(np.linalg.svd(Jv, compute_uv=False)[-1], rel=1e-9)
+
+
+def test_a_fingertip_force_is_located_on_its_fingertip_and_read_exactly() -> None:
+    # torques made by a force at one candidate point (the statics written out with np.cross in
+    # the arm's own frame): the estimator picks that point, among the grasp point and the three
+    # fingertips curled by the closure, and reads the force back; a force under the threshold
+    # is taken at the grasp point
+    from samavatar.control.estimation import HandForceEstimator
+    from samavatar.kinematics import DHChain, mount_transform
+    from samavatar.params import DEFAULT_ROBOT
+    from samavatar.tendons import motors_from_joints, tendon_matrix
+
+    robot, p = DEFAULT_ROBOT, DEFAULT_CONTROL.estimation
+    est = HandForceEstimator(robot, p, 0.02)
+    chain, Ft = DHChain.from_params(robot.arm.chain), tendon_matrix(robot.arm.tendons.ratio)
+    K, r = np.array(p.arm_joint_stiffness_nm_rad), robot.arm.tendons.ratio
+    links = robot.arm.chain.inertials
+    rng = np.random.default_rng(11)
+    g_B = np.array([0.0, 0.0, -robot.g])
+
+    def motors_for(q_lb: np.ndarray, local: np.ndarray, f_B: np.ndarray) -> np.ndarray:
+        q_m = []
+        for side, mount in enumerate((robot.left_arm_mount, robot.right_arm_mount)):
+            Rm = mount_transform(mount)[:3, :3]
+            q, g = q_lb[5 * side : 5 * side + 5], Rm.T @ g_B
+            T = chain.frames(q)
+            G = np.zeros(5)
+            for j in range(5):
+                for n in range(j, 5):
+                    p_n = T[n + 1, :3, :3] @ np.array(links[n].com_m) + T[n + 1, :3, 3]
+                    G[j] += T[j, :3, 2] @ np.cross(p_n - T[j, :3, 3], links[n].mass_kg * g)
+            point = T[-1, :3, :3] @ local[side] + T[-1, :3, 3]
+            Jv = np.column_stack([np.cross(T[j, :3, 2], point - T[j, :3, 3]) for j in range(5)])
+            tau = -Jv.T @ (Rm.T @ f_B[side]) - G  # the transmission's torque that balances f
+            qm = motors_from_joints(q + tau / K, r)
+            np.testing.assert_allclose(Ft @ qm, q + tau / K, atol=1e-12)
+            q_m.append(qm)
+        return np.concatenate(q_m + [np.zeros(2)])
+
+    picked = set()
+    for trial in range(8):
+        q_lb = np.array([0.3, 1.0, -0.6, -0.4, 0.2] * 2) + rng.uniform(-0.2, 0.2, 10)
+        q_lb = np.concatenate([q_lb, [0.0, 0.0]])
+        closure = rng.uniform(0.0, 0.6, 2)
+        k = trial % 4
+        local = est.contact_candidates(closure)
+        f_true = rng.normal(size=(2, 3))
+        f_true *= 12.0 / np.linalg.norm(f_true, axis=1, keepdims=True)
+        T_palms = est.mass_model.frames(q_lb)[est.mass_model.arm_frame_slots][:, -1]
+        f, _, where = est.static_forces(q_lb, motors_for(q_lb, local[:, k], f_true), g_B, closure)
+        np.testing.assert_allclose(f, f_true, rtol=1e-3, atol=1e-3)  # the 1e-6 m^2 damping of the solve
+        np.testing.assert_allclose(where, np.einsum("sij,sj->si", T_palms[:, :3, :3], local[:, k]) + T_palms[:, :3, 3])
+        picked.add(k)
+        # 1 N on a fingertip: too small to locate, taken at the grasp point
+        _, _, at = est.static_forces(q_lb, motors_for(q_lb, local[:, 1], f_true / 12.0), g_B, closure)
+        np.testing.assert_allclose(at, T_palms[:, :3, 3] + p.hand_contact_z_m * T_palms[:, :3, 2], atol=1e-12)
+    assert picked == {0, 1, 2, 3}
+
+
+def test_the_fingertips_curl_with_the_closure_as_the_hand_model_bends_them() -> None:
+    from samavatar.control.estimation import HandForceEstimator
+    from samavatar.params import DEFAULT_ROBOT, DEFAULT_SIM
+
+    p, h = DEFAULT_CONTROL.estimation, DEFAULT_SIM.hand
+    est = HandForceEstimator(DEFAULT_ROBOT, p, 0.02)
+    open_, closed = est.contact_candidates(np.array([0.0, 1.0]))
+    tip = 2 * h.phalanx_length_m + h.phalanx_radius_m  # straight fingers: the pads' ends
+    np.testing.assert_allclose(open_[1:, 2], tip)
+    np.testing.assert_allclose(open_[1:, 0], [h.finger_base_x_m, h.finger_base_x_m, -h.finger_base_x_m])
+    np.testing.assert_allclose(open_[0], [0.0, 0.0, p.hand_contact_z_m])
+    assert p.hand_curl_rad == pytest.approx(h.synergy_length_closed / 6)  # six joints on one tendon
+    assert np.all(closed[1:3, 0] < open_[1:3, 0]) and closed[3, 0] > open_[3, 0]  # toward the centre line
+    assert np.all(closed[1:, 2] < open_[1:, 2])

@@ -897,9 +897,30 @@ class BaseControlParams:
     # at most this far from the model's F_t [N]: a counterweight 2 kg off its nominal mass is
     # trimmed, a hand pressed down on a surface cannot wind the thrust down further than that
     whole_body_max_force_n: float = 20.0
+    # whole-body mode on the rig: while the rod is at the rig's wall, the observer's torque is
+    # the wall's reaction to the robot's own moment (a rigid constraint takes up whatever the
+    # controller adds, so cancelling it winds up like an integrator against a stop: +-20 N m,
+    # +-5 deg limit cycles across the rig in one scripted task). The cancelled torque is held
+    # at its value from before the contact, until ``whole_body_wall_release_s`` after it. The
+    # rod's point in the upper ring is taken at the controller's copy of its height above O'
+    # (RigGeometry.upper_ring_rod_height_m, 0.60 m; the rod slides +-8.5 cm through the ring,
+    # a few millimetres of radial error at a few degrees of tilt); it is at the wall within
+    # ``whole_body_wall_margin_m`` of the rig's radius, in the mocap frame (the rig's axis is its z).
+    rig_ring_height_m: float = 0.60
+    whole_body_wall_margin_m: float = 0.004
+    whole_body_wall_release_s: float = 0.4
 
     def __post_init__(self) -> None:
-        for name in ("k1", "b1", "k_yaw", "max_tilt_rate_cmd_rad_s", "whole_body_max_force_n"):
+        for name in (
+            "k1",
+            "b1",
+            "k_yaw",
+            "max_tilt_rate_cmd_rad_s",
+            "whole_body_max_force_n",
+            "rig_ring_height_m",
+            "whole_body_wall_margin_m",
+            "whole_body_wall_release_s",
+        ):
             _positive(f"base_control.{name}", getattr(self, name))
         for name in ("K2", "B2", "rate_gain_nms_rad"):
             _tuple_len(f"base_control.{name}", getattr(self, name), 2, positive=True)
@@ -1094,8 +1115,24 @@ class EstimationParams:
     # moves no joint, so no estimate is given (home: 0.068)
     hand_min_sigma_m: float = 0.02
     # where the force is taken to act, along the palm frame's z5 [m]: the middle of the fingers,
-    # where a grasped object sits (HandModel.grasp_point_z_m); the fingertips are at ~0.075
+    # where a grasped object sits (HandModel.grasp_point_z_m)
     hand_contact_z_m: float = 0.05
+    # Contact localisation (Manuelli and Tedrake, IROS 2016: the contact point whose Jacobian
+    # explains the joint torques best): five joints against a three-component force leave two
+    # residuals, which tell a push on the fingertips from one on the grasp point. Candidates:
+    # the grasp point and the three fingertips (the controller's copy of the SoftHand's CAD:
+    # finger bases at x5 = +-4.5 cm, the two finger groups 2.2 cm either side in y5, two 4.5 cm
+    # phalanges with 1.1 cm pads, each joint curled 1.4 rad at closure 1: the synergy's 8.4 rad
+    # over six joints). Below ``hand_localise_min_n`` the residuals are the model's own error
+    # and the grasp point stands. An open hand pressed flat on a plate reads 10.5 % high on the
+    # grasp point (its contact centroid measured 5 cm off it, at the fingertips).
+    hand_localise_contact: bool = True
+    hand_finger_base_x_m: float = 0.045
+    hand_finger_spread_m: float = 0.022
+    hand_phalanx_m: float = 0.045
+    hand_pad_radius_m: float = 0.011
+    hand_curl_rad: float = 1.4
+    hand_localise_min_n: float = 2.0
     # how often the hand forces are read [Hz]: 30 x their 10 rad/s bandwidth, the SDK's own
     # command rate, above the page's 30 Hz telemetry; every control tick (100 Hz) costs 12 % of
     # a validation flight's CPU for no change a person or the observer could see
@@ -1103,6 +1140,8 @@ class EstimationParams:
 
     def __post_init__(self) -> None:
         for f in fields(self):
+            if f.name == "hand_localise_contact":
+                continue
             if f.name == "arm_joint_stiffness_nm_rad":
                 _tuple_len(f"estimation.{f.name}", self.arm_joint_stiffness_nm_rad, 5, positive=True)
             else:

@@ -117,6 +117,12 @@ class BaseController:
         # the observer's estimate of this tick (whole-body mode uses it; the stack sets it)
         self.estimate: WrenchEstimate | None = None
         self.last_inertia_B = np.zeros((3, 3))
+        # whole-body on the rig: the torque cancelled while the rod is at the wall, and until when
+        self._rig = model.robot.rig if model.robot.rod is not None else None
+        self._held_torque = np.zeros(2)
+        self._hold_until = -math.inf
+        self.at_rig_wall = False
+        self.last_cancelled_B = np.zeros(2)
 
     # -------------------------------------------------------------- altitude / yaw
 
@@ -158,7 +164,7 @@ class BaseController:
         M_d = ff + I @ pd
         M_d[:2] += self.moment_ff_B
         if self.mode == "whole-body" and self.estimate is not None and self.estimate.valid:
-            M_d[:2] -= self.estimate.torque_B[:2]
+            M_d[:2] -= self._cancelled_torque(state)
         rates = M_d[:2] / self._b + w[:2]
         lim = self.p.max_tilt_rate_cmd_rad_s
         self.last_feedforward_B = ff
@@ -167,6 +173,26 @@ class BaseController:
         if abs(float(rates[0])) > lim or abs(float(rates[1])) > lim:
             self.saturated = True
         return (min(max(float(rates[0]), -lim), lim), min(max(float(rates[1]), -lim), lim))
+
+    def rod_at_rig_wall(self, state: RobotState) -> bool:
+        """Whether the rod's point in the rig's upper ring is at the ring's wall (mocap frame)."""
+        if self._rig is None:
+            return False
+        R, p, h = state.R_WB, state.p_W, self.p.rig_ring_height_m
+        x, y = float(p[0]) + h * float(R[0, 2]), float(p[1]) + h * float(R[1, 2])
+        return math.hypot(x, y) >= self._rig.radius_m - self.p.whole_body_wall_margin_m
+
+    def _cancelled_torque(self, state: RobotState) -> Array:
+        """The observer's roll and pitch torque, held while (and shortly after) the rod is at the wall."""
+        assert self.estimate is not None
+        t = float(state.t_s)
+        self.at_rig_wall = self.rod_at_rig_wall(state)
+        if self.at_rig_wall:
+            self._hold_until = t + self.p.whole_body_wall_release_s
+        if t >= self._hold_until:
+            self._held_torque = self.estimate.torque_B[:2].copy()
+        self.last_cancelled_B = self._held_torque
+        return self._held_torque
 
     def __call__(self, state: RobotState, ref: BaseReferences) -> AutopilotCommand:
         yaw_rate = self.yaw_rate(state, ref)  # yaw first

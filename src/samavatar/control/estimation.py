@@ -22,13 +22,17 @@ model (a b_Phi that is wrong, an integrating A3 loop): what a controller that su
 :class:`HandForceEstimator` reads the force at each palm from the arm's elastic joints: the
 transmission torque tau = K (F q_m - q_a) (motor and joint encoders, the bands' design
 stiffness) against the links' gravity, through the position Jacobian of the hand's contact
-point (``hand_contact_z_m`` along the palm's z5: where a grasped object sits),
+point (``hand_contact_z_m`` along the palm's z5, where a grasped object sits, or a fingertip),
 
     tau + G(q, R) + J_v^T f = 0   ->   f = -(J_v J_v^T)^-1 J_v (tau + G)
 
 (least squares over five joints; quasi-static: the arms move slowly, their inertia and band
-damping are left to the low-pass filter). A force elsewhere on the hand reads with an error:
-12 N straight up at the palm's centre, 5 cm from that point, reads ~9.4 N.
+damping are left to the low-pass filter). Five joint torques against three force components
+leave two residuals: the point is chosen among the grasp point and the three fingertips (curled
+by the hand's measured closure) as the one whose Jacobian explains the torques best (contact
+localisation, Manuelli and Tedrake, IROS 2016), once the force is large enough to tell them
+apart. A force elsewhere on the hand still reads with an error: 12 N straight up at the palm's
+centre, 5 cm from the grasp point, reads ~9.4 N.
 
 The torque rows need the moment the autopilot makes, which the controller knows only in rate
 mode; in angle mode (DJI's own attitude loop, or a hold) and while a sensor is bad the observer
@@ -247,9 +251,30 @@ class HandForceEstimator:
         self.estimate = HandForces()
         self._f: list[Array | None] = [None, None]
 
-    def static_forces(self, q_lb: Array, q_motors: Array, g_B: Array) -> tuple[Array, Array, Array]:
+    def contact_candidates(self, closure: Array) -> Array:
+        """(2, 4, 3): where a contact may act, in each palm frame: the grasp point, then the
+        fingertips (two finger groups at +x5, the thumb at -x5) curled by the hand's closure."""
+        p = self.p
+        out = np.zeros((2, 4, 3))
+        out[:, 0, 2] = p.hand_contact_z_m
+        x, y = p.hand_finger_base_x_m, p.hand_finger_spread_m
+        bases = ((x, y), (x, -y), (-x, 0.0))
+        L, r = p.hand_phalanx_m, p.hand_pad_radius_m
+        for side in range(2):
+            a = p.hand_curl_rad * min(max(float(closure[side]), 0.0), 1.0)
+            s1, c1, s2, c2 = math.sin(a), math.cos(a), math.sin(2 * a), math.cos(2 * a)
+            for k, (bx, by) in enumerate(bases):
+                inward = -1.0 if bx > 0.0 else 1.0  # each finger curls toward the palm's centre line
+                out[side, k + 1] = (bx + inward * (L * (s1 + s2) + r * s2), by, L * (c1 + c2) + r * c2)
+        return out
+
+    def static_forces(
+        self, q_lb: Array, q_motors: Array, g_B: Array, closure: Array | None = None
+    ) -> tuple[Array, Array, Array]:
         """Per arm (left, right): f in {B} (2, 3), the smallest singular value of J_v (2,), and
-        where f is taken to act, in {B} (2, 3)."""
+        where f is taken to act, in {B} (2, 3). Without ``closure`` (or with localisation off)
+        the force is taken at the grasp point; with it, at the candidate that explains the joint
+        torques best (once the grasp point's force reaches ``hand_localise_min_n``)."""
         T = self.mass_model.frames(q_lb)[self.mass_model.arm_frame_slots]  # (2, 6, 4, 4)
         z, o = T[:, :-1, :3, 2], T[:, :-1, :3, 3]
         p_links = np.einsum("skij,kj->ski", T[:, 1:, :3, :3], self.com_local) + T[:, 1:, :3, 3]
@@ -258,13 +283,27 @@ class HandForceEstimator:
         # that is z_j . ((S_j - M_j o_j) x g) with S_j, M_j the suffix sums of m_k p_k and m_k
         S = np.cumsum((self.masses[:, None] * p_links)[:, ::-1], axis=1)[:, ::-1]
         G = np.einsum("sij,sij->si", z, cross_rows(S - self._mass_beyond[:, None] * o, g_B))
-        point = T[:, -1, :3, 3] + self.p.hand_contact_z_m * T[:, -1, :3, 2]  # (2, 3)
-        C = cross_rows(z, point[:, None, :] - o)  # (2, 5, 3): the columns of J_v
-        JJ = C.transpose(0, 2, 1) @ C  # J_v J_v^T, (2, 3, 3)
-        sigma = np.sqrt(np.maximum(np.linalg.eigvalsh(JJ)[:, 0], 0.0))
-        rhs = np.einsum("sji,sj->si", C, tau + G)  # J_v (tau + G)
-        f = -np.linalg.solve(JJ + 1e-6 * np.eye(3), rhs[..., None])[..., 0]
-        return f, sigma, point
+        b = tau + G  # (2, 5): = -J_v^T f
+        if closure is None or not self.p.hand_localise_contact:
+            local = np.zeros((2, 1, 3))
+            local[:, 0, 2] = self.p.hand_contact_z_m
+        else:
+            local = self.contact_candidates(closure)
+        palm = T[:, -1]
+        points = np.einsum("sij,skj->ski", palm[:, :3, :3], local) + palm[:, None, :3, 3]  # (2, K, 3)
+        C = cross_rows(z[:, None], points[:, :, None, :] - o[:, None])  # (2, K, 5, 3): columns of J_v
+        JJ = C.transpose(0, 1, 3, 2) @ C  # J_v J_v^T, (2, K, 3, 3)
+        rhs = np.einsum("skji,sj->ski", C, b)  # J_v (tau + G)
+        f = -np.linalg.solve(JJ + 1e-6 * np.eye(3), rhs[..., None])[..., 0]  # (2, K, 3)
+        best = np.zeros(2, dtype=int)
+        if local.shape[1] > 1:
+            resid = np.einsum("skji,ski->skj", C, f) + b[:, None]  # J_v^T f + tau + G, (2, K, 5)
+            cost = np.einsum("skj,skj->sk", resid, resid)
+            strong = np.einsum("si,si->s", f[:, 0], f[:, 0]) >= self.p.hand_localise_min_n**2
+            best = np.where(strong, np.argmin(cost, axis=1), 0)
+        idx = np.arange(2)
+        sigma = np.sqrt(np.maximum(np.linalg.eigvalsh(JJ[idx, best])[:, 0], 0.0))
+        return f[idx, best], sigma, points[idx, best]
 
     def contact_torque_B(self) -> Array:
         """Torque about O' of the valid palm forces (body frame) [N m]."""
@@ -275,13 +314,24 @@ class HandForceEstimator:
                 out += cross_rows(e.palm_B[side], e.force_B[side])
         return out
 
-    def update(self, t_s: float, R_WB: Array, q_lb: Array, q_motors: Array, arms_ok: tuple[bool, bool]) -> HandForces:
+    def update(
+        self,
+        t_s: float,
+        R_WB: Array,
+        q_lb: Array,
+        q_motors: Array,
+        arms_ok: tuple[bool, bool],
+        closure: Array | None = None,
+    ) -> HandForces:
+        """One reading; ``closure``: the hands' measured closure (the fingertips' places), None:
+        every force taken at the grasp point."""
         est = self.estimate
         est.t_s = t_s
         g_B = R_WB.T @ np.array([0.0, 0.0, -self.g])
         q = np.where(np.isfinite(q_lb), q_lb, 0.0)  # an arm that is not ok is not read below
         qm = np.where(np.isfinite(q_motors), q_motors, 0.0)
-        f_B, sigma, palm = self.static_forces(q, qm, g_B)
+        cl = None if closure is None else np.where(np.isfinite(closure), closure, 0.0)
+        f_B, sigma, palm = self.static_forces(q, qm, g_B, cl)
         for side in range(2):
             est.palm_B[side] = palm[side]
             if not arms_ok[side] or not np.all(np.isfinite(f_B[side])):

@@ -196,7 +196,7 @@ class OnboardStack:
         self._hand_ticks += 1
         if self._hand_ticks >= self._hand_every or not all(arms_ok) or not h.mocap_ok:
             self._hand_ticks = 0
-            hands = self.hand_forces.update(s.t_s, s.R_WB, s.q_lb, s.q_motors_rad, arms_ok)
+            hands = self.hand_forces.update(s.t_s, s.R_WB, s.q_lb, s.q_motors_rad, arms_ok, s.hand_closure)
         if not h.mocap_ok:  # the arms' forces are known without the pose, their direction in the room is not
             hands.valid[:] = False
         self.base.estimate = self.observer.update(
