@@ -131,10 +131,11 @@ def test_proposed_levels_the_rigid_body_where_dji_tilts() -> None:
     assert abs(theta_prop) < 0.02 * abs(theta_dji)
 
 
-def test_whole_body_holds_what_it_cancels_while_the_rod_is_at_the_rigs_wall() -> None:
+def test_whole_body_at_the_rigs_wall_cancels_what_it_knew_before_and_the_hands_torque() -> None:
     # Against the rig's wall the observer's torque is the wall's reaction to the robot's own
-    # moment: cancelling it would wind up like an integrator against a stop. The cancelled torque
-    # stays at its value from before the contact, and for whole_body_wall_release_s after it.
+    # moment: cancelling it would wind up like an integrator against a stop. There, and for
+    # whole_body_wall_release_s after, the law cancels the observer's slow torque from before the
+    # contact plus the hands' share now (read from the arms' joints, which the wall does not reach).
     from dataclasses import replace
 
     from samavatar.control.estimation import WrenchEstimate
@@ -143,25 +144,29 @@ def test_whole_body_holds_what_it_cancels_while_the_rod_is_at_the_rigs_wall() ->
     wb = BaseController(ControllerModel.nominal(), "whole-body")
     q = np.array(POSES["home"])
 
-    def rates(t: float, x: float, tilt: float, torque: float) -> float:
-        s = _state(q, euler=(0.0, tilt, 0.0))
-        s = replace(s, t_s=t, p_W=np.array([x, 0.0, 1.5]))
-        wb.estimate = WrenchEstimate(t_s=t, torque_B=np.array([0.0, torque, 0.0]), valid=True)
-        return wb.attitude_rates(s, BaseReferences(1.5))[1]
+    def cancel(t: float, x: float, tilt: float, torque: float, slow: float, hands: float = 0.0) -> float:
+        s = replace(_state(q, euler=(0.0, tilt, 0.0)), t_s=t, p_W=np.array([x, 0.0, 1.5]))
+        wb.estimate = WrenchEstimate(
+            t_s=t,
+            torque_B=np.array([0.0, torque, 0.0]),
+            slow_torque_B=np.array([0.0, slow, 0.0]),
+            hands_torque_B=np.array([0.0, hands, 0.0]),
+            valid=True,
+        )
+        wb.attitude_rates(s, BaseReferences(1.5))
+        return float(wb.last_cancelled_B[1])
 
-    rates(0.0, 0.0, 0.0, 2.0)
-    assert not wb.at_rig_wall and wb.last_cancelled_B[1] == 2.0
+    assert cancel(0.0, 0.0, 0.0, 2.0, 1.5) == 2.0 and not wb.at_rig_wall  # free: all of it
     edge = DEFAULT_ROBOT.rig.radius_m - p.whole_body_wall_margin_m
     # at the wall by its x alone, then by the tilt that swings the rod's ring point out to it
     for x, tilt in ((edge + 0.001, 0.0), (0.0, math.asin((edge + 0.001) / p.rig_ring_height_m))):
         wb._hold_until = -math.inf
-        rates(1.0, 0.0, 0.0, 2.0)
-        rates(1.01, x, tilt, 15.0)  # the wall's reaction: not followed
-        assert wb.at_rig_wall and wb.last_cancelled_B[1] == 2.0, (x, tilt)
-        rates(1.01 + 0.5 * p.whole_body_wall_release_s, 0.0, 0.0, 9.0)  # just off it: still held
-        assert not wb.at_rig_wall and wb.last_cancelled_B[1] == 2.0
-        rates(1.02 + p.whole_body_wall_release_s, 0.0, 0.0, 9.0)  # released: followed again
-        assert wb.last_cancelled_B[1] == 9.0
+        cancel(1.0, 0.0, 0.0, 2.0, 1.5)
+        assert cancel(1.01, x, tilt, 15.0, 1.6) == 1.5 and wb.at_rig_wall, (x, tilt)  # the wall's: not followed
+        assert cancel(1.02, x, tilt, 15.0, 1.7, hands=0.8) == pytest.approx(2.3)  # a hand's torque is
+        half = 1.02 + 0.5 * p.whole_body_wall_release_s
+        assert cancel(half, 0.0, 0.0, 9.0, 2.0) == 1.5 and not wb.at_rig_wall  # just off it: still held
+        assert cancel(1.03 + p.whole_body_wall_release_s, 0.0, 0.0, 9.0, 2.0) == 9.0  # released: followed again
     # off the rig (no rod: the crane, free flight) nothing is held
     free_robot = replace(DEFAULT_ROBOT, rod=None)
     wbf = BaseController(ControllerModel.nominal(free_robot, 100.0), "whole-body")

@@ -909,6 +909,18 @@ class BaseControlParams:
     rig_ring_height_m: float = 0.60
     whole_body_wall_margin_m: float = 0.004
     whole_body_wall_release_s: float = 0.4
+    # whole-body mode's K2, B2: "lqr" designs them (samavatar.control.design: LQR on the
+    # linearised tethered model, Bryson's weights for a tilt of ``lqr_tilt_max_rad`` and a rate
+    # of ``lqr_rate_max_rad_s``, the largest moment budget that keeps a delay margin of
+    # ``lqr_delay_margin_factor`` times the SDK's delay with the rotors' lag); "paper": K2, B2 above.
+    # On the rig (F_t 147 N on a 1.3 m rope from 0.8 m above O') it gives K2 ~31, B2 ~11.
+    whole_body_gains: str = "lqr"
+    lqr_tilt_max_rad: float = math.radians(1.0)
+    lqr_rate_max_rad_s: float = math.radians(10.0)
+    lqr_delay_margin_factor: float = 2.0
+    # the controller's copy of the rope from the robot to the ceiling pulley (WorldParams:
+    # pulley 3.6 m, O' 1.5 m, attachment 0.8 m above O')
+    tether_length_m: float = 1.3
 
     def __post_init__(self) -> None:
         for name in (
@@ -920,8 +932,15 @@ class BaseControlParams:
             "rig_ring_height_m",
             "whole_body_wall_margin_m",
             "whole_body_wall_release_s",
+            "lqr_tilt_max_rad",
+            "lqr_rate_max_rad_s",
+            "lqr_delay_margin_factor",
+            "tether_length_m",
         ):
             _positive(f"base_control.{name}", getattr(self, name))
+        if self.whole_body_gains not in ("lqr", "paper"):
+            got = self.whole_body_gains
+            raise ParameterError(f"base_control.whole_body_gains must be 'lqr' or 'paper', got {got!r}")
         for name in ("K2", "B2", "rate_gain_nms_rad"):
             _tuple_len(f"base_control.{name}", getattr(self, name), 2, positive=True)
 

@@ -17,14 +17,18 @@ at the current attitude; the paper's e3 is its small-angle form.
 ``dji`` mode is the paper's baseline: the built-in controller in angle mode with zero
 roll and pitch reference, the same altitude and yaw control.
 
-``whole-body`` mode is the paper's law plus what the onboard
+``whole-body`` mode is the paper's law (with gains from :mod:`samavatar.control.design`: LQR on
+the linearised tethered model) plus what the onboard
 :class:`~samavatar.control.estimation.WrenchObserver` finds the model does not explain: its
 roll and pitch torque r (the CoM error's torque, turbulence, contact, the rate loop's own
 errors) is subtracted from M_d; with ``whole_body_cancels_lift`` T_sd cancels its estimate of all that holds the body up
 besides the rotors (the load cell plus the vertical residual: a compensation mismatch, a rig
 stop, an object's weight) in place of the model's F_t, at most ``whole_body_max_force_n`` away
 from it (a bound: a hand pressed down on a surface cannot wind the thrust down without end).
-Without a valid estimate it is ``proposed``.
+Without a valid estimate it is ``proposed``. On the rig, while the rod is at the rig's wall, the
+observer's torque is the wall's reaction to the robot's own moment (cancelling it winds up like an
+integrator against a stop), so what is cancelled there is the observer's slow torque from before
+the contact plus the hands' torque read from the arms' joints.
 
 Yaw is handled first and on its own (the paper's priority): a yaw-rate command
 -k_yaw wrap(psi - psi_d) + dpsi_ff.
@@ -38,6 +42,7 @@ from typing import Literal
 
 import numpy as np
 
+from samavatar.control.design import AttitudeDesign, design_attitude
 from samavatar.control.estimation import WrenchEstimate
 from samavatar.geometry import Array, cross_rows
 from samavatar.interfaces import AutopilotCommand, RobotState
@@ -92,6 +97,7 @@ class BaseController:
         model: ControllerModel,
         mode: BaseMode = "proposed",
         params: BaseControlParams = DEFAULT_CONTROL.base,
+        command_delay_s: float = DEFAULT_CONTROL.estimation.command_delay_s,
     ) -> None:
         if mode not in BASE_MODES:
             raise ParameterError(f"base controller mode must be one of {', '.join(BASE_MODES)}, got {mode!r}")
@@ -106,6 +112,25 @@ class BaseController:
         self._b = np.array(params.rate_gain_nms_rad)
         self._K2 = np.array(params.K2)
         self._B2 = np.array(params.B2)
+        self.designs: tuple[AttitudeDesign, AttitudeDesign] | None = None
+        if mode == "whole-body" and params.whole_body_gains == "lqr":
+            self.designs = tuple(  # type: ignore[assignment]
+                design_attitude(
+                    model.robot,
+                    float(model.tether_force_n),
+                    params.tether_length_m,
+                    axis,
+                    params.lqr_tilt_max_rad,
+                    params.lqr_rate_max_rad_s,
+                    model.robot.airframe.rotor_time_constant_s,
+                    command_delay_s,
+                    params.lqr_delay_margin_factor,
+                )
+                for axis in (0, 1)
+            )
+            assert self.designs is not None
+            self._K2 = np.array([d.K2 for d in self.designs])
+            self._B2 = np.array([d.B2 for d in self.designs])
         self.last_feedforward_B = np.zeros(3)
         self.last_com_B = np.zeros(3)
         self.saturated = False  # the last command was clipped to the autopilot's limits
@@ -183,16 +208,22 @@ class BaseController:
         return math.hypot(x, y) >= self._rig.radius_m - self.p.whole_body_wall_margin_m
 
     def _cancelled_torque(self, state: RobotState) -> Array:
-        """The observer's roll and pitch torque, held while (and shortly after) the rod is at the wall."""
-        assert self.estimate is not None
+        """The observer's roll and pitch torque; while (and shortly after) the rod is at the rig's
+        wall, what it knew before the contact (its slow part) plus the hands' share now (read
+        from the arms' joints, which the wall does not reach)."""
+        est = self.estimate
+        assert est is not None
         t = float(state.t_s)
         self.at_rig_wall = self.rod_at_rig_wall(state)
         if self.at_rig_wall:
             self._hold_until = t + self.p.whole_body_wall_release_s
         if t >= self._hold_until:
-            self._held_torque = self.estimate.torque_B[:2].copy()
-        self.last_cancelled_B = self._held_torque
-        return self._held_torque
+            self._held_torque = est.slow_torque_B[:2].copy()
+            out = est.torque_B[:2].copy()
+        else:
+            out = self._held_torque + est.hands_torque_B[:2]
+        self.last_cancelled_B = out
+        return out
 
     def __call__(self, state: RobotState, ref: BaseReferences) -> AutopilotCommand:
         yaw_rate = self.yaw_rate(state, ref)  # yaw first

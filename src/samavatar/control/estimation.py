@@ -67,6 +67,10 @@ class WrenchEstimate:
     # everything that holds the body up besides its rotors (the load cell, through the force
     # rows' lag, plus their vertical residual: a rig stop, a hand on a surface, an object's weight) [N]
     lift_n: float = 0.0
+    # the torque's slow part (the com_time_constant_s low-pass, the hands' share taken out) and
+    # the hands' share of this tick, from their own estimate [N m], body frame
+    slow_torque_B: Array = field(default_factory=lambda: np.zeros(3))
+    hands_torque_B: Array = field(default_factory=lambda: np.zeros(3))
     valid: bool = False  # running long enough (3 time constants) on good signals in rate mode
 
 
@@ -214,6 +218,8 @@ class WrenchObserver:
         # a steady torque about x, y is what a CoM off the model by dc makes: up x dc m g
         est.com_error_B = np.array([self._slow_torque[1] / mg, -self._slow_torque[0] / mg, 0.0])
         est.lift_n = self._tether_lp + float(r[2])
+        est.slow_torque_B = self._slow_torque.copy()
+        est.hands_torque_B = np.zeros(3) if contact_torque_B is None else np.array(contact_torque_B, dtype=float)
         est.valid = settled and bounded
         return est
 

@@ -51,7 +51,7 @@ class OnboardStack:
         robot = model.robot
         self.params = params
         self.dt = 1.0 / params.supervisor.control_rate_hz
-        self.base = BaseController(model, mode, params.base)
+        self.base = BaseController(model, mode, params.base, params.estimation.command_delay_s)
         self.observer = WrenchObserver(
             params.estimation,
             self.dt,

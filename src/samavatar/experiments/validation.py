@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from samavatar.control.base import BaseMode, ControllerModel
+from samavatar.control.base import BASE_MODES, BaseMode, ControllerModel
 from samavatar.control.planner import OperatorIntent
 from samavatar.control.stack import OnboardStack
 from samavatar.geometry import Array
@@ -623,8 +623,8 @@ SENSITIVITY_CASES = (
     Case("as calibrated", "the world as calibrated; the controller flies its CAD model"),
     Case("knows half the CoM error", "the controller's CoM model corrected by half the build error", 0.5),
     Case("knows the CoM error", "the controller's CoM model corrected by the whole build error", 1.0),
-    Case("b_Phi model -30 %", "the controller's copy of the A3's rate gain is 30 % low", rate_gain_scale=0.7),
-    Case("b_Phi model +30 %", "the controller's copy of the A3's rate gain is 30 % high", rate_gain_scale=1.3),
+    Case("b_Phi model -50 %", "the controller's copy of the A3's rate gain is half the true one", rate_gain_scale=0.5),
+    Case("b_Phi model +50 %", "the controller's copy of the A3's rate gain is 1.5 x the true one", rate_gain_scale=1.5),
     Case(
         "A3 inner loop PI (1 /s)",
         "the A3's rate loop integrates (ki = 1 /s): the DJI baseline changes too",
@@ -641,16 +641,21 @@ def sensitivity(
     flights: int | None = None,
     jobs: int | None = None,
     cases: tuple[Case, ...] = SENSITIVITY_CASES,
+    modes: tuple[BaseMode, ...] = ("proposed", "whole-body"),
     progress: bool = False,
     out_dir: Path | None = None,
 ) -> dict[str, Any]:
-    """How the proposed row moves with what the DJI row cannot identify: pitch (and every axis)
-    ratio proposed / DJI per case, mean and spread over ``flights`` flights each."""
+    """How the model-based rows move with what the DJI row cannot identify: pitch (and every
+    axis) ratio controller / DJI per case and per controller in ``modes``, mean and spread over
+    ``flights`` flights each. Per case, ``ratios`` holds every mode's ratio under its name and
+    ``ratio`` is the first mode's (the proposed law's)."""
     spec = load_world(world) if isinstance(world, str) else world
     n = flights if flights is not None else (2 if fast else 6)
     scale = 0.25 if fast else 1.0
+    if not modes or any(m not in BASE_MODES or m == "dji" for m in modes):
+        raise ValueError(f"modes must be model-based controllers (proposed, whole-body), got {modes!r}")
     plan: list[Flight] = []
-    index: list[tuple[int, str]] = []
+    index: list[tuple[int, str, str]] = []
     worlds: dict[str, WorldSpec] = {}
     for ci, c in enumerate(cases):
         w = spec.with_imperfections(**c.world_changes) if c.world_changes else spec
@@ -658,36 +663,37 @@ def sensitivity(
         if key not in worlds:  # one DJI baseline per distinct world
             worlds[key] = w
             plan += [Flight("dji", sd, scale, w) for sd in flight_seeds(seed, "dji", n)]
-            index += [(-1, key)] * n
-        plan += [
-            Flight("proposed", sd, scale, w, known_com_fraction=c.known_com_fraction, rate_gain_scale=c.rate_gain_scale)
-            for sd in flight_seeds(seed, "proposed", n)
-        ]
-        index += [(ci, key)] * n
+            index += [(-1, key, "dji")] * n
+        for mode in modes:
+            plan += [
+                Flight(mode, sd, scale, w, known_com_fraction=c.known_com_fraction, rate_gain_scale=c.rate_gain_scale)
+                for sd in flight_seeds(seed, mode, n)
+            ]
+            index += [(ci, key, mode)] * n
     rows = fly_all(plan, jobs=jobs if jobs is not None else default_jobs(), progress=progress, label="sensitivity")
     baselines = {
-        key: statistics([r for (ci, k), r in zip(index, rows, strict=True) if ci == -1 and k == key]) for key in worlds
+        key: statistics([r for (ci, k, _), r in zip(index, rows, strict=True) if ci == -1 and k == key])
+        for key in worlds
     }
     out_cases = []
     for ci, c in enumerate(cases):
         key = repr(sorted(c.world_changes.items()))
-        prop, prop_sd = statistics([r for (i, _), r in zip(index, rows, strict=True) if i == ci])
         dji, dji_sd = baselines[key]
-        ratio, ratio_sd = ratio_stats(prop, prop_sd, dji, dji_sd)
-        out_cases.append(
-            {
-                "case": c.name,
-                "what": c.what,
-                "dji": {k: dji[k] for k in METRICS},
-                "proposed": {k: prop[k] for k in METRICS},
-                "ratio": ratio,
-                "ratio_sd": ratio_sd,
-            }
-        )
+        entry: dict[str, Any] = {"case": c.name, "what": c.what, "dji": {k: dji[k] for k in METRICS}, "ratios": {}}
+        for mode in modes:
+            m, m_sd = statistics([r for (i, _, md), r in zip(index, rows, strict=True) if i == ci and md == mode])
+            ratio, ratio_sd = ratio_stats(m, m_sd, dji, dji_sd)
+            name = mode.replace("-", "_")
+            entry[name] = {k: m[k] for k in METRICS}
+            entry["ratios"][name] = {"ratio": ratio, "ratio_sd": ratio_sd}
+        first = entry["ratios"][modes[0].replace("-", "_")]
+        entry["ratio"], entry["ratio_sd"] = first["ratio"], first["ratio_sd"]
+        out_cases.append(entry)
     result: dict[str, Any] = {
         "world": spec.name,
         "flights": n,
         "fast": fast,
+        "modes": [m.replace("-", "_") for m in modes],
         "com_error_B_m": [float(x) for x in com_error_B(spec)],
         "cases": out_cases,
         "paper_pitch_ratio": PAPER["proposed"]["theta_deg"] / PAPER["dji"]["theta_deg"],
@@ -704,17 +710,19 @@ def sensitivity(
 def sensitivity_table(result: dict[str, Any]) -> str:
     c = result["com_error_B_m"]
     lines = [
-        f"sensitivity of the proposed row (world {result['world']}, {result['flights']} flights per row; "
+        f"sensitivity of the model-based rows (world {result['world']}, {result['flights']} flights per row; "
         f"build CoM error {1000 * c[0]:+.1f} / {1000 * c[1]:+.1f} / {1000 * c[2]:+.1f} mm)",
-        f"{'case':28s} {'DJI theta':>10s} {'prop theta':>11s} "
+        f"{'case':28s} {'controller':11s} {'DJI theta':>10s} {'theta':>7s} "
         f"{'pitch ratio':>16s} {'roll ratio':>16s} {'yaw ratio':>16s}",
     ]
     for r in result["cases"]:
-        cells = [f"{r['ratio'][k]:.3f} +-{r['ratio_sd'][k]:.3f}" for k in ("theta_deg", "phi_deg", "psi_deg")]
-        lines.append(
-            f"{r['case']:28s} {r['dji']['theta_deg']:10.3f} {r['proposed']['theta_deg']:11.3f} "
-            + " ".join(f"{x:>16s}" for x in cells)
-        )
+        for m in result["modes"]:
+            rr = r["ratios"][m]
+            cells = [f"{rr['ratio'][k]:.3f} +-{rr['ratio_sd'][k]:.3f}" for k in ("theta_deg", "phi_deg", "psi_deg")]
+            lines.append(
+                f"{r['case']:28s} {m.replace('_', '-'):11s} {r['dji']['theta_deg']:10.3f} {r[m]['theta_deg']:7.3f} "
+                + " ".join(f"{x:>16s}" for x in cells)
+            )
     lines.append(f"paper (real robot): pitch ratio {result['paper_pitch_ratio']:.3f}")
     return "\n".join(lines)
 
@@ -725,25 +733,27 @@ def plot_sensitivity(result: dict[str, Any], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    cases = result["cases"]
-    fig, ax = plt.subplots(figsize=(10, 4.5))
+    cases, modes = result["cases"], result["modes"]
+    fig, axes = plt.subplots(len(modes), 1, figsize=(10, 3.6 * len(modes)), sharex=True, squeeze=False)
     x = np.arange(len(cases))
-    for j, (k, lbl) in enumerate((("theta_deg", "pitch"), ("phi_deg", "roll"), ("psi_deg", "yaw"))):
-        ax.bar(
-            x + (j - 1) * 0.27,
-            [c["ratio"][k] for c in cases],
-            0.27,
-            yerr=[c["ratio_sd"][k] for c in cases],
-            label=lbl,
-            capsize=3,
-        )
-    ax.axhline(1.0, color="k", linestyle="--", linewidth=1, label="DJI only")
-    ax.axhline(result["paper_pitch_ratio"], color="tab:red", linestyle=":", label="paper's pitch ratio")
-    ax.set_xticks(x, [c["case"] for c in cases], fontsize=8, rotation=15)
-    ax.set_ylabel("RMS ratio, proposed / DJI only")
-    ax.set_title(f"What the DJI row cannot identify (world {result['world']}, {result['flights']} flights per bar)")
-    ax.legend(fontsize=8)
-    ax.grid(True, axis="y", alpha=0.3)
+    for ax, m in zip(axes[:, 0], modes, strict=True):
+        for j, (k, lbl) in enumerate((("theta_deg", "pitch"), ("phi_deg", "roll"), ("psi_deg", "yaw"))):
+            ax.bar(
+                x + (j - 1) * 0.27,
+                [c["ratios"][m]["ratio"][k] for c in cases],
+                0.27,
+                yerr=[c["ratios"][m]["ratio_sd"][k] for c in cases],
+                label=lbl,
+                capsize=3,
+            )
+        ax.axhline(1.0, color="k", linestyle="--", linewidth=1, label="DJI only")
+        ax.axhline(result["paper_pitch_ratio"], color="tab:red", linestyle=":", label="paper's pitch ratio")
+        ax.set_ylabel(f"RMS ratio, {m.replace('_', '-')} / DJI")
+        ax.legend(fontsize=8, ncol=5)
+        ax.grid(True, axis="y", alpha=0.3)
+    axes[-1, 0].set_xticks(x, [c["case"] for c in cases], fontsize=8, rotation=15)
+    n = result["flights"]
+    axes[0, 0].set_title(f"What the DJI row cannot identify (world {result['world']}, {n} flights per bar)")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
