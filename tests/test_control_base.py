@@ -132,10 +132,11 @@ def test_proposed_levels_the_rigid_body_where_dji_tilts() -> None:
 
 
 def test_whole_body_at_the_rigs_wall_cancels_what_it_knew_before_and_the_hands_torque() -> None:
-    # Against the rig's wall the observer's torque is the wall's reaction to the robot's own
-    # moment: cancelling it would wind up like an integrator against a stop. There, and for
-    # whole_body_wall_release_s after, the law cancels the observer's slow torque from before the
-    # contact plus the hands' share now (read from the arms' joints, which the wall does not reach).
+    # Against the rig's wall the observer's torque holds the wall's reaction to the robot's own
+    # moment: cancelling that would wind up like an integrator against a stop. There, and for
+    # whole_body_wall_release_s after, the observer is followed only between its slow torque from
+    # before the contact and that plus the hands' share now (read from the arms' joints, which the
+    # wall does not reach) and the ring's reaction to the hands' sideways push.
     from dataclasses import replace
 
     from samavatar.control.estimation import WrenchEstimate
@@ -144,13 +145,16 @@ def test_whole_body_at_the_rigs_wall_cancels_what_it_knew_before_and_the_hands_t
     wb = BaseController(ControllerModel.nominal(), "whole-body")
     q = np.array(POSES["home"])
 
-    def cancel(t: float, x: float, tilt: float, torque: float, slow: float, hands: float = 0.0) -> float:
+    def cancel(
+        t: float, x: float, tilt: float, torque: float, slow: float, hands: float = 0.0, push: float = 0.0
+    ) -> float:
         s = replace(_state(q, euler=(0.0, tilt, 0.0)), t_s=t, p_W=np.array([x, 0.0, 1.5]))
         wb.estimate = WrenchEstimate(
             t_s=t,
             torque_B=np.array([0.0, torque, 0.0]),
             slow_torque_B=np.array([0.0, slow, 0.0]),
             hands_torque_B=np.array([0.0, hands, 0.0]),
+            hands_force_W=np.array([push, 0.0, 0.0]),
             valid=True,
         )
         wb.attitude_rates(s, BaseReferences(1.5))
@@ -164,6 +168,11 @@ def test_whole_body_at_the_rigs_wall_cancels_what_it_knew_before_and_the_hands_t
         cancel(1.0, 0.0, 0.0, 2.0, 1.5)
         assert cancel(1.01, x, tilt, 15.0, 1.6) == 1.5 and wb.at_rig_wall, (x, tilt)  # the wall's: not followed
         assert cancel(1.02, x, tilt, 15.0, 1.7, hands=0.8) == pytest.approx(2.3)  # a hand's torque is
+        assert cancel(1.02, x, tilt, 1.9, 1.7, hands=0.8) == pytest.approx(1.9)  # inside the band: followed
+        if tilt == 0.0:  # a hand pushed back 10 N: the ring holds the rod 0.6 m up, +6 N m of pitch
+            ring = 10.0 * p.rig_ring_height_m
+            assert cancel(1.02, x, tilt, 15.0, 1.7, push=-10.0) == pytest.approx(1.5 + ring)
+            assert cancel(1.02, x, tilt, 5.0, 1.7, push=-10.0) == pytest.approx(5.0)
         half = 1.02 + 0.5 * p.whole_body_wall_release_s
         assert cancel(half, 0.0, 0.0, 9.0, 2.0) == 1.5 and not wb.at_rig_wall  # just off it: still held
         assert cancel(1.03 + p.whole_body_wall_release_s, 0.0, 0.0, 9.0, 2.0) == 9.0  # released: followed again

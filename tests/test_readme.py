@@ -161,7 +161,13 @@ def run_validate_sensitivity(cwd: Path) -> None:  # 6 x 6 full flights as writte
     assert out.returncode == 0, out.stderr
     r = json.loads((cwd / "runs/validation/sensitivity.json").read_text())
     cases = {c["case"]: c for c in r["cases"]}
-    assert len(cases) == 6 and "knows half the CoM error" in out.stdout
+    assert len(cases) == 6 and "knows half the CoM error" in out.stdout and "whole-body" in out.stdout
+    assert r["modes"] == ["proposed", "whole_body"]
+    # the whole-body law beats DJI alone on pitch with an integrating A3 and with its copy of
+    # b_Phi off by a half either way; the paper's law loses to DJI with the integrator
+    for name in ("A3 inner loop PI (1 /s)", "b_Phi model -50 %", "b_Phi model +50 %"):
+        assert cases[name]["ratios"]["whole_body"]["ratio"]["theta_deg"] < 1.0, name
+    assert cases["A3 inner loop PI (1 /s)"]["ratios"]["proposed"]["ratio"]["theta_deg"] > 1.0
     # knowing the build's CoM error is worth a lot: the pitch ratio drops
     assert cases["knows the CoM error"]["ratio"]["theta_deg"] < 0.8 * cases["as calibrated"]["ratio"]["theta_deg"]
     # an integrating A3 helps the DJI baseline itself

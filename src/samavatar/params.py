@@ -1120,9 +1120,12 @@ class EstimationParams:
     command_delay_s: float = 0.025
     fluctuation_window_s: float = 1.0  # the estimate's reported spread is taken over this long
     com_time_constant_s: float = 5.0  # the torque that stays this long is read as a CoM error
-    # Larger than these the estimate is not believed (no flag of validity): 20 N m is a CoM 9 cm
-    # off on 24 kg, 100 N the whole compensation gone.
-    max_torque_nm: float = 20.0
+    # Larger than these the estimate is not believed (no flag of validity): 40 N m is the arm's
+    # rated 30 N pushed at the hand's ~0.5 m from O' with the rig's ring holding the rod 0.6 m
+    # above it (33 N m; at 20 N m a 15 N push on the rig's wall flickered the flag and the push
+    # experiment's whole-body tilt doubled), or a CoM 17 cm off on 24 kg; 100 N the whole
+    # compensation gone.
+    max_torque_nm: float = 40.0
     max_force_n: float = 100.0
     # Hand forces from the arms' elastic joints: the controller's copy of the bands' design
     # stiffness (tau_j = K (F q_m - q_a)); the simulator's ArmCompliance is the plant's.

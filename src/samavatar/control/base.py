@@ -209,8 +209,11 @@ class BaseController:
 
     def _cancelled_torque(self, state: RobotState) -> Array:
         """The observer's roll and pitch torque; while (and shortly after) the rod is at the rig's
-        wall, what it knew before the contact (its slow part) plus the hands' share now (read
-        from the arms' joints, which the wall does not reach)."""
+        wall, only as far as the model accounts for it: between its slow part from before the
+        contact and that plus the hands' torque now (read from the arms' joints, which the wall
+        does not reach) and the torque of the ring holding the rod against the hands' sideways
+        push (quasi-static: the wall takes it all). The wall's reaction to the robot's own
+        moment lies outside that band and is not followed."""
         est = self.estimate
         assert est is not None
         t = float(state.t_s)
@@ -220,8 +223,11 @@ class BaseController:
         if t >= self._hold_until:
             self._held_torque = est.slow_torque_B[:2].copy()
             out = est.torque_B[:2].copy()
-        else:
-            out = self._held_torque + est.hands_torque_B[:2]
+        else:  # believed between that and the model's account: the hands' torque and the ring's reaction
+            wall_W = -est.hands_force_W * np.array([1.0, 1.0, 0.0])
+            ring = cross_rows(np.array([0.0, 0.0, self.p.rig_ring_height_m]), state.R_WB.T @ wall_W)
+            model = self._held_torque + est.hands_torque_B[:2] + ring[:2]
+            out = np.clip(est.torque_B[:2], np.minimum(self._held_torque, model), np.maximum(self._held_torque, model))
         self.last_cancelled_B = out
         return out
 

@@ -71,6 +71,7 @@ class WrenchEstimate:
     # the hands' share of this tick, from their own estimate [N m], body frame
     slow_torque_B: Array = field(default_factory=lambda: np.zeros(3))
     hands_torque_B: Array = field(default_factory=lambda: np.zeros(3))
+    hands_force_W: Array = field(default_factory=lambda: np.zeros(3))  # [N] what touches the hands, world frame
     valid: bool = False  # running long enough (3 time constants) on good signals in rate mode
 
 
@@ -134,12 +135,13 @@ class WrenchObserver:
         sent: AutopilotCommand | None,
         signals_ok: bool,
         contact_torque_B: Array | None = None,
+        contact_force_W: Array | None = None,
     ) -> WrenchEstimate:
         """One tick: the state (already validated), the controller's mass model at the measured
         joints, the load cell, and the command sent this tick (None or ``signals_ok`` False: the
         observer stops and starts again once both are good). ``contact_torque_B``: the hands'
         share of the torque, known from their own estimate: what is left of the slow torque
-        is read as the CoM error."""
+        is read as the CoM error; ``contact_force_W``, the hands' force, is passed on with it."""
         ok = (
             signals_ok
             and sent is not None
@@ -220,6 +222,7 @@ class WrenchObserver:
         est.lift_n = self._tether_lp + float(r[2])
         est.slow_torque_B = self._slow_torque.copy()
         est.hands_torque_B = np.zeros(3) if contact_torque_B is None else np.array(contact_torque_B, dtype=float)
+        est.hands_force_W = np.zeros(3) if contact_force_W is None else np.array(contact_force_W, dtype=float)
         est.valid = settled and bounded
         return est
 
@@ -310,6 +313,15 @@ class HandForceEstimator:
         idx = np.arange(2)
         sigma = np.sqrt(np.maximum(np.linalg.eigvalsh(JJ[idx, best])[:, 0], 0.0))
         return f[idx, best], sigma, points[idx, best]
+
+    def contact_force_W(self) -> Array:
+        """Sum of the valid palm forces (world frame) [N]."""
+        e = self.estimate
+        out = np.zeros(3)
+        for side in range(2):
+            if e.valid[side]:
+                out += e.force_W[side]
+        return out
 
     def contact_torque_B(self) -> Array:
         """Torque about O' of the valid palm forces (body frame) [N m]."""

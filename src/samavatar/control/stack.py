@@ -211,6 +211,7 @@ class OnboardStack:
             cmd.autopilot,
             ok,
             self.hand_forces.contact_torque_B(),
+            self.hand_forces.contact_force_W(),
         )
 
     def _on_error(self, exc: BaseException) -> Command:
