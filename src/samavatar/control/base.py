@@ -26,9 +26,10 @@ besides the rotors (the load cell plus the vertical residual: a compensation mis
 stop, an object's weight) in place of the model's F_t, at most ``whole_body_max_force_n`` away
 from it (a bound: a hand pressed down on a surface cannot wind the thrust down without end).
 Without a valid estimate it is ``proposed``. On the rig, while the rod is at the rig's wall, the
-observer's torque is the wall's reaction to the robot's own moment (cancelling it winds up like an
-integrator against a stop), so what is cancelled there is the observer's slow torque from before
-the contact plus the hands' torque read from the arms' joints.
+observer's torque holds the wall's reaction to the robot's own moment (cancelling that winds up
+like an integrator against a stop), so there the observer is followed only between its slow
+torque from before the contact and that plus what the model accounts for: the hands' torque,
+read from the arms' joints, and the ring's reaction to their sideways push.
 
 Yaw is handled first and on its own (the paper's priority): a yaw-rate command
 -k_yaw wrap(psi - psi_d) + dpsi_ff.
@@ -114,7 +115,7 @@ class BaseController:
         self._B2 = np.array(params.B2)
         self.designs: tuple[AttitudeDesign, AttitudeDesign] | None = None
         if mode == "whole-body" and params.whole_body_gains == "lqr":
-            self.designs = tuple(  # type: ignore[assignment]
+            roll, pitch = (
                 design_attitude(
                     model.robot,
                     float(model.tether_force_n),
@@ -128,7 +129,7 @@ class BaseController:
                 )
                 for axis in (0, 1)
             )
-            assert self.designs is not None
+            self.designs = (roll, pitch)
             self._K2 = np.array([d.K2 for d in self.designs])
             self._B2 = np.array([d.B2 for d in self.designs])
         self.last_feedforward_B = np.zeros(3)
