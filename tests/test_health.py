@@ -232,6 +232,34 @@ def test_tether_slack_then_cut() -> None:
     assert h.tether == "cut" and "tether_cut" in h.active
 
 
+@pytest.mark.parametrize("breaks_away_s", [None, 0.8])
+def test_a_jammed_counterweight_is_named_one_that_sticks_then_breaks_away_is_not(breaks_away_s: float | None) -> None:
+    """The reference sinks 5 cm/s; the robot stays put and the rope force rises with the thrust
+    the altitude law takes off (68 N/m of reference). A jam stays so; a counterweight held by its
+    guide's stiction breaks away, and the robot follows (2 cm/s) while it has moved too little
+    yet for the window's other tests to tell it from a jam."""
+    mon = HealthMonitor(DEFAULT_ROBOT, F_T)
+    z_ref0, z0 = 1.5, 1.5
+    named_at = None
+    for i in range(250):
+        t = 0.01 * i
+        mon.z_ref = z_ref0 - 0.05 * t
+        z = z0
+        if breaks_away_s is not None and t > breaks_away_s:
+            z = z0 - 0.02 * (t - breaks_away_s)
+        s = good_state(t, z)
+        # the rope force rises until the guide lets go, then stays (sliding friction ~ sticking)
+        t_stuck = t if breaks_away_s is None else min(t, breaks_away_s)
+        s.tether_tension_n = F_T + 68.0 * 0.05 * t_stuck
+        h = mon.check(s)
+        if "tether_rigid" in h.active and named_at is None:
+            named_at = t
+    if breaks_away_s is None:
+        assert named_at is not None and 0.9 <= named_at <= 1.2  # the window's length
+    else:
+        assert named_at is None
+
+
 # ----------------------------------------------------------------- the stack's reactions
 
 

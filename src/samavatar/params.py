@@ -1083,6 +1083,12 @@ class HealthParams:
     tether_rigid_ref_m: float = 0.03
     tether_rigid_motion_m: float = 0.004
     tether_rigid_force_n: float = 1.0
+    # ... and over the last 0.25 s it moved by less than 1.5 mm (6 mm/s; the motion capture's
+    # noise is ~0.3 mm): a counterweight held by its guide's stiction breaks away once the rope
+    # force has changed by twice the friction (paper-rig's 2 N guide: ~1 s into a sink), and
+    # the robot is moving when the window's first test would still call it rigid.
+    tether_rigid_recent_s: float = 0.25
+    tether_rigid_recent_m: float = 0.0015
     # AHRS (the autopilot's attitude, DJI telemetry) vs motion capture, roll and pitch: the two
     # agree within ~0.1 deg; more than this apart, the AHRS is biased.
     ahrs_max_offset_rad: float = math.radians(1.5)

@@ -358,10 +358,15 @@ class HealthMonitor:
                 self._z_hist.popleft()
             t0, ref0, z0, f0 = self._z_hist[0]
             d_ref, d_f = self.z_ref - ref0, h.tether_n - f0
+            # ... and it is still not moving now: the counterweight's guide sticks (Coulomb
+            # friction holds it until the rope force has changed by up to twice the friction), so
+            # a free rope can look rigid for a window and then break away; a jam stays put.
+            recent = [zz for tt, _, zz, _ in self._z_hist if tt >= t_s - p.tether_rigid_recent_s]
             rigid = (
                 t_s - t0 >= 0.9 * p.tether_rigid_window_s
                 and abs(d_ref) > p.tether_rigid_ref_m
                 and abs(z - z0) < p.tether_rigid_motion_m
+                and abs(z - recent[0]) < p.tether_rigid_recent_m
                 and d_f * d_ref < 0.0
                 and abs(d_f) > p.tether_rigid_force_n
             )
