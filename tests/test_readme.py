@@ -385,6 +385,15 @@ def run_sim_export(cwd: Path) -> None:
     assert mujoco.MjModel.from_xml_path(str(cwd / next(f for f in files if f.endswith("scene_rig.xml")))).nbody > 10
 
 
+def run_export_urdf(cwd: Path) -> None:
+    out = _cli("export", "--urdf", "DIR", cwd=cwd)
+    assert out.returncode == 0 and out.stdout.strip() == str(Path("DIR") / "sam_a.urdf")
+    import yourdfpy
+
+    u = yourdfpy.URDF.load(str(cwd / "DIR" / "sam_a.urdf"))
+    assert len(u.actuated_joint_names) == 12 and "left_camera_optical_frame" in u.link_map
+
+
 def run_view(cwd: Path) -> None:  # no display here: it must say so and fail cleanly
     out = _cli("view", "--scene", "rig", cwd=cwd)
     assert out.returncode == 3 and "no display" in out.stderr
@@ -505,6 +514,7 @@ RUNS: dict[str, Callable[[Path], None]] = {
     "samavatar sim --scene crane --log runs/crane.mcap": run_sim_log,
     "samavatar sim --generator springs": run_sim_springs,
     "samavatar sim --export DIR": run_sim_export,
+    "samavatar export --urdf DIR": run_export_urdf,
     "samavatar view --scene rig": run_view,
     "samavatar model": run_model,
 }

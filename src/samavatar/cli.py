@@ -276,6 +276,15 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_export(args: argparse.Namespace) -> int:
+    from samavatar.params import DEFAULT_ROBOT
+    from samavatar.urdf import write_urdf
+
+    robot = DEFAULT_ROBOT.without_rod() if args.no_rod else DEFAULT_ROBOT
+    print(write_urdf(args.urdf, robot))
+    return 0
+
+
 def _cmd_worlds(args: argparse.Namespace) -> int:
     from dataclasses import fields
 
@@ -697,6 +706,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-output", action="store_true", help="write no files (unless --write)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_calibrate)
+
+    p = add("export", "write the robot's description for other tools (URDF for RViz, Foxglove, ROS)")
+    p.add_argument("--urdf", metavar="DIR", required=True, help="write DIR/sam_a.urdf (the directory is created)")
+    p.add_argument("--no-rod", action="store_true", help="the robot without the test rig's rod")
+    p.set_defaults(func=_cmd_export)
 
     p = add("worlds", "list the shipped worlds, or show one world's figures with their reasons")
     p.add_argument("name", nargs="?", type=_world_arg, default=None, help="a world name or file")
