@@ -369,6 +369,13 @@ def run_sim_log(cwd: Path) -> None:
 
     log = read_log(cwd / "runs/crane.mcap")
     assert len(log.t_s) >= 900  # 10 s at 100 Hz
+    from mcap.reader import make_reader
+
+    with (cwd / "runs/crane.mcap").open("rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None and summary.statistics is not None
+    counts = {c.topic: summary.statistics.channel_message_counts[c.id] for c in summary.channels.values()}
+    assert counts["/tf"] >= 900 and counts["/robot_model"] == 1 and counts["/left_eye/compressed"] >= 45  # 5 Hz
 
 
 def run_sim_springs(cwd: Path) -> None:

@@ -63,6 +63,7 @@ def _cmd_sim(args: argparse.Namespace) -> int:
         log_path=args.log,
         progress=not args.json and not args.quiet,
         label=f"sim {args.scene}",
+        images_hz=args.log_images if args.log else 0.0,
         meta={
             "seed": args.seed,
             "controller": "hold",
@@ -657,7 +658,16 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="force generator of the tether (None: the robot's, a counterweight)",
     )
-    p.add_argument("--log", default=None, help="write every signal at 100 Hz to this MCAP file")
+    p.add_argument(
+        "--log", default=None, help="write every signal at 100 Hz, the robot's frames and model to this MCAP file"
+    )
+    p.add_argument(
+        "--log-images",
+        type=float_in(0.0, 100.0),
+        default=5.0,
+        metavar="HZ",
+        help="with --log: both eyes' images (320 x 180 JPEG) this often; 0: none",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--export", metavar="DIR", default=None, help="write the MJCF files to DIR and exit")

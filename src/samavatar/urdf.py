@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -89,17 +90,45 @@ def _segment(a: _Point, b: _Point) -> tuple[Array, float]:
     return _pose(np.column_stack([x, np.cross(z, x), z]), (pa + pb) / 2.0), n
 
 
-class _Urdf:
+@dataclass(frozen=True)
+class Joint:
+    """One URDF joint: the child's frame in the parent's is ``origin`` (then Rz(q) if revolute)."""
+
+    name: str
+    kind: str  # "revolute" or "fixed"
+    parent: str
+    child: str
+    origin: Array
+
+
+@dataclass(frozen=True)
+class Shape:
+    """One visual shape of a link: a box (``size`` its full edges) or a cylinder (``size`` =
+    (diameter, diameter, length), along its z), placed by ``pose`` in the link's frame."""
+
+    link: str
+    kind: str  # "box" or "cylinder"
+    pose: Array
+    size: tuple[float, float, float]
+    rgba: tuple[float, float, float, float]
+
+
+class RobotDescription:
+    """The robot's tree: links, joints and shapes (what the URDF and the log's 3D scene draw)."""
+
     def __init__(self) -> None:
         self.root = ET.Element("robot", name=ROBOT_NAME)
         self.links: dict[str, ET.Element] = {}
-        self._materials: set[str] = set()
+        self.joints: list[Joint] = []
+        self.shapes: list[Shape] = []
+        self._materials: dict[str, tuple[float, float, float, float]] = {}
 
     def material(self, name: str, rgba: str) -> None:
         if name not in self._materials:
             m = ET.SubElement(self.root, "material", name=name)
             ET.SubElement(m, "color", rgba=rgba)
-            self._materials.add(name)
+            r, g, b, a = (float(x) for x in rgba.split())
+            self._materials[name] = (r, g, b, a)
 
     def link(self, name: str, inertial: Inertial | None = None, at: Array | None = None) -> ET.Element:
         """A link; ``inertial`` (com and principal axes in the frame ``at`` places in the link's frame)."""
@@ -116,6 +145,14 @@ class _Urdf:
 
     def shape(self, link: str, T: Array, geometry: tuple[str, dict[str, str]], material: str, collide: bool) -> None:
         kinds = ("visual", "collision") if collide else ("visual",)
+        g_kind, dims = geometry
+        if g_kind == "box":
+            sx, sy, sz = (float(x) for x in dims["size"].split())
+            size = (sx, sy, sz)
+        else:
+            d, n = 2.0 * float(dims["radius"]), float(dims["length"])
+            size = (d, d, n)
+        self.shapes.append(Shape(link, g_kind, T.copy(), size, self._materials[material]))
         for kind in kinds:
             el = ET.SubElement(self.links[link], kind)
             _origin(el, T)
@@ -138,6 +175,7 @@ class _Urdf:
 
     def joint(self, name: str, kind: str, parent: str, child: str, T: Array, **limit: float) -> None:
         el = ET.SubElement(self.root, "joint", name=name, type=kind)
+        self.joints.append(Joint(name, kind, parent, child, T.copy()))
         _origin(el, T)
         ET.SubElement(el, "parent", link=parent)
         ET.SubElement(el, "child", link=child)
@@ -163,7 +201,7 @@ class _Urdf:
 
 
 def _chain(
-    u: _Urdf,
+    u: RobotDescription,
     prefix: str,
     chain: ChainParams,
     efforts: tuple[float, ...],
@@ -187,7 +225,12 @@ def _chain(
 
 def urdf_text(robot: RobotParams = DEFAULT_ROBOT, sim: SimParams = DEFAULT_SIM) -> str:
     """The robot as URDF (one string); see the module's docstring for the frames."""
-    u = _Urdf()
+    return describe(robot, sim).text()
+
+
+def describe(robot: RobotParams = DEFAULT_ROBOT, sim: SimParams = DEFAULT_SIM) -> RobotDescription:
+    """The robot's tree (links, joints, shapes) from ``params``."""
+    u = RobotDescription()
     for name, rgba in (
         ("frame", "0.15 0.15 0.15 1"),
         ("arm", "0.85 0.85 0.88 1"),
@@ -273,7 +316,7 @@ def urdf_text(robot: RobotParams = DEFAULT_ROBOT, sim: SimParams = DEFAULT_SIM) 
     for eye, z in (("left", b / 2.0), ("right", -b / 2.0)):
         u.fixed("head_camera", f"{eye}_camera_link", _pose(R_link, (0.0, 0.0, z)))
         u.fixed(f"{eye}_camera_link", f"{eye}_camera_optical_frame", _pose(R_opt))
-    return u.text()
+    return u
 
 
 def write_urdf(directory: str | Path, robot: RobotParams = DEFAULT_ROBOT, sim: SimParams = DEFAULT_SIM) -> Path:

@@ -3,9 +3,11 @@
 Every control period the controller gets the sensor state and returns a command; the
 simulator runs the physics (a whole number of fixed steps) with it. Every signal is kept
 in memory (a :class:`RunLog` with its own time axis) and, when a path is given, streamed
-to an MCAP file (JSON messages with a JSON schema, one channel, in small chunks flushed as
+to an MCAP file (JSON messages with a JSON schema on one channel, in small chunks flushed as
 they fill so that a crash loses at most ~0.4 s), which Foxglove, the ``mcap`` CLI and
-:func:`read_log` open. A run is deterministic for a seed.
+:func:`read_log` open. Beside it the file holds the robot for Foxglove's 3D panel
+(:mod:`samavatar.sim.scene_log`: its frames every tick, its model, and the eyes' images when
+asked for). A run is deterministic for a seed.
 """
 
 from __future__ import annotations
@@ -17,13 +19,17 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
 from samavatar.geometry import Array
 from samavatar.interfaces import Command, RobotState
+from samavatar.params import RobotParams
 from samavatar.sim.simulator import Simulator
+
+if TYPE_CHECKING:
+    from samavatar.sim.scene_log import SceneEncoder
 
 Controller = Callable[[RobotState], Command]
 TickHook = Callable[[Simulator, int], None]
@@ -107,7 +113,7 @@ class McapSink:
 
     CHUNK_BYTES = 64 * 1024
 
-    def __init__(self, path: Path, meta: dict[str, Any]) -> None:
+    def __init__(self, path: Path, meta: dict[str, Any], robot: RobotParams | None = None) -> None:
         from mcap.writer import Writer
 
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -116,17 +122,58 @@ class McapSink:
         self._w.start(profile="", library="samavatar")
         schema = self._w.register_schema("samavatar.sim.tick", "jsonschema", json.dumps(_SCHEMA).encode())
         self._ch = self._w.register_channel(TOPIC, "json", schema)
+        self._channels: dict[str, int] = {}
         self._w.add_metadata("run", {k: json.dumps(v) for k, v in meta.items()})
         self._file.flush()
         self._seq = 0
         self.closed = False
+        # the robot's frames, model, eyes and events for Foxglove's 3D panel (sim.scene_log)
+        self.scene: SceneEncoder | None = None
+        self._static_written = False
+        if robot is not None:
+            from samavatar.sim.scene_log import SceneEncoder
+
+            self.scene = SceneEncoder(robot)
+
+    def _publish(self, records: list[tuple[str, Any, str, bytes]], t_s: float) -> None:
+        ns = max(0, round(t_s * 1e9))
+        for topic, schema, encoding, data in records:
+            ch = self._channels.get(topic)
+            if ch is None:
+                if isinstance(schema, dict):
+                    sid = self._w.register_schema(schema["title"], "jsonschema", json.dumps(schema).encode())
+                else:
+                    sid = self._w.register_schema(schema.name, schema.encoding, bytes(schema.data))
+                ch = self._channels[topic] = self._w.register_channel(topic, encoding, sid)
+            self._w.add_message(ch, ns, data, ns, self._seq)
+            self._seq += 1
 
     def write(self, row: dict[str, Any], t_s: float) -> None:
         ns = round(t_s * 1e9)
         data = {k: (np.asarray(v).tolist() if SIGNALS[k] > 1 else float(v)) for k, v in row.items()}
         self._w.add_message(self._ch, ns, json.dumps(data).encode(), ns, self._seq)
         self._seq += 1
+        if self.scene is not None:
+            if not self._static_written:
+                self._static_written = True
+                self._publish(self.scene.static(t_s), t_s)
+            self._publish(self.scene.tick(row), t_s)
         self._file.flush()  # a no-op until the writer has emitted a whole chunk
+
+    def eyes(self, t_s: float, images: tuple[Array, Array]) -> None:
+        """Both eyes' images (h, w, 3 uint8) as JPEG with their calibration."""
+        if self.scene is None or self.closed:
+            return
+        from samavatar.sim.scene_log import encode_jpeg
+
+        h, w = images[0].shape[:2]
+        self._publish(self.scene.eyes(t_s, [encode_jpeg(im) for im in images], w, h), t_s)
+
+    def event(self, t_s: float, text: str, level: str = "info") -> None:
+        """One event (a mode change, a fault) as a foxglove.Log on /events."""
+        if self.scene is None or self.closed:
+            return
+        self._publish(self.scene.event(t_s, text, level), t_s)
 
     def close(self) -> None:
         if not self.closed:
@@ -267,19 +314,26 @@ def run(
     label: str = "sim",
     meta: dict[str, Any] | None = None,
     stack: Any | None = None,
+    images_hz: float = 0.0,
+    image_size: tuple[int, int] = (320, 180),
 ) -> tuple[RunLog, float]:
     """Run the loop for ``duration_s`` from the simulator's current state.
 
     ``on_tick(sim, i)`` runs before each control tick (for scripted pushes, references...).
     ``stack``: the onboard stack the controller runs, whose estimates are logged.
+    ``images_hz``: with a log, the eyes' images (``image_size`` each) this often (0: none); if
+    the simulator cannot render (no OpenGL), the run goes on without them and says so.
     Returns the log and the wall-clock seconds the loop took.
     """
     if not math.isfinite(duration_s) or duration_s <= 0.0:
         raise ValueError(f"duration_s must be > 0, got {duration_s}")
+    if not (math.isfinite(images_hz) and 0.0 <= images_hz <= 1.0 / sim.control_dt):
+        raise ValueError(f"images_hz must be in [0, {1.0 / sim.control_dt:g}] (the control rate), got {images_hz}")
     n = round(duration_s / sim.control_dt)
     buf = {k: np.zeros((n, w)) if w > 1 else np.zeros(n) for k, w in SIGNALS.items()}
     info = {"scene": sim.scene, "control_dt_s": sim.control_dt, "physics_dt_s": sim.dt, **(meta or {})}
-    sink = McapSink(Path(log_path), info) if log_path is not None else None
+    sink = McapSink(Path(log_path), info, robot=sim.robot) if log_path is not None else None
+    every = max(1, round(1.0 / (images_hz * sim.control_dt))) if images_hz > 0.0 and sink is not None else 0
     bar = _Progress(n, label, progress)
     state = sim.state()
     t0 = time.perf_counter()
@@ -294,10 +348,18 @@ def run(
                 buf[k][i] = v
             if sink is not None:
                 sink.write(row, row["t_s"])
+                if every and i % every == 0:
+                    try:
+                        sink.eyes(row["t_s"], sim.render_eyes(*image_size))
+                    except Exception as exc:  # no OpenGL here: the log goes on without images
+                        every = 0
+                        sys.stderr.write(f"\nno eye images in the log: cannot render ({type(exc).__name__}: {exc})\n")
             bar.update(i + 1, row["t_s"])
     finally:
         if sink is not None:
             sink.close()
+        if images_hz > 0.0:
+            sim.close()  # the renderer's GL context, before the interpreter tears OpenGL down
         bar.close()
     return RunLog(buf, info), time.perf_counter() - t0
 

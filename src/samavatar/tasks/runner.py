@@ -103,6 +103,13 @@ def run_task(
     finally:
         if recorder is not None:
             recorder.close()  # a readable file even if the run stopped early
+        if log is not None:  # what happened, on the log's /events beside the ticks
+            for t, text in robot.stack.supervisor.events:
+                robot.log_event(t, f"mode {text}")
+            for t, text in robot.stack.events:
+                robot.log_event(t, text, "warning")
+            if monitor.success_since is not None:
+                robot.log_event(monitor.success_since, f"{task}: success")
         robot.close_log()
     if recorder is not None:
         result["video"] = {"path": str(recorder.path), "frames": recorder.frames}

@@ -172,7 +172,13 @@ class RobotSide:
         """Stream every tick (truth, sensors, commands) to an MCAP file that survives a crash."""
         info = {"scene": self.sim.scene, "control_dt_s": self.sim.control_dt, "physics_dt_s": self.sim.dt}
         with self.lock:
-            self._sink = McapSink(path, {**info, **(meta or {})})
+            self._sink = McapSink(path, {**info, **(meta or {})}, robot=self.sim.robot)
+
+    def log_event(self, t_s: float, text: str, level: str = "info") -> None:
+        """An event (mode change, fault) into the log, if one is open (foxglove.Log on /events)."""
+        with self.lock:
+            if self._sink is not None:
+                self._sink.event(t_s, text, level)
 
     def close_log(self) -> None:
         with self.lock:
@@ -769,9 +775,11 @@ class TeleopServer:
         for t, text in new:
             log.info("mode at %.2f s: %s", t, text)
             self._broadcast(encode("event", text=f"mode {text}", about="mode", t_s=round(t, 3)))
+            self.robot.log_event(t, f"mode {text}")
         for t, text in faults[-16:]:
             log.warning("fault at %.2f s: %s", t, text)
             self._broadcast(encode("event", text=text, about="fault", t_s=round(t, 3)))
+            self.robot.log_event(t, text, "warning")
 
     async def _telemetry_loop(self) -> None:
         while True:

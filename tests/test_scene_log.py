@@ -1,0 +1,146 @@
+"""The log's 3D scene for Foxglove: well-known schemas, and transforms that put the robot where the
+simulator has it."""
+
+from __future__ import annotations
+
+import io
+import json
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+import yourdfpy
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
+from PIL import Image
+
+from samavatar.cli import hold_controller_for
+from samavatar.geometry import rotation_from_quat
+from samavatar.sim.loop import read_log, run
+from samavatar.sim.simulator import Simulator
+from samavatar.urdf import urdf_text
+
+SCHEMAS = {
+    "/samavatar/tick": ("samavatar.sim.tick", "json"),
+    "/tf": ("foxglove.FrameTransforms", "protobuf"),
+    "/robot_description": ("samavatar.RobotDescription", "json"),
+    "/robot_model": ("foxglove.SceneUpdate", "protobuf"),
+    "/left_eye/compressed": ("foxglove.CompressedImage", "protobuf"),
+    "/right_eye/compressed": ("foxglove.CompressedImage", "protobuf"),
+    "/left_eye/calibration": ("foxglove.CameraCalibration", "protobuf"),
+    "/right_eye/calibration": ("foxglove.CameraCalibration", "protobuf"),
+}
+
+
+@pytest.fixture(scope="module")
+def logged(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Simulator]:
+    path = tmp_path_factory.mktemp("scene") / "run.mcap"
+    sim = Simulator("rig", seed=1)
+    run(sim, hold_controller_for(sim), 1.0, log_path=path, images_hz=10.0)
+    mujoco.mj_kinematics(sim.model, sim.data)  # the final state's poses, for the comparison
+    mujoco.mj_camlight(sim.model, sim.data)
+    return path, sim
+
+
+def _decoded(path: Path, topic: str) -> list:  # type: ignore[type-arg]
+    with path.open("rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        return [(m.log_time, d) for _, _, m, d in reader.iter_decoded_messages(topics=[topic])]
+
+
+def test_the_log_holds_foxgloves_well_known_schemas(logged: tuple[Path, Simulator]) -> None:
+    path, _ = logged
+    with path.open("rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None
+    found = {c.topic: (summary.schemas[c.schema_id].name, c.message_encoding) for c in summary.channels.values()}
+    assert found == SCHEMAS
+    counts = {c.topic: summary.statistics.channel_message_counts[c.id] for c in summary.channels.values()}  # type: ignore[union-attr]
+    assert counts["/samavatar/tick"] == 100 and counts["/tf"] == 101  # every tick, and the fixed frames once
+    assert counts["/left_eye/compressed"] == counts["/right_eye/calibration"] == 10  # 10 Hz
+    assert len(read_log(path).t_s) == 100  # the tick channel reads back as before
+
+
+def test_the_transforms_put_the_palms_and_eyes_where_the_simulator_has_them(logged: tuple[Path, Simulator]) -> None:
+    path, sim = logged
+    tree: dict[str, tuple[str, np.ndarray]] = {}
+    for _, msg in _decoded(path, "/tf"):  # the latest transform of every frame: the run's end
+        for tf in msg.transforms:
+            T = np.eye(4)
+            q = tf.rotation
+            T[:3, :3] = rotation_from_quat([q.w, q.x, q.y, q.z])
+            T[:3, 3] = [tf.translation.x, tf.translation.y, tf.translation.z]
+            tree[tf.child_frame_id] = (tf.parent_frame_id, T)
+
+    def in_world(frame: str) -> np.ndarray:
+        T = np.eye(4)
+        while frame != "world":
+            parent, T_p = tree[frame]
+            T, frame = T_p @ T, parent
+        return T
+
+    m, d = sim.model, sim.data
+    for side in ("left", "right"):
+        s = m.site(f"{side}_palm_site").id
+        got = in_world(f"{side}_palm")
+        assert np.linalg.norm(got[:3, 3] - d.site_xpos[s]) < 1e-3
+        np.testing.assert_allclose(got[:3, :3], d.site_xmat[s].reshape(3, 3), atol=1e-3)
+        c = m.camera(f"{side}_eye").id
+        opt = in_world(f"{side}_camera_optical_frame")
+        assert np.linalg.norm(opt[:3, 3] - d.cam_xpos[c]) < 1e-3
+        # the optical frame looks along the MuJoCo camera's -z; image right is its x, down its -y
+        np.testing.assert_allclose(opt[:3, :3], d.cam_xmat[c].reshape(3, 3) @ np.diag([1.0, -1.0, -1.0]), atol=1e-3)
+
+
+def test_model_description_and_images(logged: tuple[Path, Simulator], tmp_path: Path) -> None:
+    path, sim = logged
+    [(_, model)] = _decoded(path, "/robot_model")
+    links = {e.frame_id for e in model.entities}
+    assert {"base_link", "left_link4", "right_palm", "head_link2", "rod"} <= links
+    assert all(e.frame_locked and (len(e.cubes) + len(e.cylinders)) > 0 for e in model.entities)
+    with path.open("rb") as f:
+        [(_, _, raw)] = list(make_reader(f).iter_messages(topics=["/robot_description"]))
+    urdf = json.loads(raw.data)["data"]
+    assert urdf == urdf_text(sim.robot)
+    (tmp_path / "r.urdf").write_text(urdf)
+    assert len(yourdfpy.URDF.load(str(tmp_path / "r.urdf")).actuated_joint_names) == 12
+    for eye in ("left", "right"):
+        images = _decoded(path, f"/{eye}_eye/compressed")
+        cals = _decoded(path, f"/{eye}_eye/calibration")
+        _, img = images[-1]
+        assert img.format == "jpeg" and img.frame_id == f"{eye}_camera_optical_frame"
+        pixels = np.asarray(Image.open(io.BytesIO(img.data)))
+        assert pixels.shape == (180, 320, 3) and pixels.std() > 5.0  # a picture, not a blank
+        _, cal = cals[-1]
+        assert (cal.width, cal.height) == (320, 180) and cal.K[0] == pytest.approx(cal.K[4]) and cal.K[2] == 160.0
+
+
+def test_the_frame_tree_at_any_attitude_and_joint_angles(rng: np.random.Generator) -> None:
+    """The encoder's tree (fixed frames + the tick's) against the body pose and the DH chains, far
+    from level and home (the simulated runs above stay near both)."""
+    from samavatar.geometry import rotation_from_euler
+    from samavatar.kinematics import hand_poses_B
+    from samavatar.params import DEFAULT_ROBOT
+    from samavatar.sim.scene_log import SceneEncoder
+
+    enc = SceneEncoder(DEFAULT_ROBOT)
+    fixed = {j.child: (j.parent, j.origin) for j in enc.fixed}
+    arm, head = DEFAULT_ROBOT.arm.chain, DEFAULT_ROBOT.head.chain
+    lo = np.array([*arm.q_min_rad, *arm.q_min_rad, *head.q_min_rad])
+    hi = np.array([*arm.q_max_rad, *arm.q_max_rad, *head.q_max_rad])
+    for _ in range(20):
+        p, euler, q = rng.uniform(-2.0, 2.0, 3), rng.uniform([-1.2, -1.2, -3.1], [1.2, 1.2, 3.1]), rng.uniform(lo, hi)
+        tree = dict(fixed) | {child: (parent, T) for parent, child, T in enc.transforms(0.0, p, euler, q)}
+
+        def in_world(frame: str, tree: dict = tree) -> np.ndarray:  # type: ignore[type-arg]
+            T = np.eye(4)
+            while frame != "world":
+                parent, T_p = tree[frame]
+                T, frame = T_p @ T, parent
+            return T
+
+        T_WB = np.eye(4)
+        T_WB[:3, :3], T_WB[:3, 3] = rotation_from_euler(*euler), p
+        for name, T_B in zip(("left_palm", "right_palm"), hand_poses_B(q), strict=True):
+            np.testing.assert_allclose(in_world(name), T_WB @ T_B, atol=1e-9)
