@@ -378,6 +378,32 @@ def run_sim_log(cwd: Path) -> None:
     assert counts["/tf"] >= 900 and counts["/robot_model"] == 1 and counts["/left_eye/compressed"] >= 45  # 5 Hz
 
 
+def run_sim_foxglove(cwd: Path) -> None:  # 60 s as written; 4 s here, a viewer connects and sees the frames
+    import json as _json
+
+    from websockets.sync.client import connect
+
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "osmesa")}
+    args = ["sim", "--duration", "4", "--foxglove", "--foxglove-port", "0", "--quiet"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "samavatar", *args], cwd=cwd, stderr=subprocess.PIPE, text=True, env=env
+    )
+    try:
+        assert proc.stderr is not None
+        line = proc.stderr.readline()
+        m = re.search(r"open connection (ws://\S+)", line)
+        assert m, line
+        with connect(m.group(1), subprotocols=["foxglove.sdk.v1"]) as ws:
+            topics: set[str] = set()
+            while not {"/tf", "/robot_model", "/samavatar/tick"} <= topics:  # else the recv times out
+                msg = ws.recv(timeout=10.0)
+                if isinstance(msg, str) and _json.loads(msg)["op"] == "advertise":
+                    topics |= {c["topic"] for c in _json.loads(msg)["channels"]}
+        assert proc.wait(timeout=60) == 0
+    finally:
+        proc.kill()
+
+
 def run_sim_springs(cwd: Path) -> None:
     out = _cli("sim", "--generator", "springs", cwd=cwd)
     assert out.returncode == 0 and "tether tension" in out.stdout
@@ -519,6 +545,7 @@ RUNS: dict[str, Callable[[Path], None]] = {
     "samavatar sim --scene rig --duration 10": run_sim,
     "samavatar sim --scene rig --duration 10 --json": run_sim_json,
     "samavatar sim --scene crane --log runs/crane.mcap": run_sim_log,
+    "samavatar sim --duration 60 --foxglove": run_sim_foxglove,
     "samavatar sim --generator springs": run_sim_springs,
     "samavatar sim --export DIR": run_sim_export,
     "samavatar export --urdf DIR": run_export_urdf,

@@ -144,3 +144,87 @@ def test_the_frame_tree_at_any_attitude_and_joint_angles(rng: np.random.Generato
         T_WB[:3, :3], T_WB[:3, 3] = rotation_from_euler(*euler), p
         for name, T_B in zip(("left_palm", "right_palm"), hand_poses_B(q), strict=True):
             np.testing.assert_allclose(in_world(name), T_WB @ T_B, atol=1e-9)
+
+
+def test_a_live_foxglove_viewer_gets_the_frames_and_the_eyes() -> None:
+    """A WebSocket client speaking Foxglove's protocol (foxglove.sdk.v1) to `FoxgloveLive`
+    while the loop runs: the channels are advertised with their schemas; the frames and an eye
+    arrive and decode."""
+    import base64
+    import struct
+    import threading
+
+    from mcap.records import Schema
+    from websockets.sync.client import connect
+
+    from samavatar.sim.live import FoxgloveLive
+
+    sim = Simulator("rig", seed=2)
+    live = FoxgloveLive(sim.robot, port=0)
+    done = threading.Event()
+
+    def fly() -> None:
+        try:
+            run(sim, hold_controller_for(sim), 3.0, live=live, images_hz=5.0)
+        finally:
+            done.set()
+
+    try:
+        threading.Thread(target=fly, daemon=True).start()
+        with connect(live.url, subprotocols=["foxglove.sdk.v1"]) as ws:
+            chans: dict[str, dict] = {}  # type: ignore[type-arg]
+            while not {"/tf", "/left_eye/compressed", "/robot_model"} <= set(chans):
+                m = ws.recv(timeout=5.0)
+                if isinstance(m, str) and json.loads(m)["op"] == "advertise":
+                    chans |= {c["topic"]: c for c in json.loads(m)["channels"]}
+            assert chans["/tf"]["schemaName"] == "foxglove.FrameTransforms" and chans["/tf"]["encoding"] == "protobuf"
+            subs = {1: "/tf", 2: "/left_eye/compressed"}
+            ws.send(
+                json.dumps(
+                    {
+                        "op": "subscribe",
+                        "subscriptions": [{"id": k, "channelId": chans[t]["id"]} for k, t in subs.items()],
+                    }
+                )
+            )
+            got: dict[str, object] = {}
+            while len(got) < 2 and not done.is_set():
+                m = ws.recv(timeout=5.0)
+                if isinstance(m, bytes) and m[0] == 1:  # message data: opcode, subscription, log time, payload
+                    sub, _ = struct.unpack("<IQ", m[1:13])
+                    c = chans[subs[sub]]
+                    decode = DecoderFactory().decoder_for(
+                        "protobuf",
+                        Schema(id=sub, name=c["schemaName"], encoding="protobuf", data=base64.b64decode(c["schema"])),
+                    )
+                    assert decode is not None
+                    got[subs[sub]] = decode(m[13:])
+        frames = {tf.child_frame_id for tf in got["/tf"].transforms}  # type: ignore[attr-defined]
+        assert "base_link" in frames or "left_palm" in frames  # a tick's, or the repeated fixed frames
+        pixels = np.asarray(Image.open(io.BytesIO(got["/left_eye/compressed"].data)))  # type: ignore[attr-defined]
+        assert pixels.shape == (180, 320, 3)
+    finally:
+        done.wait(10.0)
+        live.close()
+
+
+def test_teleops_robot_serves_its_ticks_and_events_live() -> None:
+    """`samavatar teleop --foxglove`: the robot side's live view gets every tick and the events."""
+    from websockets.sync.client import connect
+
+    from samavatar.teleop.server import RobotSide
+
+    robot = RobotSide("rig")
+    url = robot.start_live(port=0)
+    try:
+        robot.tick()
+        robot.log_event(robot.sim.time, "mode idle -> flying: armed")
+        with connect(url, subprotocols=["foxglove.sdk.v1"]) as ws:
+            topics: set[str] = set()
+            while not {"/tf", "/events", "/samavatar/tick"} <= topics:
+                m = ws.recv(timeout=5.0)
+                if isinstance(m, str) and json.loads(m)["op"] == "advertise":
+                    topics |= {c["topic"] for c in json.loads(m)["channels"]}
+    finally:
+        robot.close_log()
+    assert robot._live is None  # closed with the log

@@ -56,21 +56,32 @@ def _cmd_sim(args: argparse.Namespace) -> int:
     for fault in args.fault:
         sim.inject(fault)
     controller = hold_controller_for(sim)
-    log, wall = run(
-        sim,
-        controller,
-        args.duration,
-        log_path=args.log,
-        progress=not args.json and not args.quiet,
-        label=f"sim {args.scene}",
-        images_hz=args.log_images if args.log else 0.0,
-        meta={
-            "seed": args.seed,
-            "controller": "hold",
-            "world": args.world.label,
-            "faults": [f.describe() for f in args.fault],
-        },
-    )
+    live = None
+    if args.foxglove:
+        from samavatar.sim.live import FoxgloveLive
+
+        live = FoxgloveLive(sim.robot, port=args.foxglove_port)
+        sys.stderr.write(f"Foxglove: open connection {live.url} (the run keeps to real time)\n")
+    try:
+        log, wall = run(
+            sim,
+            controller,
+            args.duration,
+            log_path=args.log,
+            progress=not args.json and not args.quiet,
+            label=f"sim {args.scene}",
+            images_hz=args.log_images if args.log or live else 0.0,
+            live=live,
+            meta={
+                "seed": args.seed,
+                "controller": "hold",
+                "world": args.world.label,
+                "faults": [f.describe() for f in args.fault],
+            },
+        )
+    finally:
+        if live is not None:
+            live.close()
     summary = hover_summary(log, sim, wall, args.duration)
     if args.log:
         summary["log"] = str(args.log)
@@ -379,6 +390,8 @@ def _cmd_teleop(args: argparse.Namespace) -> int:
         robot.sim.inject(fault)
     if args.log:
         robot.start_log(Path(args.log), {"scene": args.scene, "seed": args.seed})
+    if args.foxglove:
+        print(f"Foxglove: open connection {robot.start_live(args.foxglove_port)}", flush=True)
     server = TeleopServer(
         robot,
         args.host,
@@ -564,6 +577,15 @@ class _Help(argparse.ArgumentDefaultsHelpFormatter):
 TASK_NAMES = ["debris", "retrieval", "reconnection", "securing", "power"]
 
 
+def add_foxglove_options(p: argparse.ArgumentParser, how: str, port: int = 8765) -> None:
+    p.add_argument(
+        "--foxglove",
+        action="store_true",
+        help=f"serve the run live to Foxglove (WebSocket, ws://127.0.0.1:PORT), {how}",
+    )
+    p.add_argument("--foxglove-port", type=int_in(0, 65535), default=port, help="its port (0: any free one)")
+
+
 def float_in(lo: float, hi: float, *, open_lo: bool = False) -> Any:
     """An argparse type: a number in [lo, hi] (or (lo, hi] with open_lo), said in the error."""
     import math
@@ -668,6 +690,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="HZ",
         help="with --log: both eyes' images (320 x 180 JPEG) this often; 0: none",
     )
+    add_foxglove_options(p, "in real time")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--export", metavar="DIR", default=None, help="write the MJCF files to DIR and exit")
@@ -761,7 +784,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="what the arms follow: the palm position (the paper's CLIK) or position and orientation",
     )
     add_fault_option(p, "its start in seconds after the server starts")
-    p.add_argument("--log", default=None, help="write every signal at 100 Hz to this MCAP file")
+    p.add_argument(
+        "--log", default=None, help="write every signal at 100 Hz, the robot's frames and model to this MCAP file"
+    )
+    add_foxglove_options(p, "beside the operator page (on loopback)", port=8766)
     add_world_option(p)
     add_controller_option(p)
     p.set_defaults(func=_cmd_teleop)

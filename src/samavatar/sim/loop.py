@@ -105,60 +105,41 @@ class RunLog:
         return RunLog({k: v[sel] for k, v in self.data.items()}, dict(self.meta))
 
 
-class McapSink:
-    """Streams tick rows to an MCAP file that survives a crash: small chunks (``CHUNK_BYTES``
-    of rows, ~0.4 s at 100 Hz), each flushed to the operating system as soon as it is
-    complete, so a killed process loses at most the chunk it was filling; :func:`read_log`
-    reads such a truncated file up to its last whole chunk."""
+class SceneSink:
+    """What a log or a live view receives, in one encoding: the tick rows (JSON on
+    :data:`TOPIC`) and, given the robot, its frames, model, eyes and events for Foxglove's 3D
+    panel (:mod:`samavatar.sim.scene_log`). Subclasses say where the bytes go (``_emit``)."""
 
-    CHUNK_BYTES = 64 * 1024
+    STATIC_EVERY_S = math.inf  # a live view repeats the model for a viewer who joins late
 
-    def __init__(self, path: Path, meta: dict[str, Any], robot: RobotParams | None = None) -> None:
-        from mcap.writer import Writer
-
-        path.parent.mkdir(parents=True, exist_ok=True)
-        self._file: IO[bytes] = path.open("wb")
-        self._w = Writer(self._file, chunk_size=self.CHUNK_BYTES)
-        self._w.start(profile="", library="samavatar")
-        schema = self._w.register_schema("samavatar.sim.tick", "jsonschema", json.dumps(_SCHEMA).encode())
-        self._ch = self._w.register_channel(TOPIC, "json", schema)
-        self._channels: dict[str, int] = {}
-        self._w.add_metadata("run", {k: json.dumps(v) for k, v in meta.items()})
-        self._file.flush()
-        self._seq = 0
-        self.closed = False
-        # the robot's frames, model, eyes and events for Foxglove's 3D panel (sim.scene_log)
+    def __init__(self, robot: RobotParams | None = None) -> None:
         self.scene: SceneEncoder | None = None
-        self._static_written = False
+        self._static_t = -math.inf
+        self.closed = False
         if robot is not None:
             from samavatar.sim.scene_log import SceneEncoder
 
             self.scene = SceneEncoder(robot)
 
+    def _emit(self, topic: str, schema: Any, encoding: str, data: bytes, ns: int) -> None:
+        raise NotImplementedError
+
     def _publish(self, records: list[tuple[str, Any, str, bytes]], t_s: float) -> None:
         ns = max(0, round(t_s * 1e9))
         for topic, schema, encoding, data in records:
-            ch = self._channels.get(topic)
-            if ch is None:
-                if isinstance(schema, dict):
-                    sid = self._w.register_schema(schema["title"], "jsonschema", json.dumps(schema).encode())
-                else:
-                    sid = self._w.register_schema(schema.name, schema.encoding, bytes(schema.data))
-                ch = self._channels[topic] = self._w.register_channel(topic, encoding, sid)
-            self._w.add_message(ch, ns, data, ns, self._seq)
-            self._seq += 1
+            self._emit(topic, schema, encoding, data, ns)
 
     def write(self, row: dict[str, Any], t_s: float) -> None:
-        ns = round(t_s * 1e9)
+        """One tick row of :data:`SIGNALS` (and the robot's transforms at it)."""
+        if self.closed:
+            return
         data = {k: (np.asarray(v).tolist() if SIGNALS[k] > 1 else float(v)) for k, v in row.items()}
-        self._w.add_message(self._ch, ns, json.dumps(data).encode(), ns, self._seq)
-        self._seq += 1
+        self._publish([(TOPIC, _SCHEMA, "json", json.dumps(data).encode())], t_s)
         if self.scene is not None:
-            if not self._static_written:
-                self._static_written = True
+            if t_s - self._static_t >= self.STATIC_EVERY_S or self._static_t == -math.inf:
+                self._static_t = t_s
                 self._publish(self.scene.static(t_s), t_s)
             self._publish(self.scene.tick(row), t_s)
-        self._file.flush()  # a no-op until the writer has emitted a whole chunk
 
     def eyes(self, t_s: float, images: tuple[Array, Array]) -> None:
         """Both eyes' images (h, w, 3 uint8) as JPEG with their calibration."""
@@ -174,6 +155,51 @@ class McapSink:
         if self.scene is None or self.closed:
             return
         self._publish(self.scene.event(t_s, text, level), t_s)
+
+    def close(self) -> None:
+        self.closed = True
+
+
+class McapSink(SceneSink):
+    """Streams tick rows to an MCAP file that survives a crash: small chunks (``CHUNK_BYTES``
+    of rows, ~0.4 s at 100 Hz), each flushed to the operating system as soon as it is
+    complete, so a killed process loses at most the chunk it was filling; :func:`read_log`
+    reads such a truncated file up to its last whole chunk."""
+
+    CHUNK_BYTES = 64 * 1024
+
+    def __init__(self, path: Path, meta: dict[str, Any], robot: RobotParams | None = None) -> None:
+        from mcap.writer import Writer
+
+        super().__init__(robot)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self._file: IO[bytes] = path.open("wb")
+        self._w = Writer(self._file, chunk_size=self.CHUNK_BYTES)
+        self._w.start(profile="", library="samavatar")
+        self._channels: dict[str, int] = {}
+        self._channel(TOPIC, _SCHEMA, "json")  # the ticks' channel first, even for an empty run
+        self._w.add_metadata("run", {k: json.dumps(v) for k, v in meta.items()})
+        self._file.flush()
+        self._seq = 0
+
+    def _channel(self, topic: str, schema: Any, encoding: str) -> int:
+        ch = self._channels.get(topic)
+        if ch is None:
+            if isinstance(schema, dict):
+                sid = self._w.register_schema(schema["title"], "jsonschema", json.dumps(schema).encode())
+            else:
+                sid = self._w.register_schema(schema.name, schema.encoding, bytes(schema.data))
+            ch = self._channels[topic] = self._w.register_channel(topic, encoding, sid)
+        return ch
+
+    def _emit(self, topic: str, schema: Any, encoding: str, data: bytes, ns: int) -> None:
+        self._w.add_message(self._channel(topic, schema, encoding), ns, data, ns, self._seq)
+        self._seq += 1
+
+    def write(self, row: dict[str, Any], t_s: float) -> None:
+        super().write(row, t_s)
+        if not self.closed:
+            self._file.flush()  # a no-op until the writer has emitted a whole chunk
 
     def close(self) -> None:
         if not self.closed:
@@ -316,6 +342,7 @@ def run(
     stack: Any | None = None,
     images_hz: float = 0.0,
     image_size: tuple[int, int] = (320, 180),
+    live: SceneSink | None = None,
 ) -> tuple[RunLog, float]:
     """Run the loop for ``duration_s`` from the simulator's current state.
 
@@ -323,6 +350,8 @@ def run(
     ``stack``: the onboard stack the controller runs, whose estimates are logged.
     ``images_hz``: with a log, the eyes' images (``image_size`` each) this often (0: none); if
     the simulator cannot render (no OpenGL), the run goes on without them and says so.
+    ``live``: a live view (:class:`samavatar.sim.live.FoxgloveLive`) that gets what the log
+    gets; with one the loop keeps to real time, so that a person can watch.
     Returns the log and the wall-clock seconds the loop took.
     """
     if not math.isfinite(duration_s) or duration_s <= 0.0:
@@ -333,7 +362,8 @@ def run(
     buf = {k: np.zeros((n, w)) if w > 1 else np.zeros(n) for k, w in SIGNALS.items()}
     info = {"scene": sim.scene, "control_dt_s": sim.control_dt, "physics_dt_s": sim.dt, **(meta or {})}
     sink = McapSink(Path(log_path), info, robot=sim.robot) if log_path is not None else None
-    every = max(1, round(1.0 / (images_hz * sim.control_dt))) if images_hz > 0.0 and sink is not None else 0
+    sinks = [x for x in (sink, live) if x is not None]
+    every = max(1, round(1.0 / (images_hz * sim.control_dt))) if images_hz > 0.0 and sinks else 0
     bar = _Progress(n, label, progress)
     state = sim.state()
     t0 = time.perf_counter()
@@ -346,14 +376,21 @@ def run(
             row = tick_row(sim, state, stack)
             for k, v in row.items():
                 buf[k][i] = v
-            if sink is not None:
-                sink.write(row, row["t_s"])
-                if every and i % every == 0:
-                    try:
-                        sink.eyes(row["t_s"], sim.render_eyes(*image_size))
-                    except Exception as exc:  # no OpenGL here: the log goes on without images
-                        every = 0
-                        sys.stderr.write(f"\nno eye images in the log: cannot render ({type(exc).__name__}: {exc})\n")
+            for x in sinks:
+                x.write(row, row["t_s"])
+            if every and i % every == 0:
+                try:
+                    images = sim.render_eyes(*image_size)
+                except Exception as exc:  # no OpenGL here: the log goes on without images
+                    every = 0
+                    sys.stderr.write(f"\nno eye images in the log: cannot render ({type(exc).__name__}: {exc})\n")
+                else:
+                    for x in sinks:
+                        x.eyes(row["t_s"], images)
+            if live is not None:  # in step with the wall clock, for the person watching
+                ahead = t0 + (i + 1) * sim.control_dt - time.perf_counter()
+                if ahead > 0.0:
+                    time.sleep(ahead)
             bar.update(i + 1, row["t_s"])
     finally:
         if sink is not None:

@@ -51,7 +51,7 @@ from samavatar.control.arm import ArmTask
 from samavatar.control.base import BaseMode, ControllerModel
 from samavatar.control.link import InputGate
 from samavatar.control.stack import OnboardStack
-from samavatar.sim.loop import McapSink, tick_row
+from samavatar.sim.loop import McapSink, SceneSink, tick_row
 from samavatar.sim.mjcf import SceneName
 from samavatar.sim.realism import WorldSpec
 from samavatar.sim.simulator import Simulator
@@ -167,6 +167,7 @@ class RobotSide:
         self.on_step: Callable[[], None] | None = None
         self.task_status: Callable[[], dict[str, Any]] | None = None
         self._sink: McapSink | None = None
+        self._live: SceneSink | None = None  # a live Foxglove view (samavatar.sim.live)
 
     def start_log(self, path: Path, meta: dict[str, Any] | None = None) -> None:
         """Stream every tick (truth, sensors, commands) to an MCAP file that survives a crash."""
@@ -174,17 +175,30 @@ class RobotSide:
         with self.lock:
             self._sink = McapSink(path, {**info, **(meta or {})}, robot=self.sim.robot)
 
-    def log_event(self, t_s: float, text: str, level: str = "info") -> None:
-        """An event (mode change, fault) into the log, if one is open (foxglove.Log on /events)."""
+    def start_live(self, port: int = 8765, host: str = "127.0.0.1") -> str:
+        """Serve every tick live to Foxglove (:class:`samavatar.sim.live.FoxgloveLive`); its URL."""
+        from samavatar.sim.live import FoxgloveLive
+
+        live = FoxgloveLive(self.sim.robot, host=host, port=port)
         with self.lock:
-            if self._sink is not None:
-                self._sink.event(t_s, text, level)
+            self._live = live
+        return live.url
+
+    def log_event(self, t_s: float, text: str, level: str = "info") -> None:
+        """An event (mode change, fault) into the log and the live view, if open (foxglove.Log on /events)."""
+        with self.lock:
+            for sink in (self._sink, self._live):
+                if sink is not None:
+                    sink.event(t_s, text, level)
 
     def close_log(self) -> None:
         with self.lock:
             if self._sink is not None:
                 self._sink.close()
                 self._sink = None
+            if self._live is not None:
+                self._live.close()
+                self._live = None
 
     # ------------------------------------------------------------ operator side
 
@@ -230,12 +244,20 @@ class RobotSide:
                 self._last_saturated_t = self.sim.time
             self.state = self.sim.step(cmd)
             self.ticks += 1
-            if self._sink is not None:
-                try:
-                    self._sink.write(tick_row(self.sim, self.state, self.stack), self.sim.time)
-                except (OSError, ValueError) as exc:  # a full disk stops the log, not the robot
-                    log.warning("log stopped: %s", exc)
-                    self._sink = None
+            if self._sink is not None or self._live is not None:
+                row = tick_row(self.sim, self.state, self.stack)
+                if self._sink is not None:
+                    try:
+                        self._sink.write(row, self.sim.time)
+                    except (OSError, ValueError) as exc:  # a full disk stops the log, not the robot
+                        log.warning("log stopped: %s", exc)
+                        self._sink = None
+                if self._live is not None:
+                    try:
+                        self._live.write(row, self.sim.time)
+                    except Exception as exc:  # a viewer's trouble stops the live view, not the robot
+                        log.warning("live view stopped: %s", exc)
+                        self._live = None
             self.mapper.sync_targets(self.stack.planner.ref.hand_targets_B, self._palm_orientations())
             if self.on_step is not None:
                 self.on_step()
