@@ -404,6 +404,16 @@ def run_sim_foxglove(cwd: Path) -> None:  # 60 s as written; 4 s here, a viewer 
         proc.kill()
 
 
+def run_sim_ros2_log(cwd: Path) -> None:  # 10 s as written; 1 s here
+    out = _cli("sim", "--log-ros2", "runs/rig_bag", "--duration", "1", cwd=cwd)
+    assert out.returncode == 0, out.stderr
+    from rosbags.rosbag2 import Reader
+
+    with Reader(cwd / "runs/rig_bag") as bag:
+        counts = {c.topic: c.msgcount for c in bag.connections}
+    assert counts["/tf"] == counts["/joint_states"] == 100 and counts["/left_eye/image_raw/compressed"] == 5
+
+
 def run_sim_springs(cwd: Path) -> None:
     out = _cli("sim", "--generator", "springs", cwd=cwd)
     assert out.returncode == 0 and "tether tension" in out.stdout
@@ -546,6 +556,7 @@ RUNS: dict[str, Callable[[Path], None]] = {
     "samavatar sim --scene rig --duration 10 --json": run_sim_json,
     "samavatar sim --scene crane --log runs/crane.mcap": run_sim_log,
     "samavatar sim --duration 60 --foxglove": run_sim_foxglove,
+    "samavatar sim --log-ros2 runs/rig_bag": run_sim_ros2_log,
     "samavatar sim --generator springs": run_sim_springs,
     "samavatar sim --export DIR": run_sim_export,
     "samavatar export --urdf DIR": run_export_urdf,

@@ -37,7 +37,7 @@ SCHEMAS = {
 def logged(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Simulator]:
     path = tmp_path_factory.mktemp("scene") / "run.mcap"
     sim = Simulator("rig", seed=1)
-    run(sim, hold_controller_for(sim), 1.0, log_path=path, images_hz=10.0)
+    run(sim, hold_controller_for(sim), 1.0, log_path=path, images_hz=10.0, ros2_log=path.with_name("bag"))
     mujoco.mj_kinematics(sim.model, sim.data)  # the final state's poses, for the comparison
     mujoco.mj_camlight(sim.model, sim.data)
     return path, sim
@@ -228,3 +228,64 @@ def test_teleops_robot_serves_its_ticks_and_events_live() -> None:
     finally:
         robot.close_log()
     assert robot._live is None  # closed with the log
+
+
+def test_the_ros2_flavour_reads_back_with_rosbags(logged: tuple[Path, Simulator]) -> None:
+    """The rosbag2 beside the MCAP: ROS 2 types in CDR, the latched topics transient local, the
+    joints and frames those of the tick log, the URDF, the eyes."""
+    from rosbags.interfaces import QosDurability
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    path, sim = logged
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    ticks = read_log(path)
+    with Reader(path.with_name("bag")) as bag:
+        types = {c.topic: c.msgtype for c in bag.connections}
+        assert types == {
+            "/tf": "tf2_msgs/msg/TFMessage",
+            "/tf_static": "tf2_msgs/msg/TFMessage",
+            "/robot_description": "std_msgs/msg/String",
+            "/joint_states": "sensor_msgs/msg/JointState",
+            "/mocap/pose": "geometry_msgs/msg/PoseStamped",
+            "/tether/load": "geometry_msgs/msg/WrenchStamped",
+            "/left_eye/image_raw/compressed": "sensor_msgs/msg/CompressedImage",
+            "/right_eye/image_raw/compressed": "sensor_msgs/msg/CompressedImage",
+            "/left_eye/camera_info": "sensor_msgs/msg/CameraInfo",
+            "/right_eye/camera_info": "sensor_msgs/msg/CameraInfo",
+        }
+        latched = {c.topic for c in bag.connections if c.ext.offered_qos_profiles}
+        assert latched == {"/tf_static", "/robot_description"}
+        for c in bag.connections:
+            if c.topic in latched:
+                assert c.ext.offered_qos_profiles[0].durability == QosDurability.TRANSIENT_LOCAL
+        msgs: dict[str, list] = {}  # type: ignore[type-arg]
+        for c, t, raw in bag.messages():
+            msgs.setdefault(c.topic, []).append((t, ts.deserialize_cdr(raw, c.msgtype)))
+    [(_, description)] = msgs["/robot_description"]
+    assert description.data == urdf_text(sim.robot)
+    joints = msgs["/joint_states"]
+    assert len(joints) == len(ticks.t_s) == 100
+    assert joints[0][1].name[:2] == ["left_q1", "left_q2"] and joints[0][1].name[-1] == "head_q2"
+    np.testing.assert_allclose(np.array([m.position for _, m in joints]), ticks["q_lb"], atol=1e-12)
+    np.testing.assert_allclose([m.wrench.force.z for _, m in msgs["/tether/load"]], ticks["tether_meas_n"])
+    tree: dict[str, tuple[str, np.ndarray]] = {}
+    for topic in ("/tf_static", "/tf"):
+        for _, m in msgs[topic]:
+            for tf in m.transforms:
+                T = np.eye(4)
+                r = tf.transform.rotation
+                T[:3, :3] = rotation_from_quat([r.w, r.x, r.y, r.z])
+                T[:3, 3] = [tf.transform.translation.x, tf.transform.translation.y, tf.transform.translation.z]
+                tree[tf.child_frame_id] = (tf.header.frame_id, T)
+    T, frame = np.eye(4), "left_palm"
+    while frame != "world":
+        parent, T_p = tree[frame]
+        T, frame = T_p @ T, parent
+    s = sim.model.site("left_palm_site").id
+    assert np.linalg.norm(T[:3, 3] - sim.data.site_xpos[s]) < 1e-3
+    _, img = msgs["/right_eye/image_raw/compressed"][-1]
+    assert img.format == "jpeg" and img.header.frame_id == "right_camera_optical_frame"
+    assert np.asarray(Image.open(io.BytesIO(bytes(img.data)))).shape == (180, 320, 3)
+    _, info = msgs["/right_eye/camera_info"][-1]
+    assert info.p[3] == pytest.approx(-info.k[0] * sim.robot.head.camera.baseline_m)  # Tx = -f B

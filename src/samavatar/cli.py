@@ -44,6 +44,8 @@ def hold_controller_for(sim: Simulator) -> HoldController:
 
 
 def _cmd_sim(args: argparse.Namespace) -> int:
+    if args.log_images > 0.0 and (args.log or args.log_ros2 or args.foxglove):
+        _default_gl_backend()  # the eyes' images
     from samavatar.sim.loop import hover_summary, run
     from samavatar.sim.simulator import Simulator
     from samavatar.sim.world import write_assets
@@ -70,8 +72,9 @@ def _cmd_sim(args: argparse.Namespace) -> int:
             log_path=args.log,
             progress=not args.json and not args.quiet,
             label=f"sim {args.scene}",
-            images_hz=args.log_images if args.log or live else 0.0,
+            images_hz=args.log_images if args.log or live or args.log_ros2 else 0.0,
             live=live,
+            ros2_log=args.log_ros2,
             meta={
                 "seed": args.seed,
                 "controller": "hold",
@@ -684,11 +687,17 @@ def build_parser() -> argparse.ArgumentParser:
         "--log", default=None, help="write every signal at 100 Hz, the robot's frames and model to this MCAP file"
     )
     p.add_argument(
+        "--log-ros2",
+        default=None,
+        metavar="DIR",
+        help="also write the ROS 2 flavour of the log: a rosbag2 (CDR, MCAP storage) that `ros2 bag play` replays",
+    )
+    p.add_argument(
         "--log-images",
         type=float_in(0.0, 100.0),
         default=5.0,
         metavar="HZ",
-        help="with --log: both eyes' images (320 x 180 JPEG) this often; 0: none",
+        help="with --log, --log-ros2 or --foxglove: both eyes' images (320 x 180 JPEG) this often; 0: none",
     )
     add_foxglove_options(p, "in real time")
     p.add_argument("--json", action="store_true", help="print one JSON object")

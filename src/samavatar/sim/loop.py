@@ -343,6 +343,7 @@ def run(
     images_hz: float = 0.0,
     image_size: tuple[int, int] = (320, 180),
     live: SceneSink | None = None,
+    ros2_log: str | Path | None = None,
 ) -> tuple[RunLog, float]:
     """Run the loop for ``duration_s`` from the simulator's current state.
 
@@ -352,6 +353,8 @@ def run(
     the simulator cannot render (no OpenGL), the run goes on without them and says so.
     ``live``: a live view (:class:`samavatar.sim.live.FoxgloveLive`) that gets what the log
     gets; with one the loop keeps to real time, so that a person can watch.
+    ``ros2_log``: also write the ROS 2 flavour of the log there (a rosbag2 directory,
+    :mod:`samavatar.sim.ros2_log`).
     Returns the log and the wall-clock seconds the loop took.
     """
     if not math.isfinite(duration_s) or duration_s <= 0.0:
@@ -362,7 +365,12 @@ def run(
     buf = {k: np.zeros((n, w)) if w > 1 else np.zeros(n) for k, w in SIGNALS.items()}
     info = {"scene": sim.scene, "control_dt_s": sim.control_dt, "physics_dt_s": sim.dt, **(meta or {})}
     sink = McapSink(Path(log_path), info, robot=sim.robot) if log_path is not None else None
-    sinks = [x for x in (sink, live) if x is not None]
+    bag: SceneSink | None = None
+    if ros2_log is not None:
+        from samavatar.sim.ros2_log import Ros2BagSink
+
+        bag = Ros2BagSink(Path(ros2_log), sim.robot)
+    sinks = [x for x in (sink, live, bag) if x is not None]
     every = max(1, round(1.0 / (images_hz * sim.control_dt))) if images_hz > 0.0 and sinks else 0
     bar = _Progress(n, label, progress)
     state = sim.state()
@@ -395,6 +403,8 @@ def run(
     finally:
         if sink is not None:
             sink.close()
+        if bag is not None:
+            bag.close()
         if images_hz > 0.0:
             sim.close()  # the renderer's GL context, before the interpreter tears OpenGL down
         bar.close()

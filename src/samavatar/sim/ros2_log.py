@@ -1,0 +1,216 @@
+"""The ROS 2 flavour of a run's log: a rosbag2 (``metadata.yaml`` + MCAP storage, CDR messages,
+ROS 2 Jazzy types) written by ``rosbags``, with no ROS install, that ``ros2 bag play`` replays
+and RViz or Foxglove show with the URDF.
+
+=========================================== ================================== ==============================
+topic                                       type                               what
+=========================================== ================================== ==============================
+``/tf``                                     tf2_msgs/msg/TFMessage             ``world`` -> ``base_link`` and
+                                                                               the joints, each tick
+``/tf_static``                              tf2_msgs/msg/TFMessage             the fixed frames (transient local)
+``/robot_description``                      std_msgs/msg/String                the URDF (transient local)
+``/joint_states``                           sensor_msgs/msg/JointState         the 12 joints [rad], each tick
+``/mocap/pose``                             geometry_msgs/msg/PoseStamped      what motion capture said
+``/tether/load``                            geometry_msgs/msg/WrenchStamped    the load cell [N] along the rope
+``/left_eye/image_raw/compressed`` (right)  sensor_msgs/msg/CompressedImage    the eyes, when rendered
+``/left_eye/camera_info`` (right)           sensor_msgs/msg/CameraInfo         their pinhole model
+``/rosout``                                 rcl_interfaces/msg/Log             mode changes, faults
+=========================================== ================================== ==============================
+
+Stamps are the simulation's time from 0 (``ros2 bag play --clock`` gives it to the nodes).
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from samavatar.geometry import Array, quat_from_rotation, rotation_from_euler
+from samavatar.params import RobotParams
+from samavatar.sim.loop import SceneSink
+
+ROS_DISTRO = "jazzy"
+
+
+class Ros2BagSink(SceneSink):
+    """A :class:`~samavatar.sim.loop.SceneSink` into a rosbag2 directory ``path`` (replaced)."""
+
+    def __init__(self, path: Path, robot: RobotParams) -> None:
+        from rosbags.rosbag2 import StoragePlugin, Writer
+        from rosbags.typesys import Stores, get_typestore
+
+        super().__init__(robot)
+        assert self.scene is not None
+        self.path = Path(path)
+        if self.path.exists():
+            shutil.rmtree(self.path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._ts = get_typestore(Stores.ROS2_JAZZY)
+        self._w = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self._w.open()
+        self._conns: dict[str, Any] = {}
+        self._joint_names = [j.name for j, _ in sorted(self.scene.moving, key=lambda jk: jk[1])]
+        self._static_done = False
+
+    # ------------------------------------------------------------------ plumbing
+
+    def _conn(self, topic: str, msgtype: str, latched: bool = False) -> Any:
+        c = self._conns.get(topic)
+        if c is None:
+            qos: Any = ()
+            if latched:
+                from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+
+                zero = QosTime(0, 0)
+                qos = [
+                    Qos(
+                        QosHistory.KEEP_LAST,
+                        1,
+                        QosReliability.RELIABLE,
+                        QosDurability.TRANSIENT_LOCAL,
+                        zero,
+                        zero,
+                        QosLiveliness.AUTOMATIC,
+                        zero,
+                        False,
+                    )
+                ]
+            c = self._conns[topic] = self._w.add_connection(
+                topic, msgtype, typestore=self._ts, offered_qos_profiles=qos
+            )
+        return c
+
+    def _put(self, topic: str, msgtype: str, msg: object, t_s: float, latched: bool = False) -> None:
+        ns = max(0, round(t_s * 1e9))
+        self._w.write(self._conn(topic, msgtype, latched), ns, self._ts.serialize_cdr(msg, msgtype))
+
+    def _m(self, name: str) -> Any:
+        return self._ts.types[name]
+
+    def _header(self, t_s: float, frame: str) -> Any:
+        ns = max(0, round(t_s * 1e9))
+        return self._m("std_msgs/msg/Header")(
+            stamp=self._m("builtin_interfaces/msg/Time")(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000),
+            frame_id=frame,
+        )
+
+    def _tf(self, t_s: float, parent: str, child: str, T: Array) -> Any:
+        w, x, y, z = quat_from_rotation(T[:3, :3])
+        p = T[:3, 3]
+        return self._m("geometry_msgs/msg/TransformStamped")(
+            header=self._header(t_s, parent),
+            child_frame_id=child,
+            transform=self._m("geometry_msgs/msg/Transform")(
+                translation=self._m("geometry_msgs/msg/Vector3")(x=float(p[0]), y=float(p[1]), z=float(p[2])),
+                rotation=self._m("geometry_msgs/msg/Quaternion")(x=float(x), y=float(y), z=float(z), w=float(w)),
+            ),
+        )
+
+    # ------------------------------------------------------------------ what a sink gets
+
+    def write(self, row: dict[str, Any], t_s: float) -> None:
+        if self.closed:
+            return
+        scene = self.scene
+        assert scene is not None
+        TF = "tf2_msgs/msg/TFMessage"
+        if not self._static_done:
+            self._static_done = True
+            fixed = [self._tf(t_s, j.parent, j.child, j.origin) for j in scene.fixed]
+            self._put("/tf_static", TF, self._m(TF)(transforms=fixed), t_s, latched=True)
+            from samavatar.urdf import urdf_text
+
+            urdf = urdf_text(scene.robot, scene.sim)
+            self._put("/robot_description", "std_msgs/msg/String", self._m("std_msgs/msg/String")(data=urdf), t_s, True)
+        moving = [
+            self._tf(t_s, a, b, T) for a, b, T in scene.transforms(t_s, row["p_W"], row["euler_rad"], row["q_lb"])
+        ]
+        self._put("/tf", TF, self._m(TF)(transforms=moving), t_s)
+        q = np.asarray(row["q_lb"], dtype=float)
+        js = self._m("sensor_msgs/msg/JointState")(
+            header=self._header(t_s, ""),
+            name=self._joint_names,
+            position=q.copy(),
+            velocity=np.zeros(0),
+            effort=np.zeros(0),
+        )
+        self._put("/joint_states", "sensor_msgs/msg/JointState", js, t_s)
+        R = rotation_from_euler(*(float(a) for a in row["euler_meas_rad"]))
+        w, x, y, z = quat_from_rotation(R)
+        p = np.asarray(row["p_meas_W"], dtype=float)
+        pose = self._m("geometry_msgs/msg/PoseStamped")(
+            header=self._header(t_s, "world"),
+            pose=self._m("geometry_msgs/msg/Pose")(
+                position=self._m("geometry_msgs/msg/Point")(x=float(p[0]), y=float(p[1]), z=float(p[2])),
+                orientation=self._m("geometry_msgs/msg/Quaternion")(x=float(x), y=float(y), z=float(z), w=float(w)),
+            ),
+        )
+        self._put("/mocap/pose", "geometry_msgs/msg/PoseStamped", pose, t_s)
+        V3 = self._m("geometry_msgs/msg/Vector3")
+        load = self._m("geometry_msgs/msg/WrenchStamped")(
+            header=self._header(t_s, "tether_attach"),
+            wrench=self._m("geometry_msgs/msg/Wrench")(
+                force=V3(x=0.0, y=0.0, z=float(row["tether_meas_n"])), torque=V3(x=0.0, y=0.0, z=0.0)
+            ),
+        )
+        self._put("/tether/load", "geometry_msgs/msg/WrenchStamped", load, t_s)
+
+    def eyes(self, t_s: float, images: tuple[Array, Array]) -> None:
+        if self.closed:
+            return
+        from samavatar.sim.scene_log import encode_jpeg
+
+        h, w = images[0].shape[:2]
+        cam = self.robot_camera()
+        f = 0.5 * h / math.tan(0.5 * cam.vertical_fov_rad)
+        for eye, image in zip(("left", "right"), images, strict=True):
+            frame = f"{eye}_camera_optical_frame"
+            data = np.frombuffer(encode_jpeg(image), dtype=np.uint8)
+            img = self._m("sensor_msgs/msg/CompressedImage")(header=self._header(t_s, frame), format="jpeg", data=data)
+            self._put(f"/{eye}_eye/image_raw/compressed", "sensor_msgs/msg/CompressedImage", img, t_s)
+            tx = 0.0 if eye == "left" else -f * cam.baseline_m
+            info = self._m("sensor_msgs/msg/CameraInfo")(
+                header=self._header(t_s, frame),
+                height=h,
+                width=w,
+                distortion_model="plumb_bob",
+                d=np.zeros(5),
+                k=np.array([f, 0.0, w / 2, 0.0, f, h / 2, 0.0, 0.0, 1.0]),
+                r=np.eye(3).ravel(),
+                p=np.array([f, 0.0, w / 2, tx, 0.0, f, h / 2, 0.0, 0.0, 0.0, 1.0, 0.0]),
+                binning_x=0,
+                binning_y=0,
+                roi=self._m("sensor_msgs/msg/RegionOfInterest")(
+                    x_offset=0, y_offset=0, height=0, width=0, do_rectify=False
+                ),
+            )
+            self._put(f"/{eye}_eye/camera_info", "sensor_msgs/msg/CameraInfo", info, t_s)
+
+    def robot_camera(self) -> Any:
+        assert self.scene is not None
+        return self.scene.robot.head.camera
+
+    def event(self, t_s: float, text: str, level: str = "info") -> None:
+        if self.closed:
+            return
+        ns = max(0, round(t_s * 1e9))
+        lv = {"info": 20, "warning": 30, "error": 40}[level]  # rcl_interfaces/msg/Log INFO, WARN, ERROR
+        log = self._m("rcl_interfaces/msg/Log")(
+            stamp=self._m("builtin_interfaces/msg/Time")(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000),
+            level=lv,
+            name="samavatar",
+            msg=text,
+            file="",
+            function="",
+            line=0,
+        )
+        self._put("/rosout", "rcl_interfaces/msg/Log", log, t_s)
+
+    def close(self) -> None:
+        if not self.closed:
+            self.closed = True
+            self._w.close()
