@@ -458,6 +458,7 @@ def _cmd_tasks(args: argparse.Namespace) -> int:
             faults=args.fault,
             world=args.world,
             controller=args.controller,
+            foxglove_port=args.foxglove_port if args.foxglove else None,
             log=None
             if args.log is None
             else (
@@ -827,8 +828,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--log",
         metavar="PATH",
         default=None,
-        help="write every signal at 100 Hz to this MCAP file (with 'all': PATH_task.mcap)",
+        help="write every signal at 100 Hz, the robot's frames and model to this MCAP (with 'all': PATH_task.mcap)",
     )
+    add_foxglove_options(p, "in real time")
     add_world_option(p)
     add_controller_option(p)
     p.set_defaults(func=_cmd_tasks, command="tasks")

@@ -11,6 +11,7 @@ worst figures.
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import replace
@@ -39,8 +40,10 @@ def run_task(
     log: str | Path | None = None,
     world: WorldSpec | None = None,
     controller: BaseMode = "proposed",
+    foxglove_port: int | None = None,
 ) -> dict[str, Any]:
     """Run one task; with ``video`` an MP4 of it from the chase camera (or the robot's head) is written there.
+    With ``foxglove_port`` the run is served live to Foxglove there and keeps to real time.
     ``faults`` are injected into the world (their start times count from the task's start); what the
     onboard stack's health monitor saw is reported under ``faults_seen``."""
     if task not in TASKS:
@@ -63,14 +66,21 @@ def run_task(
         robot.sim.inject(replace(f, start_s=f.start_s + robot.sim.time))
     if log is not None:
         robot.start_log(Path(log), {"task": task, "seed": seed, "operator": operator})
+    if foxglove_port is not None:
+        sys.stderr.write(f"Foxglove: open connection {robot.start_live(foxglove_port)} (the run keeps to real time)\n")
     op = LocalOperator(robot)
     monitor = TaskMonitor(robot.sim, layout)
     recorder = VideoRecorder(robot.sim, video, video_camera) if video is not None else None
+    wall0, sim0 = time.perf_counter(), robot.sim.time
 
     def on_step() -> None:
         monitor.step()
         if recorder is not None:
             recorder.step()
+        if foxglove_port is not None:  # in step with the wall clock, for the person watching
+            ahead = (robot.sim.time - sim0) - (time.perf_counter() - wall0)
+            if ahead > 0.0:
+                time.sleep(ahead)
 
     op.on_step = on_step
     t0_wall, t0 = time.perf_counter(), robot.sim.time
