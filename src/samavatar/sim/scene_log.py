@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 from foxglove import messages as fm
 
-from samavatar.geometry import Array, quat_from_rotation, rotation_from_euler
+from samavatar.geometry import Array, quat_from_rotation, rotation_from_quat
 from samavatar.params import DEFAULT_ROBOT, DEFAULT_SIM, RobotParams, SimParams
 from samavatar.urdf import describe, urdf_text
 
@@ -41,6 +41,8 @@ MODEL_TOPIC = "/robot_model"
 EVENTS_TOPIC = "/events"
 WORLD_FRAME = "world"
 EYES = ("left", "right")
+Vec = tuple[float, ...]
+Quat = tuple[float, ...]
 
 DESCRIPTION_SCHEMA = {
     "title": "samavatar.RobotDescription",
@@ -104,24 +106,72 @@ class SceneEncoder:
         index |= {f"right_q{i + 1}": n_arm + i for i in range(n_arm)}
         index |= {f"head_q{i + 1}": 2 * n_arm + i for i in range(robot.head.chain.dof)}
         self.moving = [(j, index[j.name]) for j in self.description.joints if j.kind == "revolute"]
+        self._moving = [
+            (
+                j.parent,
+                j.child,
+                tuple(float(v) for v in j.origin[:3, 3]),
+                tuple(float(v) for v in quat_from_rotation(j.origin[:3, :3])),
+                k,
+            )
+            for j, k in self.moving
+        ]
         self.fixed = [j for j in self.description.joints if j.kind == "fixed"]
         self._tf_schema = fm.FrameTransforms.get_schema()
 
     # ------------------------------------------------------------------ the frames
 
+    def frame_poses(self, p_W: Array, euler_rad: Array, q_lb: Array) -> list[tuple[str, str, Vec, Quat]]:
+        """(parent, child, translation, quaternion (w, x, y, z)) of the body and every moving joint
+        at one instant: a joint's child turns about the z of its origin, so its translation is the
+        origin's and its rotation q_origin (x) (cos q/2, 0, 0, sin q/2). Plain floats: a log writes
+        this every tick."""
+        phi, theta, psi = (0.5 * float(a) for a in euler_rad)
+        cf, sf, ct, st, cp, sp = (
+            math.cos(phi),
+            math.sin(phi),
+            math.cos(theta),
+            math.sin(theta),
+            math.cos(psi),
+            math.sin(psi),
+        )
+        q_WB = (
+            cf * ct * cp + sf * st * sp,
+            sf * ct * cp - cf * st * sp,
+            cf * st * cp + sf * ct * sp,
+            cf * ct * sp - sf * st * cp,
+        )
+        out: list[tuple[str, str, Vec, Quat]] = [
+            (WORLD_FRAME, "base_link", (float(p_W[0]), float(p_W[1]), float(p_W[2])), q_WB)
+        ]
+        for parent, child, t, (w, x, y, z), k in self._moving:
+            h = 0.5 * float(q_lb[k])
+            c, s = math.cos(h), math.sin(h)
+            out.append((parent, child, t, (w * c - z * s, x * c + y * s, y * c - x * s, z * c + w * s)))
+        return out
+
     def transforms(self, t_s: float, p_W: Array, euler_rad: Array, q_lb: Array) -> list[tuple[str, str, Array]]:
-        """(parent, child, T) of the body and every moving joint at one instant."""
-        T_WB = np.eye(4)
-        T_WB[:3, :3] = rotation_from_euler(*(float(a) for a in euler_rad))
-        T_WB[:3, 3] = p_W
-        out = [(WORLD_FRAME, "base_link", T_WB)]
-        out += [(j.parent, j.child, j.origin @ _rz(float(q_lb[k]))) for j, k in self.moving]
+        """:meth:`frame_poses` as (parent, child, 4 x 4 transform)."""
+        out = []
+        for parent, child, t, q in self.frame_poses(p_W, euler_rad, q_lb):
+            T = np.eye(4)
+            T[:3, :3], T[:3, 3] = rotation_from_quat(q), t
+            out.append((parent, child, T))
         return out
 
     def tick(self, row: dict[str, Any]) -> list[tuple[str, Any, str, bytes]]:
         """The ``/tf`` message of one tick row of :mod:`samavatar.sim.loop`."""
-        t = float(row["t_s"])
-        tfs = [_transform(t, a, b, T) for a, b, T in self.transforms(t, row["p_W"], row["euler_rad"], row["q_lb"])]
+        stamp = _stamp(float(row["t_s"]))
+        tfs = [
+            fm.FrameTransform(
+                timestamp=stamp,
+                parent_frame_id=parent,
+                child_frame_id=child,
+                translation=fm.Vector3(x=t[0], y=t[1], z=t[2]),
+                rotation=fm.Quaternion(x=q[1], y=q[2], z=q[3], w=q[0]),
+            )
+            for parent, child, t, q in self.frame_poses(row["p_W"], row["euler_rad"], row["q_lb"])
+        ]
         return [(TF_TOPIC, self._tf_schema, "protobuf", fm.FrameTransforms(transforms=tfs).encode())]
 
     # ------------------------------------------------------------------ once per log
