@@ -325,8 +325,11 @@ def test_video_size_must_be_a_zed_mini_image() -> None:
     VideoConfig(1280, 720)
 
 
-def test_video_frames_are_streamed_with_timestamps() -> None:
-    s = _start(video=VideoConfig(width=96, height=54, fps=10.0))
+def test_video_frames_are_streamed_with_timestamps(tmp_path: Path) -> None:
+    robot = RobotSide("rig")
+    robot.start_log(tmp_path / "teleop.mcap")
+    s = TeleopServer(robot, "127.0.0.1", 0, video=VideoConfig(width=96, height=54, fps=10.0))
+    s.run_in_thread()
     try:
         with connect(_ws_url(s)) as ws:
             frames = []
@@ -342,6 +345,25 @@ def test_video_frames_are_streamed_with_timestamps() -> None:
             assert frames[-1][0]["t_capture_s"] > frames[0][0]["t_capture_s"]
     finally:
         s.shutdown()
+    # the page's frames went into the log too, split into the two eyes (at most 5 Hz)
+    from mcap.reader import make_reader
+
+    with (tmp_path / "teleop.mcap").open("rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None and summary.statistics is not None
+    counts = {c.topic: summary.statistics.channel_message_counts[c.id] for c in summary.channels.values()}
+    assert counts["/left_eye/compressed"] == counts["/right_eye/compressed"] >= 1
+    assert counts["/left_eye/compressed"] <= 5 * counts["/samavatar/tick"] / 100 + 1
+    import io
+
+    from mcap_protobuf.decoder import DecoderFactory
+    from PIL import Image
+
+    with (tmp_path / "teleop.mcap").open("rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        _, _, _, img = next(reader.iter_decoded_messages(topics=["/right_eye/compressed"]))
+    assert img.frame_id == "right_camera_optical_frame"
+    assert np.asarray(Image.open(io.BytesIO(img.data))).shape == (54, 96, 3)  # one eye: half the frame
 
 
 def test_record_and_replay(tmp_path: Path) -> None:

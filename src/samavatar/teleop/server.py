@@ -32,6 +32,7 @@ import contextlib
 import hmac
 import json
 import logging
+import math
 import secrets
 import ssl
 import sys
@@ -168,6 +169,7 @@ class RobotSide:
         self.task_status: Callable[[], dict[str, Any]] | None = None
         self._sink: McapSink | None = None
         self._live: SceneSink | None = None  # a live Foxglove view (samavatar.sim.live)
+        self._eyes_logged_t = -math.inf
 
     def start_log(self, path: Path, meta: dict[str, Any] | None = None) -> None:
         """Stream every tick (truth, sensors, commands) to an MCAP file that survives a crash."""
@@ -183,6 +185,25 @@ class RobotSide:
         with self.lock:
             self._live = live
         return live.url
+
+    LOG_EYES_HZ = 5.0  # the page's frames into the log and the live view at most this often
+
+    def log_eyes(self, t_s: float, side_by_side_jpeg: bytes) -> None:
+        """One of the page's frames (left | right, one JPEG) into the log and the live view, if
+        open and if the last one is 1 / LOG_EYES_HZ old."""
+        if (self._sink is None and self._live is None) or t_s - self._eyes_logged_t < 1.0 / self.LOG_EYES_HZ:
+            return
+        import io
+
+        from PIL import Image
+
+        self._eyes_logged_t = t_s
+        both = np.asarray(Image.open(io.BytesIO(side_by_side_jpeg)).convert("RGB"))
+        w = both.shape[1] // 2
+        with self.lock:
+            for sink in (self._sink, self._live):
+                if sink is not None:
+                    sink.eyes(t_s, (both[:, :w], both[:, w : 2 * w]))
 
     def log_event(self, t_s: float, text: str, level: str = "info") -> None:
         """An event (mode change, fault) into the log and the live view, if open (foxglove.Log on /events)."""
@@ -869,6 +890,10 @@ class TeleopServer:
                         "layout": "left|right",
                     }
                     self._send_frame_threadsafe(encode_frame(header, jpeg))
+                    try:
+                        self.robot.log_eyes(t_capture, jpeg)
+                    except Exception:  # the log's images are a nicety: the page's video goes on
+                        log.exception("eyes not logged")
                 # adapt: slower when the robot loop is late or drawing cannot keep up, back up when calm
                 now, busy_s = time.perf_counter(), time.perf_counter() - t0
                 late = self.robot.lag_ticks > lag_seen
