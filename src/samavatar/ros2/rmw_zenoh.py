@@ -1,0 +1,327 @@
+"""ROS 2 nodes on Zenoh the way rmw_zenoh_cpp (ROS 2's tier-1 Zenoh middleware) puts them on the
+wire, so that ROS 2 programs and this package see each other without a ROS install.
+
+The rules, from rmw_zenoh's design document (docs/design.md) and its liveliness and QoS code:
+
+- a topic's **key expression** is ``<domain_id>/<fully qualified name without its leading and
+  trailing slash>/<DDS type name>/<type hash>``, e.g.
+  ``0/chatter/std_msgs::msg::dds_::String_/RIHS01_df66...``; the DDS type name of
+  ``pkg/msg/Name`` is ``pkg::msg::dds_::Name_``; the hash is REP-2016's RIHS01 (computed here by
+  rosbags from the type's definition);
+- every entity declares a **liveliness token** ``@ros2_lv/<domain>/<session id>/<node id>/<entity
+  id>/<kind>/<enclave>/<namespace>/<node name>[/<topic>/<type>/<hash>/<qos>]`` with each ``/``
+  inside a name replaced by ``%`` (an empty name is ``%``), kind ``NN`` node, ``MP`` publisher,
+  ``MS`` subscription, ``SS`` / ``SC`` service server / client;
+- the **QoS** in a token is ``R:D:H,depth:DLs,DLns:LSs,LSns:LV,LLs,LLns`` where each field is the
+  rmw enum's integer (or number) if it differs from rmw_zenoh's default (reliable, volatile, keep
+  last 42, infinite deadline, lifespan and lease, automatic liveliness) and empty if not;
+- a publication carries a 33-byte **attachment**: sequence number (int64 LE), source time [ns
+  since the UNIX epoch] (int64 LE), the GID's length (1 byte, 16), the publisher's GID (16
+  bytes); the GID is XXH3-128 of the entity's liveliness key expression (low 64 bits, then high
+  64 bits, little-endian);
+- sessions are Zenoh peers or clients of a router on ``tcp/localhost:7447``; payloads are CDR.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+ADMIN_SPACE = "@ros2_lv"
+ROUTER_ENDPOINT = "tcp/localhost:7447"
+ATTACHMENT_SIZE = 33
+GID_SIZE = 16
+KINDS = ("NN", "MP", "MS", "SS", "SC")
+
+# rmw's QoS enums (rmw/types.h; the same integers as rosbags.interfaces)
+RELIABLE, BEST_EFFORT = 1, 2
+TRANSIENT_LOCAL, VOLATILE = 1, 2
+KEEP_LAST, KEEP_ALL = 1, 2
+AUTOMATIC, MANUAL_BY_TOPIC = 1, 3
+INFINITE = (9223372036, 854775807)  # RMW_DURATION_INFINITE (sec, nsec)
+
+
+def dds_type_name(ros_type: str) -> str:
+    """``std_msgs/msg/String`` -> ``std_msgs::msg::dds_::String_`` (how CDR types are named)."""
+    parts = ros_type.split("/")
+    if len(parts) != 3 or not all(parts) or parts[1] not in ("msg", "srv", "action"):
+        raise ValueError(f"a ROS 2 type is package/msg/Name (or srv, action), got {ros_type!r}")
+    pkg, kind, name = parts
+    return f"{pkg}::{kind}::dds_::{name}_"
+
+
+def mangle(name: str) -> str:
+    """A name inside a liveliness token: every ``/`` as ``%``; an empty name is ``%``."""
+    return name.replace("/", "%") if name else "%"
+
+
+def fully_qualified(topic: str, namespace: str = "") -> str:
+    """``chatter`` in ``/robot1`` -> ``/robot1/chatter``; an absolute name stays as it is."""
+    if not topic or any(c.isspace() for c in topic):
+        raise ValueError(f"a topic name must be non-empty and without spaces, got {topic!r}")
+    if topic.startswith("/"):
+        return topic
+    ns = namespace.strip("/")
+    return f"/{ns}/{topic}" if ns else f"/{topic}"
+
+
+def topic_keyexpr(domain_id: int, topic: str, ros_type: str, type_hash: str, namespace: str = "") -> str:
+    """The key expression a topic's data travels on."""
+    if not 0 <= domain_id <= 232:
+        raise ValueError(f"ROS_DOMAIN_ID must be in [0, 232], got {domain_id}")
+    return f"{domain_id}/{fully_qualified(topic, namespace).strip('/')}/{dds_type_name(ros_type)}/{type_hash}"
+
+
+@dataclass(frozen=True)
+class Qos:
+    """A QoS profile in rmw's terms (defaults: rmw_zenoh's)."""
+
+    reliability: int = RELIABLE
+    durability: int = VOLATILE
+    history: int = KEEP_LAST
+    depth: int = 42
+    deadline: tuple[int, int] = INFINITE
+    lifespan: tuple[int, int] = INFINITE
+    liveliness: int = AUTOMATIC
+    liveliness_lease: tuple[int, int] = INFINITE
+
+    def keyexpr(self) -> str:
+        """The compact form of the liveliness token (a field only where it differs from the default)."""
+        d = Qos()
+
+        def f(v: object, default: object) -> str:
+            return "" if v == default else str(v)
+
+        return (
+            f"{f(self.reliability, d.reliability)}:{f(self.durability, d.durability)}:"
+            f"{f(self.history, d.history)},{f(self.depth, d.depth)}:"
+            f"{f(self.deadline[0], d.deadline[0])},{f(self.deadline[1], d.deadline[1])}:"
+            f"{f(self.lifespan[0], d.lifespan[0])},{f(self.lifespan[1], d.lifespan[1])}:"
+            f"{f(self.liveliness, d.liveliness)},{f(self.liveliness_lease[0], d.liveliness_lease[0])},"
+            f"{f(self.liveliness_lease[1], d.liveliness_lease[1])}"
+        )
+
+
+SENSOR_QOS = Qos(reliability=BEST_EFFORT, depth=5)  # rclcpp's SensorDataQoS
+LATCHED_QOS = Qos(durability=TRANSIENT_LOCAL, depth=1)  # /tf_static, /robot_description
+
+
+def node_token(domain_id: int, zid: str, node_id: int, name: str, namespace: str = "", enclave: str = "") -> str:
+    """A node's liveliness key expression."""
+    return f"{ADMIN_SPACE}/{domain_id}/{zid}/{node_id}/{node_id}/NN/{mangle(enclave)}/{mangle(namespace)}/{name}"
+
+
+def entity_token(
+    domain_id: int,
+    zid: str,
+    node_id: int,
+    entity_id: int,
+    kind: str,
+    node: str,
+    topic: str,
+    ros_type: str,
+    type_hash: str,
+    qos: Qos,
+    namespace: str = "",
+    enclave: str = "",
+) -> str:
+    """A publisher's, subscription's, service's or client's liveliness key expression."""
+    if kind not in KINDS[1:]:
+        raise ValueError(f"entity kind must be one of {', '.join(KINDS[1:])}, got {kind!r}")
+    return (
+        f"{ADMIN_SPACE}/{domain_id}/{zid}/{node_id}/{entity_id}/{kind}/{mangle(enclave)}/{mangle(namespace)}/"
+        f"{node}/{mangle(fully_qualified(topic, namespace))}/{dds_type_name(ros_type)}/{type_hash}/{qos.keyexpr()}"
+    )
+
+
+def entity_gid(token: str) -> bytes:
+    """The 16-byte GID rmw_zenoh derives from an entity's liveliness key expression."""
+    import xxhash
+
+    h = xxhash.xxh3_128_intdigest(token.encode())
+    return (h & (2**64 - 1)).to_bytes(8, "little") + (h >> 64).to_bytes(8, "little")
+
+
+def encode_attachment(seq: int, t_ns: int, gid: bytes) -> bytes:
+    """The 33 bytes that travel with every publication."""
+    if len(gid) != GID_SIZE:
+        raise ValueError(f"a GID has {GID_SIZE} bytes, got {len(gid)}")
+    return struct.pack("<qqB", seq, t_ns, GID_SIZE) + gid
+
+
+def decode_attachment(data: bytes | None) -> tuple[int, int, bytes]:
+    """(sequence number, source time [ns], GID) of an attachment; ValueError names what is wrong."""
+    if data is None or len(data) != ATTACHMENT_SIZE:
+        raise ValueError(
+            f"an rmw_zenoh attachment has {ATTACHMENT_SIZE} bytes, got {None if data is None else len(data)}"
+        )
+    seq, t_ns, n = struct.unpack_from("<qqB", data)
+    if n != GID_SIZE:
+        raise ValueError(f"the attachment's GID length must be {GID_SIZE}, got {n}")
+    return seq, t_ns, bytes(data[17:])
+
+
+def session_config(mode: str = "peer", connect: str = ROUTER_ENDPOINT, listen: str | None = None) -> Any:
+    """A Zenoh configuration as rmw_zenoh's defaults have it (no multicast scouting; gossip on)."""
+    import json
+
+    import zenoh
+
+    if mode not in ("peer", "client", "router"):
+        raise ValueError(f"zenoh mode must be peer, client or router, got {mode!r}")
+    c = zenoh.Config()
+    c.insert_json5("mode", json.dumps(mode))
+    if mode != "router":
+        c.insert_json5("connect/endpoints", json.dumps([connect]))
+    if listen is not None:
+        c.insert_json5("listen/endpoints", json.dumps([listen]))
+    c.insert_json5("scouting/multicast/enabled", "false")
+    return c
+
+
+class Publisher:
+    """A ROS 2 publisher: its liveliness token, its Zenoh publisher, CDR and the attachment."""
+
+    def __init__(self, node: Node, entity_id: int, topic: str, ros_type: str, qos: Qos) -> None:
+        self.node, self.topic, self.ros_type, self.qos = node, topic, ros_type, qos
+        ts = node.typestore
+        self.type_hash = ts.hash_rihs01(ros_type)
+        self.keyexpr = topic_keyexpr(node.domain_id, topic, ros_type, self.type_hash, node.namespace)
+        self.token = entity_token(
+            node.domain_id,
+            node.zid,
+            node.node_id,
+            entity_id,
+            "MP",
+            node.name,
+            topic,
+            ros_type,
+            self.type_hash,
+            qos,
+            node.namespace,
+        )
+        self.gid = entity_gid(self.token)
+        self._liveliness = node.session.liveliness().declare_token(self.token)
+        self._pub = node.session.declare_publisher(self.keyexpr)
+        self.seq = 0
+        self._lock = threading.Lock()
+
+    def publish(self, msg: object) -> None:
+        """Serialise ``msg`` (a rosbags message of ``ros_type``) and put it with its attachment."""
+        data = self.node.typestore.serialize_cdr(msg, self.ros_type)
+        with self._lock:
+            self.seq += 1
+            att = encode_attachment(self.seq, time.time_ns(), self.gid)
+            self._pub.put(bytes(data), attachment=att)
+
+    def close(self) -> None:
+        self._pub.undeclare()
+        self._liveliness.undeclare()
+
+
+class Subscription:
+    """A ROS 2 subscription: its liveliness token and a Zenoh subscriber that decodes CDR; a
+    sample that does not decode or carries a bad attachment is counted and dropped."""
+
+    def __init__(
+        self, node: Node, entity_id: int, topic: str, ros_type: str, qos: Qos, callback: Callable[[Any, int], None]
+    ) -> None:
+        self.node, self.topic, self.ros_type = node, topic, ros_type
+        ts = node.typestore
+        self.type_hash = ts.hash_rihs01(ros_type)
+        self.keyexpr = topic_keyexpr(node.domain_id, topic, ros_type, self.type_hash, node.namespace)
+        self.token = entity_token(
+            node.domain_id,
+            node.zid,
+            node.node_id,
+            entity_id,
+            "MS",
+            node.name,
+            topic,
+            ros_type,
+            self.type_hash,
+            qos,
+            node.namespace,
+        )
+        self.rejected = 0
+        self._callback = callback
+        self._liveliness = node.session.liveliness().declare_token(self.token)
+        self._sub = node.session.declare_subscriber(self.keyexpr, self._on_sample)
+
+    def _on_sample(self, sample: Any) -> None:
+        try:
+            _, t_ns, _ = decode_attachment(None if sample.attachment is None else bytes(sample.attachment))
+            msg = self.node.typestore.deserialize_cdr(bytes(sample.payload), self.ros_type)
+        except Exception:  # a bad sample from the network: counted, never passed on
+            self.rejected += 1
+            return
+        self._callback(msg, t_ns)
+
+    def close(self) -> None:
+        self._sub.undeclare()
+        self._liveliness.undeclare()
+
+
+class Node:
+    """One ROS 2 node on its own Zenoh session (a peer of the router, as rmw_zenoh does)."""
+
+    def __init__(
+        self,
+        name: str,
+        *,
+        namespace: str = "",
+        domain_id: int = 0,
+        mode: str = "peer",
+        connect: str = ROUTER_ENDPOINT,
+        distro: str = "jazzy",
+    ) -> None:
+        import zenoh
+        from rosbags.typesys import Stores, get_typestore
+
+        stores = {"jazzy": Stores.ROS2_JAZZY, "kilted": Stores.ROS2_KILTED}  # their type hashes differ
+        if distro not in stores:
+            raise ValueError(f"ROS 2 distro must be one of {', '.join(stores)}, got {distro!r}")
+        if not name or "/" in name:
+            raise ValueError(f"a node name must be non-empty and without '/', got {name!r}")
+        self.name, self.namespace, self.domain_id = name, namespace, domain_id
+        self.typestore = get_typestore(stores[distro])
+        self.session = zenoh.open(session_config(mode, connect))
+        self.zid = str(self.session.info.zid())
+        self.node_id = 0
+        self.token = node_token(domain_id, self.zid, self.node_id, name, namespace)
+        self._liveliness = self.session.liveliness().declare_token(self.token)
+        self._next_id = 10
+        self._entities: list[Publisher | Subscription] = []
+
+    def msg(self, ros_type: str, **fields: Any) -> Any:
+        """A message of ``ros_type`` (rosbags' class for it)."""
+        return self.typestore.types[ros_type](**fields)
+
+    def stamp(self, t_s: float) -> Any:
+        ns = max(0, round(t_s * 1e9)) if math.isfinite(t_s) else 0
+        return self.msg("builtin_interfaces/msg/Time", sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+    def publisher(self, topic: str, ros_type: str, qos: Qos = Qos(depth=10)) -> Publisher:
+        p = Publisher(self, self._next_id, topic, ros_type, qos)
+        self._next_id += 1
+        self._entities.append(p)
+        return p
+
+    def subscription(
+        self, topic: str, ros_type: str, callback: Callable[[Any, int], None], qos: Qos = Qos(depth=10)
+    ) -> Subscription:
+        s = Subscription(self, self._next_id, topic, ros_type, qos, callback)
+        self._next_id += 1
+        self._entities.append(s)
+        return s
+
+    def close(self) -> None:
+        for e in self._entities:
+            e.close()
+        self._liveliness.undeclare()
+        self.session.close()

@@ -1,0 +1,178 @@
+"""rmw_zenoh's wire conventions: golden strings from its design document, and a node publishing
+through a Zenoh router on loopback to a subscriber that uses only zenoh and rosbags' CDR."""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+from rosbags.typesys import Stores, get_typestore
+
+from samavatar.ros2 import rmw_zenoh as rz
+
+STRING_HASH = "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18"  # the design document's
+ADD_TWO_INTS_HASH = "RIHS01_e118de6bf5eeb66a2491b5bda11202e7b68f198d6f67922cf30364858239c81a"
+
+
+def test_key_expressions_and_type_names_are_the_design_documents() -> None:
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    assert ts.hash_rihs01("std_msgs/msg/String") == STRING_HASH  # the library's RIHS01 against the document's
+    assert rz.dds_type_name("std_msgs/msg/String") == "std_msgs::msg::dds_::String_"
+    assert (
+        rz.topic_keyexpr(0, "chatter", "std_msgs/msg/String", STRING_HASH)
+        == f"0/chatter/std_msgs::msg::dds_::String_/{STRING_HASH}"
+    )
+    assert (
+        rz.topic_keyexpr(0, "chatter", "std_msgs/msg/String", STRING_HASH, namespace="/robot1")
+        == f"0/robot1/chatter/std_msgs::msg::dds_::String_/{STRING_HASH}"
+    )
+    assert (
+        rz.topic_keyexpr(2, "/add_two_ints", "example_interfaces/srv/AddTwoInts", ADD_TWO_INTS_HASH)
+        == f"2/add_two_ints/example_interfaces::srv::dds_::AddTwoInts_/{ADD_TWO_INTS_HASH}"
+    )
+    for bad in ("String", "std_msgs/String", "std_msgs/foo/String", "a//b"):
+        with pytest.raises(ValueError, match="package/msg/Name"):
+            rz.dds_type_name(bad)
+    with pytest.raises(ValueError, match="ROS_DOMAIN_ID"):
+        rz.topic_keyexpr(300, "chatter", "std_msgs/msg/String", STRING_HASH)
+
+
+def test_liveliness_tokens_and_qos_are_the_design_documents() -> None:
+    assert rz.node_token(2, "aac3178e146ba6f1fc6e6a4085e77f21", 0, "listener") == (
+        "@ros2_lv/2/aac3178e146ba6f1fc6e6a4085e77f21/0/0/NN/%/%/listener"
+    )
+    sub = rz.entity_token(
+        2,
+        "aac3178e146ba6f1fc6e6a4085e77f21",
+        0,
+        10,
+        "MS",
+        "listener",
+        "chatter",
+        "std_msgs/msg/String",
+        STRING_HASH,
+        rz.Qos(depth=10),
+    )
+    assert sub == (
+        "@ros2_lv/2/aac3178e146ba6f1fc6e6a4085e77f21/0/10/MS/%/%/listener/%chatter/std_msgs::msg::dds_::String_/"
+        f"{STRING_HASH}/::,10:,:,:,,"
+    )
+    pub = rz.entity_token(
+        2,
+        "8b20917502ee955ac4476e0266340d5c",
+        0,
+        10,
+        "MP",
+        "talker",
+        "/chatter",
+        "std_msgs/msg/String",
+        STRING_HASH,
+        rz.Qos(depth=7),
+    )
+    assert pub.endswith(f"/0/10/MP/%/%/talker/%chatter/std_msgs::msg::dds_::String_/{STRING_HASH}/::,7:,:,:,,")
+    # non-default fields are the rmw enums' integers, defaults stay empty
+    assert rz.Qos().keyexpr() == "::,:,:,:,,"
+    assert rz.SENSOR_QOS.keyexpr() == "2::,5:,:,:,,"
+    assert rz.LATCHED_QOS.keyexpr() == ":1:,1:,:,:,,"
+    assert rz.Qos(history=rz.KEEP_ALL, deadline=(1, 500)).keyexpr() == "::2,:1,500:,:,,"
+    assert rz.mangle("/robot1/arm") == "%robot1%arm" and rz.mangle("") == "%"
+    with pytest.raises(ValueError, match="entity kind"):
+        rz.entity_token(0, "z", 0, 1, "NN", "n", "t", "std_msgs/msg/String", STRING_HASH, rz.Qos())
+
+
+def test_the_attachment_is_33_bytes_and_bad_ones_are_named() -> None:
+    gid = rz.entity_gid("@ros2_lv/0/z/0/10/MP/%/%/n/%t/std_msgs::msg::dds_::String_/h/::,:,:,:,,")
+    assert len(gid) == 16 and gid == rz.entity_gid(
+        "@ros2_lv/0/z/0/10/MP/%/%/n/%t/std_msgs::msg::dds_::String_/h/::,:,:,:,,"
+    )
+    a = rz.encode_attachment(7, 1_700_000_000_123_456_789, gid)
+    assert len(a) == 33 and a[:8] == (7).to_bytes(8, "little") and a[16] == 16 and a[17:] == gid
+    assert rz.decode_attachment(a) == (7, 1_700_000_000_123_456_789, gid)
+    for bad, why in ((a[:32], "33 bytes"), (None, "33 bytes"), (a[:16] + b"\x08" + a[17:], "GID length")):
+        with pytest.raises(ValueError, match=why):
+            rz.decode_attachment(bad)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@pytest.fixture
+def router() -> Iterator[str]:
+    import zenoh
+
+    endpoint = f"tcp/127.0.0.1:{_free_port()}"
+    r = zenoh.open(rz.session_config("router", listen=endpoint))
+    try:
+        yield endpoint
+    finally:
+        r.close()
+
+
+def test_a_node_publishes_through_a_router_to_a_plain_zenoh_subscriber(router: str) -> None:
+    """A `JointState` from a node (peer of the router): a subscriber session using only zenoh and
+    rosbags' CDR receives it on the documented key expression, with the attachment; it sees the
+    node's and the publisher's liveliness tokens; the package's own subscription decodes it and
+    drops a sample that is not CDR."""
+    import zenoh
+
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    want_key = rz.topic_keyexpr(
+        0, "joint_states", "sensor_msgs/msg/JointState", ts.hash_rihs01("sensor_msgs/msg/JointState")
+    )
+    plain = zenoh.open(rz.session_config("client", connect=router))
+    got: list[tuple[str, bytes, bytes]] = []
+    tokens: list[str] = []
+    lock = threading.Lock()
+
+    def on_data(s: zenoh.Sample) -> None:
+        with lock:
+            got.append((str(s.key_expr), bytes(s.payload), bytes(s.attachment) if s.attachment else b""))
+
+    def on_token(s: zenoh.Sample) -> None:
+        with lock:
+            tokens.append(str(s.key_expr))
+
+    plain.declare_subscriber("0/**", on_data)
+    plain.liveliness().declare_subscriber("@ros2_lv/0/**", on_token, history=True)
+    node = rz.Node("sim", connect=router)
+    received: list[object] = []
+    node.subscription("joint_states", "sensor_msgs/msg/JointState", lambda m, t: received.append(m))
+    pub = node.publisher("joint_states", "sensor_msgs/msg/JointState")
+    try:
+        msg = node.msg(
+            "sensor_msgs/msg/JointState",
+            header=node.msg("std_msgs/msg/Header", stamp=node.stamp(1.25), frame_id=""),
+            name=["left_q1", "left_q2"],
+            position=np.array([0.1, -0.2]),
+            velocity=np.zeros(0),
+            effort=np.zeros(0),
+        )
+        deadline = time.time() + 10.0
+        while time.time() < deadline and (len(got) < 2 or len(received) < 2):
+            pub.publish(msg)
+            time.sleep(0.1)
+        plain.put(want_key, b"not cdr", attachment=b"short")  # garbage on the topic: dropped, counted
+        time.sleep(0.3)
+    finally:
+        sub_rejected = node._entities[0].rejected  # type: ignore[union-attr]
+        node.close()
+        plain.close()
+    with lock:
+        data = [g for g in got if g[0] == want_key and g[1] != b"not cdr"]
+        assert data, got
+        _, payload, att = data[-1]
+        decoded = ts.deserialize_cdr(payload, "sensor_msgs/msg/JointState")
+        assert decoded.name == ["left_q1", "left_q2"] and np.allclose(decoded.position, [0.1, -0.2])
+        assert decoded.header.stamp.sec == 1 and decoded.header.stamp.nanosec == 250_000_000
+        seq, t_ns, gid = rz.decode_attachment(att)
+        assert seq >= 1 and abs(t_ns - time.time_ns()) < 60e9 and gid == pub.gid == rz.entity_gid(pub.token)
+        assert node.token in tokens and pub.token in tokens
+        assert pub.token.startswith(f"@ros2_lv/0/{node.zid}/0/") and "/MP/%/%/sim/%joint_states/" in pub.token
+    assert len(received) >= 2 and sub_rejected == 1
