@@ -411,7 +411,40 @@ def run_sim_ros2_log(cwd: Path) -> None:  # 10 s as written; 1 s here
 
     with Reader(cwd / "runs/rig_bag") as bag:
         counts = {c.topic: c.msgcount for c in bag.connections}
-    assert counts["/tf"] == counts["/joint_states"] == 100 and counts["/left_eye/image_raw/compressed"] == 5
+    assert (
+        counts["/tf"] == counts["/joint_states"] == 100
+        and counts["/zed/zed_node/left/color/rect/image/compressed"] == 5
+    )
+
+
+def run_sim_ros2(cwd: Path) -> None:  # 60 s as written; 3 s here, through a router on a free port
+    import socket
+    import threading
+
+    import zenoh
+
+    from samavatar.ros2 import rmw_zenoh as rz
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        endpoint = f"tcp/127.0.0.1:{s.getsockname()[1]}"
+    router = zenoh.open(rz.session_config("router", listen=endpoint))
+    seen: set[str] = set()
+    lock = threading.Lock()
+
+    def on_data(sample: zenoh.Sample) -> None:
+        with lock:
+            seen.add(str(sample.key_expr).split("/")[1])
+
+    try:
+        client = zenoh.open(rz.session_config("client", connect=endpoint))
+        client.declare_subscriber("0/**", on_data)
+        out = _cli("sim", "--duration", "3", "--ros2", "--ros2-router", endpoint, "--quiet", cwd=cwd)
+        client.close()
+    finally:
+        router.close()
+    assert out.returncode == 0, out.stderr
+    assert {"tf", "joint_states", "clock", "mocap"} <= seen, seen
 
 
 def run_sim_springs(cwd: Path) -> None:
@@ -557,6 +590,7 @@ RUNS: dict[str, Callable[[Path], None]] = {
     "samavatar sim --scene crane --log runs/crane.mcap": run_sim_log,
     "samavatar sim --duration 60 --foxglove": run_sim_foxglove,
     "samavatar sim --log-ros2 runs/rig_bag": run_sim_ros2_log,
+    "samavatar sim --duration 60 --ros2": run_sim_ros2,
     "samavatar sim --generator springs": run_sim_springs,
     "samavatar sim --export DIR": run_sim_export,
     "samavatar export --urdf DIR": run_export_urdf,

@@ -176,3 +176,71 @@ def test_a_node_publishes_through_a_router_to_a_plain_zenoh_subscriber(router: s
         assert node.token in tokens and pub.token in tokens
         assert pub.token.startswith(f"@ros2_lv/0/{node.zid}/0/") and "/MP/%/%/sim/%joint_states/" in pub.token
     assert len(received) >= 2 and sub_rejected == 1
+
+
+def test_sim_publishes_the_robot_to_ros2_through_the_router(router: str) -> None:
+    """`samavatar sim --ros2` against a router on loopback; a subscriber with zenoh and rosbags'
+    CDR alone decodes tf, joint_states, an eye and the load cell, each on its documented key
+    expression, each with an attachment whose GID is that of a publisher token it saw."""
+    import os
+    import subprocess
+    import sys
+
+    import zenoh
+
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    want = {
+        "tf": "tf2_msgs/msg/TFMessage",
+        "tf_static": "tf2_msgs/msg/TFMessage",
+        "joint_states": "sensor_msgs/msg/JointState",
+        "tether/load": "geometry_msgs/msg/WrenchStamped",
+        "zed/zed_node/left/color/rect/image/compressed": "sensor_msgs/msg/CompressedImage",
+        "clock": "rosgraph_msgs/msg/Clock",
+    }
+    keys = {rz.topic_keyexpr(0, t, ty, ts.hash_rihs01(ty)): (t, ty) for t, ty in want.items()}
+    plain = zenoh.open(rz.session_config("client", connect=router))
+    samples: dict[str, tuple[bytes, bytes]] = {}
+    tokens: set[str] = set()
+    lock = threading.Lock()
+
+    def on_data(s: zenoh.Sample) -> None:
+        with lock:
+            samples[str(s.key_expr)] = (bytes(s.payload), bytes(s.attachment) if s.attachment else b"")
+
+    def on_token(s: zenoh.Sample) -> None:
+        with lock:
+            tokens.add(str(s.key_expr))
+
+    plain.declare_subscriber("0/**", on_data)
+    plain.liveliness().declare_subscriber("@ros2_lv/0/**", on_token, history=True)
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "osmesa")}
+    args = ["sim", "--duration", "4", "--ros2", "--ros2-router", router, "--quiet", "--log-images", "5"]
+    proc = subprocess.run(
+        [sys.executable, "-m", "samavatar", *args], capture_output=True, text=True, timeout=120, env=env
+    )
+    plain.close()
+    assert proc.returncode == 0, proc.stderr
+    assert "ROS 2: node samavatar_sim" in proc.stderr
+    with lock:
+        assert set(keys) <= set(samples), sorted(set(keys) - set(samples))
+        nodes = [t for t in tokens if t.endswith("/NN/%/%/samavatar_sim")]
+        assert len(nodes) == 1
+        zid = nodes[0].split("/")[2]
+        pubs = {t.split("/")[9]: t for t in tokens if f"/{zid}/0/" in t and "/MP/" in t}  # mangled topic -> token
+        for key, (topic, ty) in keys.items():
+            payload, att = samples[key]
+            msg = ts.deserialize_cdr(payload, ty)
+            token = pubs[rz.mangle("/" + topic)]
+            assert token.split("/")[10:12] == [rz.dds_type_name(ty), ts.hash_rihs01(ty)]
+            _, _, gid = rz.decode_attachment(att)
+            assert gid == rz.entity_gid(token)
+            if topic == "tf":
+                assert {t.child_frame_id for t in msg.transforms} >= {"base_link", "left_link1", "head_link2"}
+            elif topic == "joint_states":
+                assert len(msg.name) == 12 and msg.name[0] == "left_q1"
+            elif topic == "tether/load":
+                assert 100.0 < msg.wrench.force.z < 250.0  # the load cell reads the counterweight's pull [N]
+            elif topic.endswith("compressed"):
+                assert msg.format == "jpeg" and bytes(msg.data[:2]) == b"\xff\xd8"
+        assert pubs[rz.mangle("/tf_static")].endswith("/:1:,1:,:,:,,")  # latched: transient local, depth 1
+        assert pubs[rz.mangle("/zed/zed_node/left/color/rect/image/compressed")].endswith("/2::,5:,:,:,,")

@@ -249,10 +249,10 @@ def test_the_ros2_flavour_reads_back_with_rosbags(logged: tuple[Path, Simulator]
             "/joint_states": "sensor_msgs/msg/JointState",
             "/mocap/pose": "geometry_msgs/msg/PoseStamped",
             "/tether/load": "geometry_msgs/msg/WrenchStamped",
-            "/left_eye/image_raw/compressed": "sensor_msgs/msg/CompressedImage",
-            "/right_eye/image_raw/compressed": "sensor_msgs/msg/CompressedImage",
-            "/left_eye/camera_info": "sensor_msgs/msg/CameraInfo",
-            "/right_eye/camera_info": "sensor_msgs/msg/CameraInfo",
+            "/zed/zed_node/left/color/rect/image/compressed": "sensor_msgs/msg/CompressedImage",
+            "/zed/zed_node/right/color/rect/image/compressed": "sensor_msgs/msg/CompressedImage",
+            "/zed/zed_node/left/color/rect/camera_info": "sensor_msgs/msg/CameraInfo",
+            "/zed/zed_node/right/color/rect/camera_info": "sensor_msgs/msg/CameraInfo",
         }
         latched = {c.topic for c in bag.connections if c.ext.offered_qos_profiles}
         assert latched == {"/tf_static", "/robot_description"}
@@ -284,8 +284,8 @@ def test_the_ros2_flavour_reads_back_with_rosbags(logged: tuple[Path, Simulator]
         T, frame = T_p @ T, parent
     s = sim.model.site("left_palm_site").id
     assert np.linalg.norm(T[:3, 3] - sim.data.site_xpos[s]) < 1e-3
-    _, img = msgs["/right_eye/image_raw/compressed"][-1]
+    _, img = msgs["/zed/zed_node/right/color/rect/image/compressed"][-1]
     assert img.format == "jpeg" and img.header.frame_id == "right_camera_optical_frame"
     assert np.asarray(Image.open(io.BytesIO(bytes(img.data)))).shape == (180, 320, 3)
-    _, info = msgs["/right_eye/camera_info"][-1]
+    _, info = msgs["/zed/zed_node/right/color/rect/camera_info"][-1]
     assert info.p[3] == pytest.approx(-info.k[0] * sim.robot.head.camera.baseline_m)  # Tx = -f B

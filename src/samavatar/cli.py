@@ -44,7 +44,7 @@ def hold_controller_for(sim: Simulator) -> HoldController:
 
 
 def _cmd_sim(args: argparse.Namespace) -> int:
-    if args.log_images > 0.0 and (args.log or args.log_ros2 or args.foxglove):
+    if args.log_images > 0.0 and (args.log or args.log_ros2 or args.foxglove or args.ros2):
         _default_gl_backend()  # the eyes' images
     from samavatar.sim.loop import hover_summary, run
     from samavatar.sim.simulator import Simulator
@@ -58,12 +58,22 @@ def _cmd_sim(args: argparse.Namespace) -> int:
     for fault in args.fault:
         sim.inject(fault)
     controller = hold_controller_for(sim)
-    live = None
+    lives: list[Any] = []
     if args.foxglove:
         from samavatar.sim.live import FoxgloveLive
 
-        live = FoxgloveLive(sim.robot, port=args.foxglove_port)
-        sys.stderr.write(f"Foxglove: open connection {live.url} (the run keeps to real time)\n")
+        lives.append(FoxgloveLive(sim.robot, port=args.foxglove_port))
+        sys.stderr.write(f"Foxglove: open connection {lives[-1].url} (the run keeps to real time)\n")
+    if args.ros2:
+        try:
+            from samavatar.ros2.live import Ros2LiveSink
+        except ImportError as exc:
+            raise SystemExit(f"--ros2 needs the ros2 extra: pip install -e '.[ros2]' ({exc})") from None
+        lives.append(Ros2LiveSink(sim.robot, router=args.ros2_router, domain_id=args.ros2_domain))
+        sys.stderr.write(
+            f"ROS 2: node samavatar_sim (zenoh session {lives[-1].node.zid}) on router {args.ros2_router}, "
+            f"domain {args.ros2_domain} (the run keeps to real time)\n"
+        )
     try:
         log, wall = run(
             sim,
@@ -72,8 +82,8 @@ def _cmd_sim(args: argparse.Namespace) -> int:
             log_path=args.log,
             progress=not args.json and not args.quiet,
             label=f"sim {args.scene}",
-            images_hz=args.log_images if args.log or live or args.log_ros2 else 0.0,
-            live=live,
+            images_hz=args.log_images if args.log or lives or args.log_ros2 else 0.0,
+            live=lives,
             ros2_log=args.log_ros2,
             meta={
                 "seed": args.seed,
@@ -83,8 +93,8 @@ def _cmd_sim(args: argparse.Namespace) -> int:
             },
         )
     finally:
-        if live is not None:
-            live.close()
+        for x in lives:
+            x.close()
     summary = hover_summary(log, sim, wall, args.duration)
     if args.log:
         summary["log"] = str(args.log)
@@ -701,6 +711,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="with --log, --log-ros2 or --foxglove: both eyes' images (320 x 180 JPEG) this often; 0: none",
     )
     add_foxglove_options(p, "in real time")
+    p.add_argument(
+        "--ros2",
+        action="store_true",
+        help="publish the robot live to ROS 2 over Zenoh (rmw_zenoh's conventions; the ros2 extra), in real time",
+    )
+    p.add_argument("--ros2-router", default="tcp/localhost:7447", help="the Zenoh router to join (rmw_zenoh's default)")
+    p.add_argument("--ros2-domain", type=int_in(0, 232), default=0, help="ROS_DOMAIN_ID")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--export", metavar="DIR", default=None, help="write the MJCF files to DIR and exit")

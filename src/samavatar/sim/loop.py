@@ -342,7 +342,7 @@ def run(
     stack: Any | None = None,
     images_hz: float = 0.0,
     image_size: tuple[int, int] = (320, 180),
-    live: SceneSink | None = None,
+    live: SceneSink | list[SceneSink] | None = None,
     ros2_log: str | Path | None = None,
 ) -> tuple[RunLog, float]:
     """Run the loop for ``duration_s`` from the simulator's current state.
@@ -351,8 +351,9 @@ def run(
     ``stack``: the onboard stack the controller runs, whose estimates are logged.
     ``images_hz``: with a log, the eyes' images (``image_size`` each) this often (0: none); if
     the simulator cannot render (no OpenGL), the run goes on without them and says so.
-    ``live``: a live view (:class:`samavatar.sim.live.FoxgloveLive`) that gets what the log
-    gets; with one the loop keeps to real time, so that a person can watch.
+    ``live``: live views (:class:`samavatar.sim.live.FoxgloveLive`, the ROS 2 publisher
+    :class:`samavatar.ros2.live.Ros2LiveSink`) that get what the log gets; with one the loop
+    keeps to real time, so that a person (or another program) can follow.
     ``ros2_log``: also write the ROS 2 flavour of the log there (a rosbag2 directory,
     :mod:`samavatar.sim.ros2_log`).
     Returns the log and the wall-clock seconds the loop took.
@@ -370,7 +371,8 @@ def run(
         from samavatar.sim.ros2_log import Ros2BagSink
 
         bag = Ros2BagSink(Path(ros2_log), sim.robot)
-    sinks = [x for x in (sink, live, bag) if x is not None]
+    lives = [] if live is None else [live] if isinstance(live, SceneSink) else list(live)
+    sinks = [x for x in (sink, *lives, bag) if x is not None]
     every = max(1, round(1.0 / (images_hz * sim.control_dt))) if images_hz > 0.0 and sinks else 0
     bar = _Progress(n, label, progress)
     state = sim.state()
@@ -395,7 +397,7 @@ def run(
                 else:
                     for x in sinks:
                         x.eyes(row["t_s"], images)
-            if live is not None:  # in step with the wall clock, for the person watching
+            if lives:  # in step with the wall clock, for the person watching
                 ahead = t0 + (i + 1) * sim.control_dt - time.perf_counter()
                 if ahead > 0.0:
                     time.sleep(ahead)

@@ -12,8 +12,10 @@ topic                                       type                               w
 ``/joint_states``                           sensor_msgs/msg/JointState         the 12 joints [rad], each tick
 ``/mocap/pose``                             geometry_msgs/msg/PoseStamped      what motion capture said
 ``/tether/load``                            geometry_msgs/msg/WrenchStamped    the load cell [N] along the rope
-``/left_eye/image_raw/compressed`` (right)  sensor_msgs/msg/CompressedImage    the eyes, when rendered
-``/left_eye/camera_info`` (right)           sensor_msgs/msg/CameraInfo         their pinhole model
+``/zed/zed_node/left/color/rect/image/``    sensor_msgs/msg/CompressedImage    the eyes, when rendered (the
+``compressed`` (and ``right``)                                                 ZED ROS 2 wrapper's names)
+``/zed/zed_node/left/color/rect/``          sensor_msgs/msg/CameraInfo         their pinhole model
+``camera_info`` (and ``right``)
 ``/rosout``                                 rcl_interfaces/msg/Log             mode changes, faults
 =========================================== ================================== ==============================
 
@@ -36,57 +38,27 @@ from samavatar.sim.loop import SceneSink
 ROS_DISTRO = "jazzy"
 
 
-class Ros2BagSink(SceneSink):
-    """A :class:`~samavatar.sim.loop.SceneSink` into a rosbag2 directory ``path`` (replaced)."""
+def eye_topics(eye: str) -> tuple[str, str]:
+    """The ZED ROS 2 wrapper's names of one eye's rectified image (compressed, image_transport's
+    suffix) and its camera_info."""
+    base = f"/zed/zed_node/{eye}/color/rect"
+    return f"{base}/image/compressed", f"{base}/camera_info"
 
-    def __init__(self, path: Path, robot: RobotParams) -> None:
-        from rosbags.rosbag2 import StoragePlugin, Writer
+
+class Ros2Messages(SceneSink):
+    """A :class:`~samavatar.sim.loop.SceneSink` that turns ticks, eyes and events into ROS 2
+    messages (rosbags' classes, Jazzy); subclasses say where each goes (``_put``)."""
+
+    def __init__(self, robot: RobotParams) -> None:
         from rosbags.typesys import Stores, get_typestore
 
         super().__init__(robot)
         assert self.scene is not None
-        self.path = Path(path)
-        if self.path.exists():
-            shutil.rmtree(self.path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
         self._ts = get_typestore(Stores.ROS2_JAZZY)
-        self._w = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
-        self._w.open()
-        self._conns: dict[str, Any] = {}
         self._joint_names = [j.name for j, _ in sorted(self.scene.moving, key=lambda jk: jk[1])]
-        self._static_done = False
-
-    # ------------------------------------------------------------------ plumbing
-
-    def _conn(self, topic: str, msgtype: str, latched: bool = False) -> Any:
-        c = self._conns.get(topic)
-        if c is None:
-            qos: Any = ()
-            if latched:
-                from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
-
-                zero = QosTime(0, 0)
-                qos = [
-                    Qos(
-                        QosHistory.KEEP_LAST,
-                        1,
-                        QosReliability.RELIABLE,
-                        QosDurability.TRANSIENT_LOCAL,
-                        zero,
-                        zero,
-                        QosLiveliness.AUTOMATIC,
-                        zero,
-                        False,
-                    )
-                ]
-            c = self._conns[topic] = self._w.add_connection(
-                topic, msgtype, typestore=self._ts, offered_qos_profiles=qos
-            )
-        return c
 
     def _put(self, topic: str, msgtype: str, msg: object, t_s: float, latched: bool = False) -> None:
-        ns = max(0, round(t_s * 1e9))
-        self._w.write(self._conn(topic, msgtype, latched), ns, self._ts.serialize_cdr(msg, msgtype))
+        raise NotImplementedError
 
     def _m(self, name: str) -> Any:
         return self._ts.types[name]
@@ -118,8 +90,8 @@ class Ros2BagSink(SceneSink):
         scene = self.scene
         assert scene is not None
         TF = "tf2_msgs/msg/TFMessage"
-        if not self._static_done:
-            self._static_done = True
+        if self._static_t == -math.inf or t_s - self._static_t >= self.STATIC_EVERY_S:
+            self._static_t = t_s
             fixed = [self._tf(t_s, j.parent, j.child, j.origin) for j in scene.fixed]
             self._put("/tf_static", TF, self._m(TF)(transforms=fixed), t_s, latched=True)
             from samavatar.urdf import urdf_text
@@ -171,7 +143,8 @@ class Ros2BagSink(SceneSink):
             frame = f"{eye}_camera_optical_frame"
             data = np.frombuffer(encode_jpeg(image), dtype=np.uint8)
             img = self._m("sensor_msgs/msg/CompressedImage")(header=self._header(t_s, frame), format="jpeg", data=data)
-            self._put(f"/{eye}_eye/image_raw/compressed", "sensor_msgs/msg/CompressedImage", img, t_s)
+            image_topic, info_topic = eye_topics(eye)
+            self._put(image_topic, "sensor_msgs/msg/CompressedImage", img, t_s)
             tx = 0.0 if eye == "left" else -f * cam.baseline_m
             info = self._m("sensor_msgs/msg/CameraInfo")(
                 header=self._header(t_s, frame),
@@ -188,7 +161,7 @@ class Ros2BagSink(SceneSink):
                     x_offset=0, y_offset=0, height=0, width=0, do_rectify=False
                 ),
             )
-            self._put(f"/{eye}_eye/camera_info", "sensor_msgs/msg/CameraInfo", info, t_s)
+            self._put(info_topic, "sensor_msgs/msg/CameraInfo", info, t_s)
 
     def robot_camera(self) -> Any:
         assert self.scene is not None
@@ -209,6 +182,54 @@ class Ros2BagSink(SceneSink):
             line=0,
         )
         self._put("/rosout", "rcl_interfaces/msg/Log", log, t_s)
+
+
+class Ros2BagSink(Ros2Messages):
+    """Ros2 messages into a rosbag2 directory ``path`` (replaced)."""
+
+    def __init__(self, path: Path, robot: RobotParams) -> None:
+        from rosbags.rosbag2 import StoragePlugin, Writer
+
+        super().__init__(robot)
+        self.path = Path(path)
+        if self.path.exists():
+            shutil.rmtree(self.path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._w = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self._w.open()
+        self._conns: dict[str, Any] = {}
+
+    # ------------------------------------------------------------------ plumbing
+
+    def _conn(self, topic: str, msgtype: str, latched: bool = False) -> Any:
+        c = self._conns.get(topic)
+        if c is None:
+            qos: Any = ()
+            if latched:
+                from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+
+                zero = QosTime(0, 0)
+                qos = [
+                    Qos(
+                        QosHistory.KEEP_LAST,
+                        1,
+                        QosReliability.RELIABLE,
+                        QosDurability.TRANSIENT_LOCAL,
+                        zero,
+                        zero,
+                        QosLiveliness.AUTOMATIC,
+                        zero,
+                        False,
+                    )
+                ]
+            c = self._conns[topic] = self._w.add_connection(
+                topic, msgtype, typestore=self._ts, offered_qos_profiles=qos
+            )
+        return c
+
+    def _put(self, topic: str, msgtype: str, msg: object, t_s: float, latched: bool = False) -> None:
+        ns = max(0, round(t_s * 1e9))
+        self._w.write(self._conn(topic, msgtype, latched), ns, self._ts.serialize_cdr(msg, msgtype))
 
     def close(self) -> None:
         if not self.closed:

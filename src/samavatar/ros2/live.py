@@ -1,0 +1,55 @@
+"""The simulated robot published live to ROS 2 (over rmw_zenoh's conventions, :mod:`.rmw_zenoh`):
+the same topics, types and frames as the log's ROS 2 flavour (:mod:`samavatar.sim.ros2_log`), plus
+``/clock`` (rosgraph_msgs/msg/Clock) for nodes on simulated time.
+
+``samavatar sim --ros2`` runs it (in real time) as a peer of the Zenoh router at
+``--ros2-router`` (rmw_zenoh's default ``tcp/localhost:7447``; start one with ``ros2 run
+rmw_zenoh_cpp rmw_zenohd``). The publication cache that TRANSIENT_LOCAL asks for is not kept here:
+the latched topics (``/tf_static``, ``/robot_description``) are published again every 2 s instead.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from samavatar.params import RobotParams
+from samavatar.ros2 import rmw_zenoh as rz
+from samavatar.sim.ros2_log import Ros2Messages
+
+IMAGE_TOPIC_PARTS = ("/image/compressed",)
+
+
+class Ros2LiveSink(Ros2Messages):
+    """One ROS 2 node (``samavatar_sim``) with a publisher per topic, made on first use."""
+
+    STATIC_EVERY_S = 2.0
+
+    def __init__(
+        self, robot: RobotParams, *, router: str = rz.ROUTER_ENDPOINT, domain_id: int = 0, node: str = "samavatar_sim"
+    ) -> None:
+        super().__init__(robot)
+        self.node = rz.Node(node, connect=router, domain_id=domain_id)
+        self._pubs: dict[str, rz.Publisher] = {}
+
+    def _put(self, topic: str, msgtype: str, msg: object, t_s: float, latched: bool = False) -> None:
+        pub = self._pubs.get(topic)
+        if pub is None:
+            if latched:
+                qos = rz.LATCHED_QOS
+            elif topic.endswith(IMAGE_TOPIC_PARTS):
+                qos = rz.SENSOR_QOS
+            else:
+                qos = rz.Qos(depth=10)
+            pub = self._pubs[topic] = self.node.publisher(topic, msgtype, qos)
+        pub.publish(msg)
+
+    def write(self, row: dict[str, Any], t_s: float) -> None:
+        super().write(row, t_s)
+        if not self.closed:
+            clock = self._m("rosgraph_msgs/msg/Clock")(clock=self.node.stamp(t_s))
+            self._put("/clock", "rosgraph_msgs/msg/Clock", clock, t_s)
+
+    def close(self) -> None:
+        if not self.closed:
+            self.closed = True
+            self.node.close()
