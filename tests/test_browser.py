@@ -406,6 +406,8 @@ def test_the_page_names_a_fault_and_the_lease_can_be_released(browser: Any) -> N
     s.run_in_thread()
     try:
         page = _operator_page(browser.new_context(), s.url)
+        # the fault comes 4 s of simulated time in: on a loaded machine that is later on the wall clock
+        assert _wait(lambda: "mocap_dropped" in robot.faults(), timeout=60.0)
         page.wait_for_function(
             "document.getElementById('warnings').textContent.includes('MOTION CAPTURE lost the body')", timeout=15000
         )
