@@ -184,27 +184,32 @@ def session_config(mode: str = "peer", connect: str = ROUTER_ENDPOINT, listen: s
     return c
 
 
+def _endpoint(node: Node, entity_id: int, kind: str, topic: str, ros_type: str, qos: Qos) -> tuple[str, str, str]:
+    """(type hash, key expression, liveliness token) of one of a node's publishers or subscriptions."""
+    type_hash = node.typestore.hash_rihs01(ros_type)
+    keyexpr = topic_keyexpr(node.domain_id, topic, ros_type, type_hash, node.namespace)
+    token = entity_token(
+        node.domain_id,
+        node.zid,
+        node.node_id,
+        entity_id,
+        kind,
+        node.name,
+        topic,
+        ros_type,
+        type_hash,
+        qos,
+        node.namespace,
+    )
+    return type_hash, keyexpr, token
+
+
 class Publisher:
     """A ROS 2 publisher: its liveliness token, its Zenoh publisher, CDR and the attachment."""
 
     def __init__(self, node: Node, entity_id: int, topic: str, ros_type: str, qos: Qos) -> None:
         self.node, self.topic, self.ros_type, self.qos = node, topic, ros_type, qos
-        ts = node.typestore
-        self.type_hash = ts.hash_rihs01(ros_type)
-        self.keyexpr = topic_keyexpr(node.domain_id, topic, ros_type, self.type_hash, node.namespace)
-        self.token = entity_token(
-            node.domain_id,
-            node.zid,
-            node.node_id,
-            entity_id,
-            "MP",
-            node.name,
-            topic,
-            ros_type,
-            self.type_hash,
-            qos,
-            node.namespace,
-        )
+        self.type_hash, self.keyexpr, self.token = _endpoint(node, entity_id, "MP", topic, ros_type, qos)
         self.gid = entity_gid(self.token)
         self._liveliness = node.session.liveliness().declare_token(self.token)
         self._pub = node.session.declare_publisher(self.keyexpr)
@@ -232,22 +237,7 @@ class Subscription:
         self, node: Node, entity_id: int, topic: str, ros_type: str, qos: Qos, callback: Callable[[Any, int], None]
     ) -> None:
         self.node, self.topic, self.ros_type = node, topic, ros_type
-        ts = node.typestore
-        self.type_hash = ts.hash_rihs01(ros_type)
-        self.keyexpr = topic_keyexpr(node.domain_id, topic, ros_type, self.type_hash, node.namespace)
-        self.token = entity_token(
-            node.domain_id,
-            node.zid,
-            node.node_id,
-            entity_id,
-            "MS",
-            node.name,
-            topic,
-            ros_type,
-            self.type_hash,
-            qos,
-            node.namespace,
-        )
+        self.type_hash, self.keyexpr, self.token = _endpoint(node, entity_id, "MS", topic, ros_type, qos)
         self.rejected = 0
         self._callback = callback
         self._liveliness = node.session.liveliness().declare_token(self.token)
