@@ -131,7 +131,7 @@ def test_the_frame_tree_at_any_attitude_and_joint_angles(rng: np.random.Generato
     hi = np.array([*arm.q_max_rad, *arm.q_max_rad, *head.q_max_rad])
     for _ in range(20):
         p, euler, q = rng.uniform(-2.0, 2.0, 3), rng.uniform([-1.2, -1.2, -3.1], [1.2, 1.2, 3.1]), rng.uniform(lo, hi)
-        tree = dict(fixed) | {child: (parent, T) for parent, child, T in enc.transforms(0.0, p, euler, q)}
+        tree = dict(fixed) | {child: (parent, T) for parent, child, T in enc.transforms(p, euler, q)}
 
         def in_world(frame: str, tree: dict = tree) -> np.ndarray:  # type: ignore[type-arg]
             T = np.eye(4)

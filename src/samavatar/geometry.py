@@ -95,6 +95,19 @@ def quat_from_rotation(R: ArrayLike) -> Array:
     return q if q[0] >= 0.0 else -q
 
 
+def quat_from_euler(phi: float, theta: float, psi: float) -> tuple[float, float, float, float]:
+    """Unit quaternion (w, x, y, z) of Rz(psi) Ry(theta) Rx(phi), in plain floats."""
+    cf, sf = math.cos(0.5 * phi), math.sin(0.5 * phi)
+    ct, st = math.cos(0.5 * theta), math.sin(0.5 * theta)
+    cp, sp = math.cos(0.5 * psi), math.sin(0.5 * psi)
+    return (
+        cf * ct * cp + sf * st * sp,
+        sf * ct * cp - cf * st * sp,
+        cf * st * cp + sf * ct * sp,
+        cf * ct * sp - sf * st * cp,
+    )
+
+
 def rotation_from_axis_angle(axis: ArrayLike, angle: float) -> Array:
     """Rotation by ``angle`` about ``axis`` (normalised first; right-handed)."""
     u = as_vector("axis", axis, 3)

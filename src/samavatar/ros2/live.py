@@ -16,8 +16,6 @@ from samavatar.params import RobotParams
 from samavatar.ros2 import rmw_zenoh as rz
 from samavatar.sim.ros2_log import Ros2Messages
 
-IMAGE_TOPIC_PARTS = ("/image/compressed",)
-
 
 class Ros2LiveSink(Ros2Messages):
     """One ROS 2 node (``samavatar_sim``) with a publisher per topic, made on first use."""
@@ -36,7 +34,7 @@ class Ros2LiveSink(Ros2Messages):
         if pub is None:
             if latched:
                 qos = rz.LATCHED_QOS
-            elif topic.endswith(IMAGE_TOPIC_PARTS):
+            elif topic.endswith("/image/compressed"):  # sensor data: the newest image matters, not every one
                 qos = rz.SENSOR_QOS
             else:
                 qos = rz.Qos(depth=10)

@@ -141,14 +141,11 @@ class SceneSink:
                 self._publish(self.scene.static(t_s), t_s)
             self._publish(self.scene.tick(row), t_s)
 
-    def eyes(self, t_s: float, images: tuple[Array, Array]) -> None:
-        """Both eyes' images (h, w, 3 uint8) as JPEG with their calibration."""
+    def eyes(self, t_s: float, jpegs: tuple[bytes, bytes], width: int, height: int) -> None:
+        """Both eyes' images (JPEG, ``width`` x ``height`` each) with their calibration."""
         if self.scene is None or self.closed:
             return
-        from samavatar.sim.scene_log import encode_jpeg
-
-        h, w = images[0].shape[:2]
-        self._publish(self.scene.eyes(t_s, [encode_jpeg(im) for im in images], w, h), t_s)
+        self._publish(self.scene.eyes(t_s, jpegs, width, height), t_s)
 
     def event(self, t_s: float, text: str, level: str = "info") -> None:
         """One event (a mode change, a fault) as a foxglove.Log on /events."""
@@ -394,9 +391,12 @@ def run(
                 except Exception as exc:  # no OpenGL here: the log goes on without images
                     every = 0
                     sys.stderr.write(f"\nno eye images in the log: cannot render ({type(exc).__name__}: {exc})\n")
-                else:
+                else:  # encoded once for every sink
+                    from samavatar.sim.scene_log import encode_jpeg
+
+                    jpegs = (encode_jpeg(images[0]), encode_jpeg(images[1]))
                     for x in sinks:
-                        x.eyes(row["t_s"], images)
+                        x.eyes(row["t_s"], jpegs, *image_size)
             if lives:  # in step with the wall clock, for the person watching
                 ahead = t0 + (i + 1) * sim.control_dt - time.perf_counter()
                 if ahead > 0.0:

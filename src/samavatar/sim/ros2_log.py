@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from samavatar.geometry import Array, quat_from_rotation, rotation_from_euler
+from samavatar.geometry import quat_from_euler
 from samavatar.params import RobotParams
 from samavatar.sim.loop import SceneSink
 
@@ -70,15 +70,17 @@ class Ros2Messages(SceneSink):
             frame_id=frame,
         )
 
-    def _tf(self, t_s: float, parent: str, child: str, T: Array) -> Any:
-        w, x, y, z = quat_from_rotation(T[:3, :3])
-        p = T[:3, 3]
+    def _quat(self, q: tuple[float, ...]) -> Any:
+        return self._m("geometry_msgs/msg/Quaternion")(x=q[1], y=q[2], z=q[3], w=q[0])
+
+    def _tf(self, t_s: float, parent: str, child: str, t: tuple[float, ...], q: tuple[float, ...]) -> Any:
+        """A TransformStamped from a translation and a quaternion (w, x, y, z)."""
         return self._m("geometry_msgs/msg/TransformStamped")(
             header=self._header(t_s, parent),
             child_frame_id=child,
             transform=self._m("geometry_msgs/msg/Transform")(
-                translation=self._m("geometry_msgs/msg/Vector3")(x=float(p[0]), y=float(p[1]), z=float(p[2])),
-                rotation=self._m("geometry_msgs/msg/Quaternion")(x=float(x), y=float(y), z=float(z), w=float(w)),
+                translation=self._m("geometry_msgs/msg/Vector3")(x=t[0], y=t[1], z=t[2]),
+                rotation=self._quat(q),
             ),
         )
 
@@ -92,15 +94,13 @@ class Ros2Messages(SceneSink):
         TF = "tf2_msgs/msg/TFMessage"
         if self._static_t == -math.inf or t_s - self._static_t >= self.STATIC_EVERY_S:
             self._static_t = t_s
-            fixed = [self._tf(t_s, j.parent, j.child, j.origin) for j in scene.fixed]
+            fixed = [self._tf(t_s, *pose) for pose in scene.fixed_poses]
             self._put("/tf_static", TF, self._m(TF)(transforms=fixed), t_s, latched=True)
             from samavatar.urdf import urdf_text
 
             urdf = urdf_text(scene.robot, scene.sim)
             self._put("/robot_description", "std_msgs/msg/String", self._m("std_msgs/msg/String")(data=urdf), t_s, True)
-        moving = [
-            self._tf(t_s, a, b, T) for a, b, T in scene.transforms(t_s, row["p_W"], row["euler_rad"], row["q_lb"])
-        ]
+        moving = [self._tf(t_s, *pose) for pose in scene.frame_poses(row["p_W"], row["euler_rad"], row["q_lb"])]
         self._put("/tf", TF, self._m(TF)(transforms=moving), t_s)
         q = np.asarray(row["q_lb"], dtype=float)
         js = self._m("sensor_msgs/msg/JointState")(
@@ -111,14 +111,14 @@ class Ros2Messages(SceneSink):
             effort=np.zeros(0),
         )
         self._put("/joint_states", "sensor_msgs/msg/JointState", js, t_s)
-        R = rotation_from_euler(*(float(a) for a in row["euler_meas_rad"]))
-        w, x, y, z = quat_from_rotation(R)
+        e = row["euler_meas_rad"]
+        q_meas = quat_from_euler(float(e[0]), float(e[1]), float(e[2]))
         p = np.asarray(row["p_meas_W"], dtype=float)
         pose = self._m("geometry_msgs/msg/PoseStamped")(
             header=self._header(t_s, "world"),
             pose=self._m("geometry_msgs/msg/Pose")(
                 position=self._m("geometry_msgs/msg/Point")(x=float(p[0]), y=float(p[1]), z=float(p[2])),
-                orientation=self._m("geometry_msgs/msg/Quaternion")(x=float(x), y=float(y), z=float(z), w=float(w)),
+                orientation=self._quat(q_meas),
             ),
         )
         self._put("/mocap/pose", "geometry_msgs/msg/PoseStamped", pose, t_s)
@@ -131,30 +131,26 @@ class Ros2Messages(SceneSink):
         )
         self._put("/tether/load", "geometry_msgs/msg/WrenchStamped", load, t_s)
 
-    def eyes(self, t_s: float, images: tuple[Array, Array]) -> None:
+    def eyes(self, t_s: float, jpegs: tuple[bytes, bytes], width: int, height: int) -> None:
         if self.closed:
             return
-        from samavatar.sim.scene_log import encode_jpeg
-
-        h, w = images[0].shape[:2]
-        cam = self.robot_camera()
-        f = 0.5 * h / math.tan(0.5 * cam.vertical_fov_rad)
-        for eye, image in zip(("left", "right"), images, strict=True):
+        assert self.scene is not None
+        for eye, jpeg in zip(("left", "right"), jpegs, strict=True):
             frame = f"{eye}_camera_optical_frame"
-            data = np.frombuffer(encode_jpeg(image), dtype=np.uint8)
+            data = np.frombuffer(jpeg, dtype=np.uint8)
             img = self._m("sensor_msgs/msg/CompressedImage")(header=self._header(t_s, frame), format="jpeg", data=data)
             image_topic, info_topic = eye_topics(eye)
             self._put(image_topic, "sensor_msgs/msg/CompressedImage", img, t_s)
-            tx = 0.0 if eye == "left" else -f * cam.baseline_m
+            K, P = self.scene.pinhole(eye, width, height)
             info = self._m("sensor_msgs/msg/CameraInfo")(
                 header=self._header(t_s, frame),
-                height=h,
-                width=w,
+                height=height,
+                width=width,
                 distortion_model="plumb_bob",
                 d=np.zeros(5),
-                k=np.array([f, 0.0, w / 2, 0.0, f, h / 2, 0.0, 0.0, 1.0]),
+                k=np.array(K),
                 r=np.eye(3).ravel(),
-                p=np.array([f, 0.0, w / 2, tx, 0.0, f, h / 2, 0.0, 0.0, 0.0, 1.0, 0.0]),
+                p=np.array(P),
                 binning_x=0,
                 binning_y=0,
                 roi=self._m("sensor_msgs/msg/RegionOfInterest")(
@@ -162,10 +158,6 @@ class Ros2Messages(SceneSink):
                 ),
             )
             self._put(info_topic, "sensor_msgs/msg/CameraInfo", info, t_s)
-
-    def robot_camera(self) -> Any:
-        assert self.scene is not None
-        return self.scene.robot.head.camera
 
     def event(self, t_s: float, text: str, level: str = "info") -> None:
         if self.closed:

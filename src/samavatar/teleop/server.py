@@ -197,13 +197,16 @@ class RobotSide:
 
         from PIL import Image
 
+        from samavatar.sim.scene_log import encode_jpeg
+
         self._eyes_logged_t = t_s
         both = np.asarray(Image.open(io.BytesIO(side_by_side_jpeg)).convert("RGB"))
-        w = both.shape[1] // 2
+        h, w = both.shape[0], both.shape[1] // 2
+        jpegs = (encode_jpeg(both[:, :w]), encode_jpeg(both[:, w : 2 * w]))  # once for both sinks
         with self.lock:
             for sink in (self._sink, self._live):
                 if sink is not None:
-                    sink.eyes(t_s, (both[:, :w], both[:, w : 2 * w]))
+                    sink.eyes(t_s, jpegs, w, h)
 
     def log_event(self, t_s: float, text: str, level: str = "info") -> None:
         """An event (mode change, fault) into the log and the live view, if open (foxglove.Log on /events)."""
