@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from samavatar.params import DEFAULT_CONTROL
@@ -95,7 +95,7 @@ def test_any_json_is_accepted_or_rejected_cleanly(value: object) -> None:
         parse_operator_message(text)
 
 
-@settings(max_examples=300)
+@settings(max_examples=300, suppress_health_check=[HealthCheck.too_slow])  # drawing nested JSON: slow on a busy CPU
 @given(
     st.dictionaries(
         st.sampled_from(["v", "type", "seq", "t_client_ms", "head", "left", "right", "role"]), json_values, max_size=8

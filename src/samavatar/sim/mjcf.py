@@ -41,8 +41,11 @@ FLOOR = 16  # the floor touches props and the landing gear only (the arms never 
 
 
 def _f(x: float) -> str:
-    s = f"{x:.9g}"
-    return "0" if s == "-0" else s
+    """A number as MJCF gets it: 9 significant digits; rounding noise of a rotation (|x| < 1e-12 m
+    or rad, e.g. 3e-34 from cos(pi/2), which differs between numpy builds) is 0."""
+    if abs(x) < 1e-12:
+        return "0"
+    return f"{x:.9g}"
 
 
 def _v(v: Array | tuple[float, ...] | list[float]) -> str:

@@ -42,18 +42,18 @@
       <geom class="visual" type="capsule" fromto="0 0 0 0.490603391 0.28325 0" size="0.02" rgba="0.2 0.2 0.2 1"/>
       <geom class="visual" type="cylinder" size="0.27 0.004" pos="0.490603391 0.28325 0.05" rgba="0.8 0.3 0.3 0.25"/>
       <site name="rotor0" pos="0.490603391 0.28325 0" size="0.02" rgba="1 0 0 1"/>
-      <geom class="visual" type="capsule" fromto="0 0 0 3.46881206e-17 0.5665 0" size="0.02" rgba="0.2 0.2 0.2 1"/>
-      <geom class="visual" type="cylinder" size="0.27 0.004" pos="3.46881206e-17 0.5665 0.05" rgba="0.8 0.3 0.3 0.25"/>
-      <site name="rotor1" pos="3.46881206e-17 0.5665 0" size="0.02" rgba="0 0 1 1"/>
+      <geom class="visual" type="capsule" fromto="0 0 0 0 0.5665 0" size="0.02" rgba="0.2 0.2 0.2 1"/>
+      <geom class="visual" type="cylinder" size="0.27 0.004" pos="0 0.5665 0.05" rgba="0.8 0.3 0.3 0.25"/>
+      <site name="rotor1" pos="0 0.5665 0" size="0.02" rgba="0 0 1 1"/>
       <geom class="visual" type="capsule" fromto="0 0 0 -0.490603391 0.28325 0" size="0.02" rgba="0.2 0.2 0.2 1"/>
       <geom class="visual" type="cylinder" size="0.27 0.004" pos="-0.490603391 0.28325 0.05" rgba="0.6 0.6 0.6 0.25"/>
       <site name="rotor2" pos="-0.490603391 0.28325 0" size="0.02" rgba="1 0 0 1"/>
       <geom class="visual" type="capsule" fromto="0 0 0 -0.490603391 -0.28325 0" size="0.02" rgba="0.2 0.2 0.2 1"/>
       <geom class="visual" type="cylinder" size="0.27 0.004" pos="-0.490603391 -0.28325 0.05" rgba="0.6 0.6 0.6 0.25"/>
       <site name="rotor3" pos="-0.490603391 -0.28325 0" size="0.02" rgba="0 0 1 1"/>
-      <geom class="visual" type="capsule" fromto="0 0 0 -1.04064362e-16 -0.5665 0" size="0.02" rgba="0.2 0.2 0.2 1"/>
-      <geom class="visual" type="cylinder" size="0.27 0.004" pos="-1.04064362e-16 -0.5665 0.05" rgba="0.6 0.6 0.6 0.25"/>
-      <site name="rotor4" pos="-1.04064362e-16 -0.5665 0" size="0.02" rgba="1 0 0 1"/>
+      <geom class="visual" type="capsule" fromto="0 0 0 0 -0.5665 0" size="0.02" rgba="0.2 0.2 0.2 1"/>
+      <geom class="visual" type="cylinder" size="0.27 0.004" pos="0 -0.5665 0.05" rgba="0.6 0.6 0.6 0.25"/>
+      <site name="rotor4" pos="0 -0.5665 0" size="0.02" rgba="1 0 0 1"/>
       <geom class="visual" type="capsule" fromto="0 0 0 0.490603391 -0.28325 0" size="0.02" rgba="0.2 0.2 0.2 1"/>
       <geom class="visual" type="cylinder" size="0.27 0.004" pos="0.490603391 -0.28325 0.05" rgba="0.6 0.6 0.6 0.25"/>
       <site name="rotor5" pos="0.490603391 -0.28325 0" size="0.02" rgba="0 0 1 1"/>
@@ -76,10 +76,10 @@
         <geom class="visual" type="box" size="0.05 0.06 0.05" pos="0 0 -0.06" rgba="0.3 0.3 0.35 1"/>
         <body name="left_link1" pos="0 0 0" quat="0.5 -0.5 0.5 -0.5">
           <inertial pos="0 0 0" mass="0.08" diaginertia="4.8e-05 4.8e-05 4.8e-05"/>
-          <joint name="left_q1" class="arm" pos="0 0 0" axis="0 -1 6.123234e-17" range="-1.1471975 1.1471975"/>
-          <body name="left_link2" pos="6.7355574e-18 -0.11 0" quat="0.707106781 0 0 -0.707106781">
+          <joint name="left_q1" class="arm" pos="0 0 0" axis="0 -1 0" range="-1.1471975 1.1471975"/>
+          <body name="left_link2" pos="0 -0.11 0" quat="0.707106781 0 0 -0.707106781">
             <inertial pos="-0.055 0 0" mass="0.12" diaginertia="5.4e-05 0.000148 0.000148"/>
-            <joint name="left_q2" class="arm" pos="-0.11 3.11324689e-34 0" axis="0 0 1" range="-0.1 1.6707963"/>
+            <joint name="left_q2" class="arm" pos="-0.11 0 0" axis="0 0 1" range="-0.1 1.6707963"/>
             <geom class="link" fromto="-0.11 0 0 0 0 0" size="0.022"/>
             <body name="left_link3" pos="0.14 0 0" quat="1 0 0 0">
               <inertial pos="-0.07 0 0" mass="0.14" diaginertia="6.3e-05 0.000260166667 0.000260166667"/>
@@ -87,7 +87,7 @@
               <geom class="link" fromto="-0.14 0 0 0 0 0" size="0.022"/>
               <body name="left_link4" pos="0 0 0" quat="0.5 0.5 0.5 0.5">
                 <inertial pos="0 0 0.1" mass="0.16" diaginertia="0.000366333333 0.000366333333 5e-05"/>
-                <joint name="left_q4" class="arm" pos="0 0 0" axis="0 1 6.123234e-17" range="-0.1 1.6707963"/>
+                <joint name="left_q4" class="arm" pos="0 0 0" axis="0 1 0" range="-0.1 1.6707963"/>
                 <geom class="link" fromto="0 0 0.02 0 0 0.16" size="0.02"/>
                 <body name="left_link5" pos="0 0 0.22" quat="1 0 0 0">
                   <inertial pos="0 0 0" mass="0.344" diaginertia="0.000991666667 0.00118125 0.000282916667"/>
@@ -137,10 +137,10 @@
         <geom class="visual" type="box" size="0.05 0.06 0.05" pos="0 0 -0.06" rgba="0.3 0.3 0.35 1"/>
         <body name="right_link1" pos="0 0 0" quat="0.5 -0.5 0.5 -0.5">
           <inertial pos="0 0 0" mass="0.08" diaginertia="4.8e-05 4.8e-05 4.8e-05"/>
-          <joint name="right_q1" class="arm" pos="0 0 0" axis="0 -1 6.123234e-17" range="-1.1471975 1.1471975"/>
-          <body name="right_link2" pos="6.7355574e-18 -0.11 0" quat="0.707106781 0 0 -0.707106781">
+          <joint name="right_q1" class="arm" pos="0 0 0" axis="0 -1 0" range="-1.1471975 1.1471975"/>
+          <body name="right_link2" pos="0 -0.11 0" quat="0.707106781 0 0 -0.707106781">
             <inertial pos="-0.055 0 0" mass="0.12" diaginertia="5.4e-05 0.000148 0.000148"/>
-            <joint name="right_q2" class="arm" pos="-0.11 3.11324689e-34 0" axis="0 0 1" range="-0.1 1.6707963"/>
+            <joint name="right_q2" class="arm" pos="-0.11 0 0" axis="0 0 1" range="-0.1 1.6707963"/>
             <geom class="link" fromto="-0.11 0 0 0 0 0" size="0.022"/>
             <body name="right_link3" pos="0.14 0 0" quat="1 0 0 0">
               <inertial pos="-0.07 0 0" mass="0.14" diaginertia="6.3e-05 0.000260166667 0.000260166667"/>
@@ -148,7 +148,7 @@
               <geom class="link" fromto="-0.14 0 0 0 0 0" size="0.022"/>
               <body name="right_link4" pos="0 0 0" quat="0.5 0.5 0.5 0.5">
                 <inertial pos="0 0 0.1" mass="0.16" diaginertia="0.000366333333 0.000366333333 5e-05"/>
-                <joint name="right_q4" class="arm" pos="0 0 0" axis="0 1 6.123234e-17" range="-0.1 1.6707963"/>
+                <joint name="right_q4" class="arm" pos="0 0 0" axis="0 1 0" range="-0.1 1.6707963"/>
                 <geom class="link" fromto="0 0 0.02 0 0 0.16" size="0.02"/>
                 <body name="right_link5" pos="0 0 0.22" quat="1 0 0 0">
                   <inertial pos="0 0 0" mass="0.344" diaginertia="0.000991666667 0.00118125 0.000282916667"/>
@@ -198,10 +198,10 @@
         <geom class="visual" type="box" size="0.035 0.035 0.04" pos="0 0 0.03" rgba="0.25 0.25 0.3 1"/>
         <body name="head_link1" pos="0 0 0.056" quat="0.5 0.5 0.5 0.5">
           <inertial pos="0 0 0" mass="0.4" diaginertia="0.0002904 0.0002904 0.0002904"/>
-          <joint name="head_q1" class="head" pos="0 -0.056 -3.42901104e-18" axis="0 1 6.123234e-17" range="-1.62 1.62"/>
+          <joint name="head_q1" class="head" pos="0 -0.056 0" axis="0 1 0" range="-1.62 1.62"/>
           <body name="head_link2" pos="0.0815750029 0.046706733 0" quat="0.966389978 0 0 0.257080552">
             <inertial pos="-0.02 0 0" mass="0.5" diaginertia="0.00193333333 0.000533333333 0.00193333333"/>
-            <joint name="head_q2" class="head" pos="-0.094 -2.60466932e-18 0" axis="0 0 1" range="-1.62 1.62"/>
+            <joint name="head_q2" class="head" pos="-0.094 0 0" axis="0 0 1" range="-1.62 1.62"/>
             <geom class="link" type="box" size="0.03 0.04 0.09" pos="-0.02 0 0" rgba="0.15 0.15 0.18 1"/>
             <camera name="left_eye" pos="0.012 0 0.0315" xyaxes="0 0 -1 0 -1 0" fovy="54"/>
             <camera name="right_eye" pos="0.012 0 -0.0315" xyaxes="0 0 -1 0 -1 0" fovy="54"/>
