@@ -29,8 +29,9 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 import numpy as np
 
+from samavatar.robot import RobotSide
 from samavatar.teleop.headless import CHROMIUM, HEADLESS_ARGS
-from samavatar.teleop.server import RobotSide, TeleopServer, VideoConfig
+from samavatar.teleop.server import TeleopServer, VideoConfig
 
 
 def _pct(xs: list[float], q: float) -> float | None:

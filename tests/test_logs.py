@@ -53,7 +53,7 @@ def test_a_finished_log_reads_whole(tmp_path: Path) -> None:
 
 
 def test_teleop_robot_logs_every_tick(tmp_path: Path) -> None:
-    from samavatar.teleop.server import RobotSide
+    from samavatar.robot import RobotSide
 
     robot = RobotSide("rig")
     path = tmp_path / "teleop.mcap"

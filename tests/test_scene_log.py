@@ -212,7 +212,7 @@ def test_teleops_robot_serves_its_ticks_and_events_live() -> None:
     """`samavatar teleop --foxglove`: the robot side's live view gets every tick and the events."""
     from websockets.sync.client import connect
 
-    from samavatar.teleop.server import RobotSide
+    from samavatar.robot import RobotSide
 
     robot = RobotSide("rig")
     url = robot.start_live(port=0)

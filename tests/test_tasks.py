@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from samavatar.robot import RobotSide
 from samavatar.sim.realism import load_world
 from samavatar.sim.simulator import Simulator
 from samavatar.tasks.monitor import TaskMonitor
@@ -18,7 +19,6 @@ from samavatar.tasks.runner import run_task
 from samavatar.tasks.scenes import HOOK_OPENING, PIN_LEN, PLUG_HALF_LEN, SECURE_GRIPS, TASKS, build
 from samavatar.tasks.scripts import SCRIPTS
 from samavatar.teleop.local import LocalOperator
-from samavatar.teleop.server import RobotSide
 
 
 def _setup(task: str, seed: int = 0) -> tuple[Simulator, TaskMonitor]:

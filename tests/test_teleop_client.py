@@ -6,8 +6,9 @@ import time
 
 import numpy as np
 
+from samavatar.robot import RobotSide
 from samavatar.teleop.client import OperatorClient
-from samavatar.teleop.server import RobotSide, TeleopServer, VideoConfig
+from samavatar.teleop.server import TeleopServer, VideoConfig
 
 
 def test_scripted_operator_moves_a_hand_and_closes_it() -> None:

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from samavatar.control.base import BASE_MODES, BaseMode
+from samavatar.robot import RobotSide
 from samavatar.sim.faults import Fault
 from samavatar.sim.realism import WorldSpec
 from samavatar.sim.video import VideoRecorder
@@ -26,7 +27,6 @@ from samavatar.tasks.monitor import TaskMonitor
 from samavatar.tasks.scenes import TASKS, build
 from samavatar.tasks.scripts import SCRIPTS
 from samavatar.teleop.local import LocalOperator
-from samavatar.teleop.server import RobotSide
 
 
 def run_task(
@@ -62,28 +62,29 @@ def run_task(
         world=world,
         controller=controller,
     )
+    sim = robot.simulator("a task")
     for f in faults:
-        robot.sim.inject(replace(f, start_s=f.start_s + robot.sim.time))
+        sim.inject(replace(f, start_s=f.start_s + sim.time))
     if log is not None:
         robot.start_log(Path(log), {"task": task, "seed": seed, "operator": operator})
     if foxglove_port is not None:
         sys.stderr.write(f"Foxglove: open connection {robot.start_live(foxglove_port)} (the run keeps to real time)\n")
     op = LocalOperator(robot)
-    monitor = TaskMonitor(robot.sim, layout)
-    recorder = VideoRecorder(robot.sim, video, video_camera) if video is not None else None
-    wall0, sim0 = time.perf_counter(), robot.sim.time
+    monitor = TaskMonitor(sim, layout)
+    recorder = VideoRecorder(sim, video, video_camera) if video is not None else None
+    wall0, sim0 = time.perf_counter(), sim.time
 
     def on_step() -> None:
         monitor.step()
         if recorder is not None:
             recorder.step()
         if foxglove_port is not None:  # in step with the wall clock, for the person watching
-            ahead = (robot.sim.time - sim0) - (time.perf_counter() - wall0)
+            ahead = (sim.time - sim0) - (time.perf_counter() - wall0)
             if ahead > 0.0:
                 time.sleep(ahead)
 
     op.on_step = on_step
-    t0_wall, t0 = time.perf_counter(), robot.sim.time
+    t0_wall, t0 = time.perf_counter(), sim.time
     result: dict[str, Any] = {
         "task": task,
         "seed": seed,
@@ -103,11 +104,11 @@ def run_task(
             except ValueError as e:  # a rope or load cell at fault: work on the nominal F_t
                 result["tare"] = f"refused: {e}"
             op.wait(2.0)
-            op.trim_altitude(float(robot.sim.world.layout.body_origin_W[2]))
+            op.trim_altitude(float(sim.world.layout.body_origin_W[2]))
             script(op, layout, monitor)
         deadline = t0 + timeout_s
         while not monitor.succeeded():  # a success begun before the deadline gets its hold time
-            if robot.sim.time >= deadline + (1.0 if monitor.success_since is not None else 0.0):
+            if sim.time >= deadline + (1.0 if monitor.success_since is not None else 0.0):
                 break
             op.wait(0.2)
     finally:
@@ -125,10 +126,10 @@ def run_task(
         result["video"] = {"path": str(recorder.path), "frames": recorder.frames}
     result.update(
         success=monitor.succeeded(),
-        duration_s=round((monitor.success_since if monitor.success_since is not None else robot.sim.time) - t0, 2),
-        sim_seconds=round(robot.sim.time - t0, 2),
+        duration_s=round((monitor.success_since if monitor.success_since is not None else sim.time) - t0, 2),
+        sim_seconds=round(sim.time - t0, 2),
         wall_seconds=round(time.perf_counter() - t0_wall, 2),
-        mujoco_warnings=robot.sim.warnings(),
+        mujoco_warnings=sim.warnings(),
         **monitor.metrics(),
     )
     if faults:

@@ -17,9 +17,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from samavatar.geometry import Array, quat_from_rotation, rotation_from_axis_angle
+from samavatar.robot import RobotSide
 from samavatar.teleop.mapping import R_BX
 from samavatar.teleop.protocol import ControllerState, InputMessage, Pose, input_json, parse_operator_message
-from samavatar.teleop.server import RobotSide
 
 SIDES = {"left": 0, "right": 1}
 MAX_LEAD_M = 0.04  # how far ahead of a hand that has stopped following the operator drags its controller
@@ -61,8 +61,9 @@ class _Hold:
 class LocalOperator:
     def __init__(self, robot: RobotSide, input_hz: float = 50.0) -> None:
         self.robot = robot
-        self.ticks_per_input = max(1, round(1.0 / (input_hz * robot.sim.control_dt)))
-        self.dt = self.ticks_per_input * robot.sim.control_dt
+        self.sim = robot.simulator("the scripted operator (it sees the scene)")
+        self.ticks_per_input = max(1, round(1.0 / (input_hz * robot.robot.control_dt)))
+        self.dt = self.ticks_per_input * robot.robot.control_dt
         self.ctrl = {"left": _Device(np.array([-0.2, 1.0, -0.3])), "right": _Device(np.array([0.2, 1.0, -0.3]))}
         self.seq = 0
         self.on_step: Callable[[], None] | None = None
@@ -82,7 +83,7 @@ class LocalOperator:
         text = input_json(
             InputMessage(
                 self.seq,
-                1000.0 * self.robot.sim.time,
+                1000.0 * self.sim.time,
                 Pose((0.0, 1.6, 0.0), (1, 0, 0, 0)),
                 self._controller("left"),
                 self._controller("right"),
@@ -135,12 +136,12 @@ class LocalOperator:
 
     def palm_B(self, side: str) -> Array:
         """Where the operator sees that palm (the real hand, through the cameras), in the body frame."""
-        sim = self.robot.sim
+        sim = self.sim
         return self.to_body(sim.data.site_xpos[sim.ids.palm_sites[SIDES[side]]])
 
     def grasp_point_B(self, side: str) -> Array:
         """Where that hand holds what it grasps (between the fingers), seen from the body."""
-        sim = self.robot.sim
+        sim = self.sim
         return self.to_body(sim.data.site_xpos[sim.ids.grasp_sites[SIDES[side]]])
 
     def palm_orientation_B(self, side: str) -> Array:
@@ -148,15 +149,15 @@ class LocalOperator:
 
     def see(self, body: str) -> Array:
         """Where an object in the scene is, seen from the body (a person sees it through the cameras)."""
-        return self.to_body(self.robot.sim.data.xpos[self.robot.sim.model.body(body).id])
+        return self.to_body(self.sim.data.xpos[self.sim.model.body(body).id])
 
     def see_site(self, site: str) -> Array:
         """A marked point on an object (a connector's face, a lever's tip), seen from the body."""
-        return self.to_body(self.robot.sim.data.site_xpos[self.robot.sim.model.site(site).id])
+        return self.to_body(self.sim.data.site_xpos[self.sim.model.site(site).id])
 
     def showing(self, geom: str) -> bool:
         """Whether a part of the scene shows (is drawn opaque): a hook's gate shut, say."""
-        m = self.robot.sim.model
+        m = self.sim.model
         return bool(m.geom_rgba[m.geom(geom).id, 3] > 0.5)
 
     def to_body(self, p_W: Array) -> Array:

@@ -32,7 +32,6 @@ import contextlib
 import hmac
 import json
 import logging
-import math
 import secrets
 import ssl
 import sys
@@ -46,17 +45,8 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import parse_qs, urlparse
 
-import numpy as np
-
-from samavatar.control.arm import ArmTask
-from samavatar.control.base import BaseMode, ControllerModel
 from samavatar.control.link import InputGate
-from samavatar.control.stack import OnboardStack
-from samavatar.sim.loop import McapSink, SceneSink, tick_row
-from samavatar.sim.mjcf import SceneName
-from samavatar.sim.realism import WorldSpec
-from samavatar.sim.simulator import Simulator
-from samavatar.teleop.mapping import TeleopMapper
+from samavatar.robot import RobotSide
 from samavatar.teleop.protocol import VERSION, ProtocolError, encode, encode_frame, parse_operator_message
 
 log = logging.getLogger("samavatar.teleop")
@@ -70,8 +60,6 @@ STATIC = {
     "/style.css": ("style.css", "text/css; charset=utf-8"),
 }
 ZED_ASPECT = 16.0 / 9.0  # a ZED Mini image (HD720: 1280 x 720); the eye cameras' field of view assumes it
-LATE_WINDOW_S = 2.0  # a late control tick within this long shows as a warning
-SATURATION_WINDOW_S = 1.0  # an autopilot command clipped within this long shows as a warning
 SWITCH_INTERVAL_S = 0.0005  # the robot thread waits at most this long for the interpreter lock
 MAX_QUEUED_EVENTS = 64  # replies and events waiting for one slow client
 SEND_TIMEOUT_S = 5.0  # a client that takes longer than this to take one message is cut off
@@ -128,250 +116,6 @@ class Recorder:
     def close(self) -> None:
         with self._lock:
             self._f.close()
-
-
-class RobotSide:
-    """The simulated robot and its onboard stack, stepped in real time by a thread."""
-
-    def __init__(
-        self,
-        scene: SceneName = "rig",
-        seed: int = 0,
-        props_xml: str = "",
-        scale: float = 1.0,
-        arm_task: ArmTask = "position",
-        extra_xml: str = "",
-        world: WorldSpec | None = None,
-        controller: BaseMode = "proposed",
-    ) -> None:
-        self.sim = Simulator(scene, seed=seed, props_xml=props_xml, extra_xml=extra_xml, spec=world)
-        # the onboard software flies the robot as designed, never the plant's true figures
-        model = ControllerModel.nominal(self.sim.cad, self.sim.cad_tether_force_n)
-        self.stack = OnboardStack(model, controller, arm_task=arm_task)
-        state = self.sim.state()
-        self.stack.start(state)
-        self.mapper = TeleopMapper(self.stack.planner.ref.hand_targets_B, scale=scale)
-        self.mapper.sync_targets(self.stack.planner.ref.hand_targets_B, self._palm_orientations())
-        self.lock = threading.Lock()
-        self.state = state
-        self.input_to_command_ms = 0.0
-        self.input_to_command_samples: deque[float] = deque(maxlen=20000)  # for benchmarks
-        self._input_wall: float | None = None
-        self._input_seq = -1
-        self._stop = threading.Event()
-        self.lag_ticks = 0
-        self.ticks = 0
-        self.loop_errors = 0
-        self._last_late_wall = -1e9
-        self._last_saturated_t = -1e9
-        # a task scene's referee (samavatar.tasks.monitor.TaskMonitor), stepped after every tick
-        self.on_step: Callable[[], None] | None = None
-        self.task_status: Callable[[], dict[str, Any]] | None = None
-        self._sink: McapSink | None = None
-        self._live: SceneSink | None = None  # a live Foxglove view (samavatar.sim.live)
-        self._eyes_logged_t = -math.inf
-
-    def start_log(self, path: Path, meta: dict[str, Any] | None = None) -> None:
-        """Stream every tick (truth, sensors, commands) to an MCAP file that survives a crash."""
-        info = {"scene": self.sim.scene, "control_dt_s": self.sim.control_dt, "physics_dt_s": self.sim.dt}
-        with self.lock:
-            self._sink = McapSink(path, {**info, **(meta or {})}, robot=self.sim.robot)
-
-    def start_live(self, port: int = 8765, host: str = "127.0.0.1") -> str:
-        """Serve every tick live to Foxglove (:class:`samavatar.sim.live.FoxgloveLive`); its URL."""
-        from samavatar.sim.live import FoxgloveLive
-
-        live = FoxgloveLive(self.sim.robot, host=host, port=port)
-        with self.lock:
-            self._live = live
-        return live.url
-
-    LOG_EYES_HZ = 5.0  # the page's frames into the log and the live view at most this often
-
-    def log_eyes(self, t_s: float, side_by_side_jpeg: bytes) -> None:
-        """One of the page's frames (left | right, one JPEG) into the log and the live view, if
-        open and if the last one is 1 / LOG_EYES_HZ old."""
-        if (self._sink is None and self._live is None) or t_s - self._eyes_logged_t < 1.0 / self.LOG_EYES_HZ:
-            return
-        import io
-
-        from PIL import Image
-
-        from samavatar.sim.scene_log import encode_jpeg
-
-        self._eyes_logged_t = t_s
-        both = np.asarray(Image.open(io.BytesIO(side_by_side_jpeg)).convert("RGB"))
-        h, w = both.shape[0], both.shape[1] // 2
-        jpegs = (encode_jpeg(both[:, :w]), encode_jpeg(both[:, w : 2 * w]))  # once for both sinks
-        with self.lock:
-            for sink in (self._sink, self._live):
-                if sink is not None:
-                    sink.eyes(t_s, jpegs, w, h)
-
-    def log_event(self, t_s: float, text: str, level: str = "info") -> None:
-        """An event (mode change, fault) into the log and the live view, if open (foxglove.Log on /events)."""
-        with self.lock:
-            for sink in (self._sink, self._live):
-                if sink is not None:
-                    sink.event(t_s, text, level)
-
-    def close_log(self) -> None:
-        with self.lock:
-            if self._sink is not None:
-                self._sink.close()
-                self._sink = None
-            if self._live is not None:
-                self._live.close()
-                self._live = None
-
-    # ------------------------------------------------------------ operator side
-
-    def on_input(self, msg: Any) -> None:
-        with self.lock:
-            self.mapper.update(msg, self.sim.time)
-            self._input_wall = time.perf_counter()
-            self._input_seq = msg.seq
-
-    def estop(self, why: str) -> None:
-        with self.lock:
-            self.stack.supervisor.estop(self.sim.time, why)
-
-    def reset(self, why: str) -> bool:
-        """Leave the e-stop into a disarmed hold at the current state (False if not in e-stop)."""
-        with self.lock:
-            done = self.stack.reset_estop(self.state, why)
-            if done:
-                self.mapper.release()
-                self.mapper.sync_targets(self.stack.planner.ref.hand_targets_B, self._palm_orientations())
-            return done
-
-    def arm(self, why: str) -> bool:
-        with self.lock:
-            return self.stack.supervisor.arm(self.sim.time, why)
-
-    def link_lost(self) -> None:
-        with self.lock:
-            self.stack.supervisor.link_lost(self.sim.time)
-            self.mapper.link_lost()
-
-    # --------------------------------------------------------------- the loop
-
-    def tick(self) -> None:
-        with self.lock:
-            intent = self.mapper.intent()
-            cmd = self.stack.tick(self.state, intent)
-            if self._input_wall is not None:
-                self.input_to_command_ms = 1000.0 * (time.perf_counter() - self._input_wall)
-                self.input_to_command_samples.append(self.input_to_command_ms)
-                self._input_wall = None
-            if self.stack.base.saturated and self.stack.supervisor.mode in ("flying", "hold"):
-                self._last_saturated_t = self.sim.time
-            self.state = self.sim.step(cmd)
-            self.ticks += 1
-            if self._sink is not None or self._live is not None:
-                row = tick_row(self.sim, self.state, self.stack)
-                if self._sink is not None:
-                    try:
-                        self._sink.write(row, self.sim.time)
-                    except (OSError, ValueError) as exc:  # a full disk stops the log, not the robot
-                        log.warning("log stopped: %s", exc)
-                        self._sink = None
-                if self._live is not None:
-                    try:
-                        self._live.write(row, self.sim.time)
-                    except Exception as exc:  # a viewer's trouble stops the live view, not the robot
-                        log.warning("live view stopped: %s", exc)
-                        self._live = None
-            self.mapper.sync_targets(self.stack.planner.ref.hand_targets_B, self._palm_orientations())
-            if self.on_step is not None:
-                self.on_step()
-
-    def _palm_orientations(self) -> Any:
-        return np.array([self.stack.palm_orientation_B(0), self.stack.palm_orientation_B(1)])
-
-    def run(self, realtime: bool = True) -> None:
-        period = self.sim.control_dt
-        next_t = time.perf_counter()
-        while not self._stop.is_set():
-            try:
-                self.tick()
-            except Exception:  # the onboard stack never raises; this is the world or the link: go on
-                self.loop_errors += 1
-                if self.loop_errors <= 10 or self.loop_errors % 1000 == 0:
-                    log.exception("robot loop error %d", self.loop_errors)
-            next_t += period
-            delay = next_t - time.perf_counter()
-            if delay > 0:
-                time.sleep(delay)
-            elif realtime:
-                self.lag_ticks += 1
-                self._last_late_wall = time.perf_counter()
-                if delay < -0.5:  # far behind: resynchronise rather than run fast to catch up
-                    next_t = time.perf_counter()
-                time.sleep(0)  # behind, but let the link's thread have the interpreter for a moment
-
-    def stop(self) -> None:
-        self._stop.set()
-
-    @property
-    def late_recently(self) -> bool:
-        return time.perf_counter() - self._last_late_wall < LATE_WINDOW_S
-
-    # ------------------------------------------------------------- reporting
-
-    def warnings(self) -> list[str]:
-        """What the operator must know now, as stable codes (the page words them)."""
-        out = []
-        if self.late_recently:
-            out.append("loop_late")
-        if self.sim.time - self._last_saturated_t < SATURATION_WINDOW_S:
-            out.append("autopilot_saturated")
-        for side, name in enumerate(("left", "right")):
-            if self.stack.planner.clamped[side] and self.mapper.clutch[side].held:
-                out.append(f"workspace_{name}")
-        faults = self.faults()
-        out += list(faults)
-        if any(c.startswith("rotor_") for c in faults):
-            out.append("land_requested")
-        return out
-
-    def faults(self) -> dict[str, float]:
-        """What the onboard health monitor names now, with when each was first seen."""
-        h = self.stack.last_health
-        return dict(h.active) if h is not None else {}
-
-    def telemetry(
-        self, lease: bool, rejected: int, extra: dict[str, Any] | None = None, more_warnings: tuple[str, ...] = ()
-    ) -> str:
-        with self.lock:
-            st, sup = self.state, self.stack.supervisor
-            ap = self.sim.autopilot.command
-            cause = sup.events[-1][1] if sup.events else ""
-            return encode(
-                "telemetry",
-                t_s=round(st.t_s, 4),
-                mode=sup.mode,
-                armed=sup.armed,
-                mode_cause=cause,
-                attitude_deg=[round(float(x), 3) for x in np.degrees(st.euler_rad)],
-                altitude_m=round(float(st.p_W[2]), 4),
-                tether_n=round(st.tether_tension_n, 2),
-                thrust_fraction=round(ap.thrust_fraction, 4),
-                hands=[round(float(x), 3) for x in st.hand_closure],
-                hand_targets_B=np.round(self.stack.planner.ref.hand_targets_B, 4).tolist(),
-                neck_rad=[round(float(x), 4) for x in st.q_lb[10:12]],
-                hand_forces_B=np.round(self.stack.hand_forces.estimate.force_B, 2).tolist(),
-                hand_force_valid=[bool(v) for v in self.stack.hand_forces.estimate.valid],
-                input_seq=self._input_seq,
-                input_to_command_ms=round(self.input_to_command_ms, 2),
-                lease=lease,
-                rejected=rejected,
-                lag_ticks=self.lag_ticks,
-                warnings=self.warnings() + list(more_warnings),
-                faults={k: round(v, 3) for k, v in self.faults().items()},
-                **(extra or {}),
-                **({"task": self.task_status()} if self.task_status is not None else {}),
-            )
 
 
 @dataclass
@@ -617,7 +361,7 @@ class TeleopServer:
             session=id(self) & 0xFFFF,
             role=role,
             version=VERSION,
-            control_rate_hz=1.0 / self.robot.sim.control_dt,
+            control_rate_hz=1.0 / self.robot.robot.control_dt,
             video={"width": self.video.width, "height": self.video.height, "fps": fps},
         )
 
@@ -720,7 +464,7 @@ class TeleopServer:
                     c.post(encode("error", code=exc.code, text=exc.text))
                     continue
                 c.last_heard = time.monotonic()
-                t_robot = self.robot.sim.time
+                t_robot = self.robot.robot.now()
                 who = f"{c.name} ({c.client or 'unnamed'}, {c.role})"
                 if msg.type == "hello":
                     c.client = msg.client
@@ -864,8 +608,9 @@ class TeleopServer:
         cfg, vs = self.video, self.video_state
         floor = min(cfg.min_fps, cfg.fps)  # the rate never gives way below this
         try:
-            renderer = StereoRenderProcess(self.robot.sim.model, self.robot.sim.ids.eye_cameras)
-        except (RenderProcessError, OSError) as exc:
+            sim = self.robot.simulator("the operator's video")
+            renderer = StereoRenderProcess(sim.model, sim.ids.eye_cameras)
+        except (RenderProcessError, OSError, RuntimeError) as exc:  # RuntimeError: not a simulated robot
             vs.error = f"no video: {exc}"
             log.warning("%s", vs.error)
             return
@@ -876,8 +621,8 @@ class TeleopServer:
                 t0 = time.perf_counter()
                 if self.clients:
                     with self.robot.lock:  # a copy of the state (microseconds); drawing happens elsewhere
-                        t_capture = self.robot.sim.time
-                        renderer.send(self.robot.sim.data, cfg.width, cfg.height, cfg.jpeg_quality)
+                        t_capture = sim.time
+                        renderer.send(sim.data, cfg.width, cfg.height, cfg.jpeg_quality)
                     try:
                         jpeg, vs.render_ms = renderer.receive()
                     except RenderProcessError as exc:
@@ -993,4 +738,4 @@ class TeleopServer:
             self.recorder.close()
         self.robot.close_log()
         with self.robot.lock:
-            self.robot.sim.close()
+            self.robot.robot.close()
