@@ -84,6 +84,48 @@ def test_liveliness_tokens_and_qos_are_the_design_documents() -> None:
         rz.entity_token(0, "z", 0, 1, "NN", "n", "t", "std_msgs/msg/String", STRING_HASH, rz.Qos())
 
 
+ADD_TWO_INTS_HASH = "RIHS01_e118de6bf5eeb66a2491b5bda11202e7b68f198d6f67922cf30364858239c81a"  # the design document's
+
+
+def test_service_type_hashes_and_tokens_are_the_design_documents() -> None:
+    """A service's hash is REP-2016's over request, response and event (rosidl's char as uint8):
+    the design document's AddTwoInts key expression and server / client tokens, to the letter."""
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    assert rz.register_service(ts, "example_interfaces/srv/AddTwoInts") == ADD_TWO_INTS_HASH
+    # std_srvs/srv/Empty as ROS 2 Jazzy publishes it (an empty request and response)
+    assert rz.register_service(ts, "std_srvs/srv/Empty") == (
+        "RIHS01_5888399dedec5ccc85ea6451949fd2c9f97bfdf963f9a588821639fcd31b5d19"
+    )
+    assert rz.register_service(ts, "std_srvs/srv/Trigger").startswith("RIHS01_")
+    assert rz.topic_keyexpr(2, "add_two_ints", "example_interfaces/srv/AddTwoInts", ADD_TWO_INTS_HASH) == (
+        "2/add_two_ints/example_interfaces::srv::dds_::AddTwoInts_/" + ADD_TWO_INTS_HASH
+    )
+    for kind, zid, node in (
+        ("SS", "f9980ee0495eaafb3e38f0d19e2eae12", "add_two_ints_server"),
+        ("SC", "e1dc8d1b45ae8717fce78689cc655685", "add_two_ints_client"),
+    ):
+        token = rz.entity_token(
+            2,
+            zid,
+            0,
+            10,
+            kind,
+            node,
+            "add_two_ints",
+            "example_interfaces/srv/AddTwoInts",
+            ADD_TWO_INTS_HASH,
+            rz.SERVICE_QOS,
+        )
+        assert token == (
+            f"@ros2_lv/2/{zid}/0/10/{kind}/%/%/{node}/%add_two_ints/example_interfaces::srv::dds_::AddTwoInts_/"
+            f"{ADD_TWO_INTS_HASH}/::,10:,:,:,,"
+        )
+    with pytest.raises(ValueError, match="service type"):
+        rz.register_service(ts, "std_srvs/srv/SetBool")
+
+
 def test_the_attachment_is_33_bytes_and_bad_ones_are_named() -> None:
     gid = rz.entity_gid("@ros2_lv/0/z/0/10/MP/%/%/n/%t/std_msgs::msg::dds_::String_/h/::,:,:,:,,")
     assert len(gid) == 16 and gid == rz.entity_gid(
@@ -178,10 +220,13 @@ def test_a_node_publishes_through_a_router_to_a_plain_zenoh_subscriber(router: s
     assert len(received) >= 2 and sub_rejected == 1
 
 
-def test_sim_publishes_the_robot_to_ros2_through_the_router(router: str) -> None:
-    """`samavatar sim --ros2` against a router on loopback; a subscriber with zenoh and rosbags'
-    CDR alone decodes tf, joint_states, an eye and the load cell, each on its documented key
-    expression, each with an attachment whose GID is that of a publisher token it saw."""
+@pytest.mark.parametrize("command", ["sim --ros2", "ros2 sim"])
+def test_sim_publishes_the_robot_to_ros2_through_the_router(router: str, command: str) -> None:
+    """`samavatar sim --ros2` (the hold controller) and `samavatar ros2 sim` (the robot that takes
+    its commands over ROS 2; here flying its autopilot's failsafe, nobody commands it) against a
+    router on loopback; a subscriber with zenoh and rosbags' CDR alone decodes tf, joint_states,
+    an eye and the load cell (and `ros2 sim`'s IMU and motion capture), each on its documented
+    key expression, each with an attachment whose GID is that of a publisher token it saw."""
     import os
     import subprocess
     import sys
@@ -197,6 +242,8 @@ def test_sim_publishes_the_robot_to_ros2_through_the_router(router: str) -> None
         "zed/zed_node/left/color/rect/image/compressed": "sensor_msgs/msg/CompressedImage",
         "clock": "rosgraph_msgs/msg/Clock",
     }
+    if command == "ros2 sim":
+        want |= {"dji_sdk/imu": "sensor_msgs/msg/Imu", "mocap/pose": "geometry_msgs/msg/PoseStamped"}
     keys = {rz.topic_keyexpr(0, t, ty, ts.hash_rihs01(ty)): (t, ty) for t, ty in want.items()}
     plain = zenoh.open(rz.session_config("client", connect=router))
     samples: dict[str, tuple[bytes, bytes]] = {}
@@ -214,13 +261,16 @@ def test_sim_publishes_the_robot_to_ros2_through_the_router(router: str) -> None
     plain.declare_subscriber("0/**", on_data)
     plain.liveliness().declare_subscriber("@ros2_lv/0/**", on_token, history=True)
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "osmesa")}
-    args = ["sim", "--duration", "4", "--ros2", "--ros2-router", router, "--quiet", "--log-images", "5"]
+    if command == "sim --ros2":
+        args = ["sim", "--duration", "4", "--ros2", "--ros2-router", router, "--quiet", "--log-images", "5"]
+    else:
+        args = ["ros2", "sim", "--wait", "0", "--duration", "4", "--router", router, "--images", "5"]
     proc = subprocess.run(
         [sys.executable, "-m", "samavatar", *args], capture_output=True, text=True, timeout=120, env=env
     )
     plain.close()
     assert proc.returncode == 0, proc.stderr
-    assert "ROS 2: node samavatar_sim" in proc.stderr
+    assert "node samavatar_sim" in proc.stderr
     with lock:
         assert set(keys) <= set(samples), sorted(set(keys) - set(samples))
         nodes = [t for t in tokens if t.endswith("/NN/%/%/samavatar_sim")]
@@ -238,9 +288,43 @@ def test_sim_publishes_the_robot_to_ros2_through_the_router(router: str) -> None
                 assert {t.child_frame_id for t in msg.transforms} >= {"base_link", "left_link1", "head_link2"}
             elif topic == "joint_states":
                 assert len(msg.name) == 12 and msg.name[0] == "left_q1"
+                assert len(msg.velocity) == (12 if command == "ros2 sim" else 0)  # the encoders' rates to fly on
+            elif topic == "dji_sdk/imu":
+                assert msg.header.frame_id == "base_link" and abs(msg.angular_velocity.x) < 0.5
+                assert abs(msg.orientation.w) > 0.99  # level (the AHRS), quaternion x y z w
+            elif topic == "mocap/pose":
+                assert msg.header.frame_id == "world" and 1.3 < msg.pose.position.z < 1.7
             elif topic == "tether/load":
                 assert 100.0 < msg.wrench.force.z < 250.0  # the load cell reads the counterweight's pull [N]
             elif topic.endswith("compressed"):
                 assert msg.format == "jpeg" and bytes(msg.data[:2]) == b"\xff\xd8"
         assert pubs[rz.mangle("/tf_static")].endswith("/:1:,1:,:,:,,")  # latched: transient local, depth 1
         assert pubs[rz.mangle("/zed/zed_node/left/color/rect/image/compressed")].endswith("/2::,5:,:,:,,")
+
+
+def test_a_service_answers_a_client_through_the_router(router: str) -> None:
+    """A Trigger server and a client on two nodes: the reply carries the request's sequence
+    number and client GID; a request nobody serves times out with the service named."""
+    server = rz.Node("server", connect=router)
+    caller = rz.Node("caller", connect=router)
+    try:
+        calls = []
+
+        def handle(req: object) -> object:
+            calls.append(req)
+            return server.msg("std_srvs/srv/Trigger_Response", success=True, message="done")
+
+        srv = server.service("/robot/start", "std_srvs/srv/Trigger", handle)
+        client = caller.client("/robot/start", "std_srvs/srv/Trigger")
+        assert srv.keyexpr == client.keyexpr and "/SS/" in srv.token and "/SC/" in client.token
+        req = caller.msg("std_srvs/srv/Trigger_Request", structure_needs_at_least_one_member=0)
+        time.sleep(0.3)
+        reply = client.call(req)
+        assert reply.success and reply.message == "done" and len(calls) == 1
+        assert client.call(req).success and client.seq == 2
+        nobody = caller.client("/robot/stop", "std_srvs/srv/Trigger")
+        with pytest.raises(TimeoutError, match="/robot/stop"):
+            nobody.call(req, timeout_s=0.3)
+    finally:
+        caller.close()
+        server.close()

@@ -19,7 +19,13 @@ The rules, from rmw_zenoh's design document (docs/design.md) and its liveliness 
   since the UNIX epoch] (int64 LE), the GID's length (1 byte, 16), the publisher's GID (16
   bytes); the GID is XXH3-128 of the entity's liveliness key expression (low 64 bits, then high
   64 bits, little-endian);
-- sessions are Zenoh peers or clients of a router on ``tcp/localhost:7447``; payloads are CDR.
+- a **service** is a Zenoh queryable (declared complete) on the service's key expression, with the
+  service type's hash (REP-2016: a description with ``request_message``, ``response_message`` and
+  ``event_message`` fields); a request is a ``get`` (target ALL_COMPLETE) with the CDR request
+  and the client's attachment; the reply carries the CDR response and an attachment with the
+  request's sequence number and client GID;
+- sessions are Zenoh peers or clients of a router on ``tcp/localhost:7447`` (programs outside a
+  ROS install join as clients); payloads are CDR.
 """
 
 from __future__ import annotations
@@ -166,6 +172,57 @@ def decode_attachment(data: bytes | None) -> tuple[int, int, bytes]:
     return seq, t_ns, bytes(data[17:])
 
 
+SERVICES = {  # the service types this package speaks: (request, response) in .srv syntax
+    "std_srvs/srv/Trigger": ("", "bool success\nstring message\n"),
+    "std_srvs/srv/Empty": ("", ""),
+    "example_interfaces/srv/AddTwoInts": ("int64 a\nint64 b\n", "int64 sum\n"),
+}
+
+
+def register_service(typestore: Any, srv: str) -> str:
+    """Register a service type's request, response, event and service descriptions in a rosbags
+    typestore (which holds messages only); returns the service type hash.
+
+    rosidl describes ``char`` as ``uint8`` in a type description, and rosbags keeps ``char`` (it
+    matters here: ServiceEventInfo's ``client_gid`` is ``char[16]``); the event's info is hashed
+    the way rosidl has it (checked against the design document's AddTwoInts hash)."""
+    from rosbags.interfaces import Nodetype
+    from rosbags.typesys import get_types_from_msg
+
+    if srv not in SERVICES:
+        raise ValueError(f"service type must be one of {', '.join(SERVICES)}, got {srv!r}")
+    if srv in typestore.fielddefs:
+        return str(typestore.hash_rihs01(srv))
+    sei = "service_msgs/msg/ServiceEventInfo"
+    consts, fields = typestore.fielddefs[sei]
+
+    def as_uint8(desc: Any) -> Any:
+        if desc == (Nodetype.BASE, ("char", 0)):
+            return (Nodetype.BASE, ("uint8", 0))
+        if desc[0] in (Nodetype.ARRAY, Nodetype.SEQUENCE):
+            return (desc[0], (as_uint8(desc[1][0]), desc[1][1]))
+        return desc
+
+    typestore.fielddefs[sei] = (consts, [(n, as_uint8(d)) for n, d in fields])  # same CDR: both one byte
+
+    def fix(obj: Any) -> Any:  # rosbags names a srv's parts pkg/srv/msg/Name
+        if isinstance(obj, str):
+            return obj.replace("/srv/msg/", "/srv/")
+        if isinstance(obj, (list, tuple)):
+            return type(obj)(fix(x) for x in obj)
+        return obj
+
+    request, response = SERVICES[srv]
+    event = f"{sei} info\n{srv}_Request[<=1] request\n{srv}_Response[<=1] response\n"
+    service = f"{srv}_Request request_message\n{srv}_Response response_message\n{srv}_Event event_message\n"
+    defs: dict[str, Any] = {}
+    for suffix, text in (("_Request", request), ("_Response", response), ("_Event", event), ("", service)):
+        for k, v in get_types_from_msg(text, srv + suffix).items():
+            defs[fix(k)] = fix(v)
+    typestore.register(defs)
+    return str(typestore.hash_rihs01(srv))
+
+
 def session_config(mode: str = "peer", connect: str = ROUTER_ENDPOINT, listen: str | None = None) -> Any:
     """A Zenoh configuration as rmw_zenoh's defaults have it (no multicast scouting; gossip on)."""
     import json
@@ -185,8 +242,12 @@ def session_config(mode: str = "peer", connect: str = ROUTER_ENDPOINT, listen: s
 
 
 def _endpoint(node: Node, entity_id: int, kind: str, topic: str, ros_type: str, qos: Qos) -> tuple[str, str, str]:
-    """(type hash, key expression, liveliness token) of one of a node's publishers or subscriptions."""
-    type_hash = node.typestore.hash_rihs01(ros_type)
+    """(type hash, key expression, liveliness token) of one of a node's publishers, subscriptions,
+    services or clients."""
+    if kind in ("SS", "SC"):
+        type_hash = register_service(node.typestore, ros_type)
+    else:
+        type_hash = node.typestore.hash_rihs01(ros_type)
     keyexpr = topic_keyexpr(node.domain_id, topic, ros_type, type_hash, node.namespace)
     token = entity_token(
         node.domain_id,
@@ -257,8 +318,91 @@ class Subscription:
         self._liveliness.undeclare()
 
 
+SERVICE_QOS = Qos(depth=10)  # rclcpp's services default (reliable, volatile, keep last 10)
+
+
+class Service:
+    """A ROS 2 service server: a complete queryable; ``handler(request) -> response`` runs on
+    Zenoh's thread. A request that does not decode (or carries a bad attachment) gets no reply
+    and is counted; a handler that raises is counted and gets no reply (the client times out)."""
+
+    def __init__(
+        self, node: Node, entity_id: int, name: str, srv: str, handler: Callable[[Any], Any], qos: Qos = SERVICE_QOS
+    ) -> None:
+        self.node, self.name, self.srv = node, name, srv
+        self.type_hash, self.keyexpr, self.token = _endpoint(node, entity_id, "SS", name, srv, qos)
+        self.rejected = 0
+        self.errors = 0
+        self._handler = handler
+        self._liveliness = node.session.liveliness().declare_token(self.token)
+        self._queryable = node.session.declare_queryable(self.keyexpr, self._on_query, complete=True)
+
+    def _on_query(self, query: Any) -> None:
+        try:
+            seq, _, gid = decode_attachment(None if query.attachment is None else bytes(query.attachment))
+            payload = bytes(query.payload) if query.payload is not None else b""
+            request = self.node.typestore.deserialize_cdr(payload, f"{self.srv}_Request")
+        except Exception:  # a bad request from the network: counted, never handled
+            self.rejected += 1
+            return
+        try:
+            response = self._handler(request)
+            data = self.node.typestore.serialize_cdr(response, f"{self.srv}_Response")
+        except Exception:
+            self.errors += 1
+            return
+        query.reply(query.key_expr, bytes(data), attachment=encode_attachment(seq, time.time_ns(), gid))
+
+    def close(self) -> None:
+        self._queryable.undeclare()
+        self._liveliness.undeclare()
+
+
+class Client:
+    """A ROS 2 service client: :meth:`call` sends one request and waits for its reply."""
+
+    def __init__(self, node: Node, entity_id: int, name: str, srv: str, qos: Qos = SERVICE_QOS) -> None:
+        self.node, self.name, self.srv = node, name, srv
+        self.type_hash, self.keyexpr, self.token = _endpoint(node, entity_id, "SC", name, srv, qos)
+        self.gid = entity_gid(self.token)
+        self.seq = 0
+        self._lock = threading.Lock()
+        self._liveliness = node.session.liveliness().declare_token(self.token)
+
+    def call(self, request: Any, timeout_s: float = 2.0) -> Any:
+        """The response to ``request``; TimeoutError when no server answers in ``timeout_s``."""
+        import zenoh
+
+        data = bytes(self.node.typestore.serialize_cdr(request, f"{self.srv}_Request"))
+        with self._lock:
+            self.seq += 1
+            seq = self.seq
+        replies = self.node.session.get(
+            self.keyexpr,
+            payload=data,
+            attachment=encode_attachment(seq, time.time_ns(), self.gid),
+            target=zenoh.QueryTarget.ALL_COMPLETE,
+            timeout=timeout_s,
+        )
+        for reply in replies:
+            if reply.ok is None:
+                continue
+            sample = reply.ok
+            try:
+                rseq, _, gid = decode_attachment(None if sample.attachment is None else bytes(sample.attachment))
+            except ValueError:
+                continue
+            if rseq == seq and gid == self.gid:
+                return self.node.typestore.deserialize_cdr(bytes(sample.payload), f"{self.srv}_Response")
+        raise TimeoutError(f"no reply from service {self.name} ({self.srv}) within {timeout_s} s")
+
+    def close(self) -> None:
+        self._liveliness.undeclare()
+
+
 class Node:
-    """One ROS 2 node on its own Zenoh session (a peer of the router, as rmw_zenoh does)."""
+    """One ROS 2 node on its own Zenoh session (a client of the router by default: a program
+    outside a ROS install; ``mode="peer"`` as rmw_zenoh's own nodes)."""
 
     def __init__(
         self,
@@ -266,7 +410,7 @@ class Node:
         *,
         namespace: str = "",
         domain_id: int = 0,
-        mode: str = "peer",
+        mode: str = "client",
         connect: str = ROUTER_ENDPOINT,
         distro: str = "jazzy",
     ) -> None:
@@ -286,7 +430,7 @@ class Node:
         self.token = node_token(domain_id, self.zid, self.node_id, name, namespace)
         self._liveliness = self.session.liveliness().declare_token(self.token)
         self._next_id = 10
-        self._entities: list[Publisher | Subscription] = []
+        self._entities: list[Publisher | Subscription | Service | Client] = []
 
     def msg(self, ros_type: str, **fields: Any) -> Any:
         """A message of ``ros_type`` (rosbags' class for it)."""
@@ -309,6 +453,18 @@ class Node:
         self._next_id += 1
         self._entities.append(s)
         return s
+
+    def service(self, name: str, srv: str, handler: Callable[[Any], Any]) -> Service:
+        s = Service(self, self._next_id, name, srv, handler)
+        self._next_id += 1
+        self._entities.append(s)
+        return s
+
+    def client(self, name: str, srv: str) -> Client:
+        c = Client(self, self._next_id, name, srv)
+        self._next_id += 1
+        self._entities.append(c)
+        return c
 
     def close(self) -> None:
         for e in self._entities:
