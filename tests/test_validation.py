@@ -24,6 +24,7 @@ from samavatar.experiments.validation import (
 )
 from samavatar.mass import com
 from samavatar.params import DEFAULT_ROBOT
+from samavatar.sim.loop import SceneSink
 from samavatar.sim.realism import load_world
 from samavatar.sim.simulator import Simulator
 
@@ -192,3 +193,69 @@ def test_the_process_count_follows_samavatar_jobs_and_a_bad_value_is_named(monke
         monkeypatch.setenv("SAMAVATAR_JOBS", bad)
         with pytest.raises(ValueError, match="SAMAVATAR_JOBS must be a whole number"):
             default_jobs()
+
+
+class _Viewer(SceneSink):
+    """A live view that keeps what it is sent (and lets the loop run at full speed)."""
+
+    REALTIME = False
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.rows: list[float] = []
+        self.events: list[str] = []
+
+    def write(self, row: dict[str, object], t_s: float) -> None:
+        self.rows.append(t_s)
+
+    def eyes(self, *args: object) -> None:
+        pass
+
+    def event(self, t_s: float, text: str, level: str = "info") -> None:
+        self.events.append(text)
+
+
+def test_a_live_view_follows_a_validation_flight() -> None:
+    """`validate --foxglove`: the flight's every tick (settle and record) reaches the live view,
+    and the flight's figures are those of the same flight without one."""
+    from samavatar.experiments.validation import Sequence, rms_metrics, run_controller
+
+    world = load_world("paper-rig")
+    viewer = _Viewer()
+    seq = Sequence(0.05)
+    log, _, ref = run_controller("dji", seq, seed=1, world=world, live=viewer)
+    plain, _, _ = run_controller("dji", seq, seed=1, world=world)
+    assert viewer.events == ["validation flight: dji, seed 1"]
+    assert len(viewer.rows) == round((4.0 + seq.duration_s) / 0.01)  # the fast settle, then the record
+    assert rms_metrics(log, ref) == rms_metrics(plain, ref)
+
+
+def test_validate_with_a_live_view_keeps_every_flight_in_its_place(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The first flight of each controller is flown here for the viewer, the rest as before;
+    the results come back in the plan's order."""
+    import samavatar.experiments.validation as v
+
+    def result(f: v.Flight) -> dict[str, object]:
+        return {
+            **{k: 0.001 * f.seed for k in v.METRICS},
+            **{k: 0.0 for k in v.OFFSETS},
+            "max_counterweight_accel_m_s2": 0.0,
+            "sim_s": 1.0,
+            "seed": f.seed,
+        }
+
+    shown: list[tuple[str, int]] = []
+
+    def fake_fly(f: v.Flight, live: object = None) -> dict[str, object]:
+        assert live is viewer
+        shown.append((f.mode, f.seed))
+        return result(f)
+
+    monkeypatch.setattr(v, "fly", fake_fly)
+    monkeypatch.setattr(v, "fly_all", lambda plan, **kw: [result(f) for f in plan])
+    viewer = _Viewer()
+    out = v.validate(fast=True, flights=3, out_dir=None, live=viewer)
+    for mode in ("dji", "proposed", "whole_body"):
+        seeds = [r["seed"] for r in out["per_flight"][mode]]
+        assert seeds == v.flight_seeds(0, mode.replace("_", "-"), 3)  # type: ignore[arg-type]
+    assert [m for m, _ in shown] == ["dji", "proposed", "whole-body"]

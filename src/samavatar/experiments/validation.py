@@ -195,9 +195,11 @@ def run_controller(
     control: ControlParams = DEFAULT_CONTROL,
     log_path: Path | None = None,
     progress: bool = False,
+    live: Any = None,
 ) -> tuple[RunLog, float, Array]:
     """One validation flight in the rig scene; returns its log, its wall time and the position
-    reference (the rig axis at the nominal height; z: the altitude reference)."""
+    reference (the rig axis at the nominal height; z: the altitude reference). ``live``: a live
+    view (:class:`samavatar.sim.live.FoxgloveLive`) that follows the flight in real time."""
     sim = Simulator("rig", seed=seed, spec=world)
     if model is None:
         model = ControllerModel.nominal(sim.cad, sim.cad_tether_force_n)
@@ -213,7 +215,9 @@ def run_controller(
 
         return f
 
-    run(sim, controller(1e9), settle_s(sequence.time_scale))  # at home (the sequence holds home before t0)
+    if live is not None:
+        live.event(0.0, f"validation flight: {mode}, seed {seed}")
+    run(sim, controller(1e9), settle_s(sequence.time_scale), live=live)  # at home (the sequence holds home first)
     t0 = sim.time
     log, wall = run(
         sim,
@@ -224,13 +228,15 @@ def run_controller(
         label=f"validate {mode:8s}",
         stack=stack,
         meta={"seed": seed, "controller": mode, "world": world.label if world else "none"},
+        live=live,
     )
     log.data["t_s"] = log.t_s - t0
     return log, wall, ref
 
 
-def fly(f: Flight) -> dict[str, Any]:
-    """Fly one :class:`Flight`; its metrics, max |a_c| and (if asked) its log."""
+def fly(f: Flight, live: Any = None) -> dict[str, Any]:
+    """Fly one :class:`Flight`; its metrics, max |a_c| and (if asked) its log (``live``: in real
+    time, followed by that live view)."""
     base = DEFAULT_CONTROL.base
     gains = (base.rate_gain_nms_rad[0] * f.rate_gain_scale, base.rate_gain_nms_rad[1] * f.rate_gain_scale)
     control = replace(DEFAULT_CONTROL, base=replace(base, rate_gain_nms_rad=gains))
@@ -239,7 +245,14 @@ def fly(f: Flight) -> dict[str, Any]:
         mass_scale=f.mass_scale, com_scale=f.com_scale, com_offset_B=(float(known[0]), float(known[1]), float(known[2]))
     )
     log, wall, ref = run_controller(
-        f.mode, Sequence(f.time_scale), seed=f.seed, world=f.world, model=model, control=control, log_path=f.log_path
+        f.mode,
+        Sequence(f.time_scale),
+        seed=f.seed,
+        world=f.world,
+        model=model,
+        control=control,
+        log_path=f.log_path,
+        live=live,
     )
     out: dict[str, Any] = {
         **rms_metrics(log, ref),
@@ -425,9 +438,12 @@ def validate(
     jobs: int | None = None,
     out_dir: Path | None = Path("runs/validation"),
     progress: bool = False,
+    live: Any = None,
 ) -> dict[str, Any]:
     """Fly both controllers ``flights`` times each in ``world``; write the figure, JSON and the
-    first flight's logs under ``out_dir``; return the summary."""
+    first flight's logs under ``out_dir``; return the summary. ``live``: a live view
+    (:class:`samavatar.sim.live.FoxgloveLive`) that follows the first flight of each controller,
+    flown here in real time one after the other (the rest fly as before)."""
     spec = load_world(world) if isinstance(world, str) else world
     n = flights if flights is not None else (3 if fast else 10)
     if n < 1:
@@ -440,7 +456,15 @@ def validate(
         for i, s in enumerate(flight_seeds(seed, mode, n)):
             path = out_dir / f"{mode.replace('-', '_')}.mcap" if out_dir is not None and i == 0 else None
             plan.append(Flight(mode, s, scale, spec, log_path=path, keep_log=i == 0))
-    rows = fly_all(plan, jobs=jobs if jobs is not None else default_jobs(), progress=progress, label="validate")
+    n_jobs = jobs if jobs is not None else default_jobs()
+    if live is None:
+        rows = fly_all(plan, jobs=n_jobs, progress=progress, label="validate")
+    else:
+        shown = [i for i, f in enumerate(plan) if f.keep_log]
+        rest = [f for i, f in enumerate(plan) if i not in shown]
+        done = dict(zip(shown, (fly(plan[i], live=live) for i in shown), strict=True))
+        others = iter(fly_all(rest, jobs=n_jobs, progress=progress, label="validate") if rest else [])
+        rows = [done[i] if i in done else next(others) for i in range(len(plan))]
     wall = time.perf_counter() - t0
     by_mode = {m: [r for f, r in zip(plan, rows, strict=True) if f.mode == m] for m in modes}
     stats = {m: statistics(by_mode[m]) for m in modes}

@@ -111,6 +111,7 @@ class SceneSink:
     panel (:mod:`samavatar.sim.scene_log`). Subclasses say where the bytes go (``_emit``)."""
 
     STATIC_EVERY_S = math.inf  # a live view repeats the model for a viewer who joins late
+    REALTIME = True  # as a live view (``run(live=...)``), the loop keeps to the wall clock for it
 
     def __init__(self, robot: RobotParams | None = None) -> None:
         self.scene: SceneEncoder | None = None
@@ -397,7 +398,7 @@ def run(
                     jpegs = (encode_jpeg(images[0]), encode_jpeg(images[1]))
                     for x in sinks:
                         x.eyes(row["t_s"], jpegs, *image_size)
-            if lives:  # in step with the wall clock, for the person watching
+            if any(x.REALTIME for x in lives):  # in step with the wall clock, for the person watching
                 ahead = t0 + (i + 1) * sim.control_dt - time.perf_counter()
                 if ahead > 0.0:
                     time.sleep(ahead)
