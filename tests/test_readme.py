@@ -600,6 +600,9 @@ RUNS: dict[str, Callable[[Path], None]] = {
 SKIPPED = {  # commands of the README that a test of its own runs
     "bash scripts/test.sh": "CI's own command (.ci/run): it runs this suite",
     "samavatar calibrate": "~3 min as written; tests/test_calibration.py runs its fast mode and checks the output",
+    "samavatar ros2 router": "tests/test_ros2_sil.py runs the three, each in its own process (router on a free port)",
+    "samavatar ros2 sim --scene rig": "tests/test_ros2_sil.py: flown by ros2 onboard, killed under it, figures checked",
+    "samavatar ros2 onboard": "tests/test_ros2_sil.py: flies the fast validation over ROS 2, then is killed mid-flight",
 }
 
 

@@ -237,26 +237,22 @@ def _cmd_validate(args: argparse.Namespace) -> int:
             out_dir=out_dir,
         )
         return _print_study(args, result, sweep_table, out_dir, "sweep.json")
+    study = {"fast": args.fast, "seed": args.seed, "world": args.world, "flights": args.flights, "jobs": args.jobs}
     if args.sensitivity:
-        result = sensitivity(
-            fast=args.fast,
-            seed=args.seed,
-            world=args.world,
-            flights=args.flights,
-            jobs=args.jobs,
-            progress=progress,
-            out_dir=out_dir,
-        )
+        result = sensitivity(**study, progress=progress, out_dir=out_dir)
         return _print_study(args, result, sensitivity_table, out_dir, "sensitivity.json")
-    summary = validate(
-        fast=args.fast,
-        seed=args.seed,
-        world=args.world,
-        flights=args.flights,
-        jobs=args.jobs,
-        out_dir=out_dir,
-        progress=progress,
-    )
+    live = None
+    if args.foxglove:
+        from samavatar.params import DEFAULT_ROBOT
+        from samavatar.sim.live import FoxgloveLive
+
+        live = FoxgloveLive(DEFAULT_ROBOT, port=args.foxglove_port)
+        sys.stderr.write(f"Foxglove: open connection {live.url} (the first flight of each controller, in real time)\n")
+    try:
+        summary = validate(**study, out_dir=out_dir, progress=progress, live=live)
+    finally:
+        if live is not None:
+            live.close()
     if args.json:
         summary.pop("per_flight", None)
         print(json.dumps(summary))
@@ -348,8 +344,8 @@ def robot_side_for(
     controller: BaseMode = "proposed",
 ) -> Any:
     """The robot for `samavatar teleop --scene`: a plain scene, or a task scene in the rig."""
+    from samavatar.robot import RobotSide
     from samavatar.tasks.scenes import TASKS, build
-    from samavatar.teleop.server import RobotSide
 
     if scene in TASKS:
         from samavatar.tasks.monitor import TaskMonitor
@@ -366,7 +362,7 @@ def robot_side_for(
             controller=controller,
         )
         # the referee runs for a person too: plugs mate, the hook snaps on, the switch latches
-        monitor = TaskMonitor(robot.sim, layout)
+        monitor = TaskMonitor(robot.simulator("a task scene"), layout)
         robot.on_step = monitor.step
         robot.task_status = lambda: {
             "name": scene,
@@ -660,6 +656,50 @@ SEED = int_in(0, 2**32 - 1)
 DAY_S = 86400.0
 
 
+def _ros2_bridge() -> Any:
+    try:
+        from samavatar.ros2 import bridge
+    except ImportError as exc:
+        raise SystemExit(f"samavatar ros2 needs the ros2 extra: pip install -e '.[ros2]' ({exc})") from None
+    return bridge
+
+
+def _ros2_link(args: argparse.Namespace) -> dict[str, Any]:
+    """The options every `samavatar ros2` program joins the ROS 2 graph with."""
+    return {"router": args.router, "domain_id": args.domain, "quiet": args.quiet, "distro": args.distro}
+
+
+def _cmd_ros2_sim(args: argparse.Namespace) -> int:
+    if args.images > 0.0:
+        _default_gl_backend()  # the eyes' images
+    run = _ros2_bridge().run_sim
+    summary = run(
+        args.scene, world=args.world, seed=args.seed, duration_s=args.duration, wait_s=args.wait,
+        images_hz=args.images, log_path=args.log, **_ros2_link(args),
+    )  # fmt: skip
+    print(json.dumps(summary) if args.json else _ros2_text(summary))
+    return 0
+
+
+def _cmd_ros2_onboard(args: argparse.Namespace) -> int:
+    run = _ros2_bridge().run_onboard
+    summary = run(
+        args.scene, controller=args.controller, sequence=args.sequence, duration_s=args.duration,
+        connect_timeout_s=args.connect_timeout, link_timeout_s=args.link_timeout, **_ros2_link(args),
+    )  # fmt: skip
+    print(json.dumps(summary) if args.json else _ros2_text(summary))
+    return 0
+
+
+def _cmd_ros2_router(args: argparse.Namespace) -> int:
+    _ros2_bridge().run_router(args.listen, args.duration)
+    return 0
+
+
+def _ros2_text(summary: dict[str, Any]) -> str:
+    return "\n".join(f"{k}: {v}" for k, v in summary.items())
+
+
 def build_parser() -> argparse.ArgumentParser:
     from samavatar.params import POSES
     from samavatar.sim.faults import FAULT_NAMES
@@ -753,6 +793,7 @@ def build_parser() -> argparse.ArgumentParser:
         default="table",
         help="table: the paper's Table IV flights; push: one hand pressed on a wall to 20 N, per base controller",
     )
+    add_foxglove_options(p, "the first flight of each controller in real time (the table's flights)")
     p.set_defaults(func=_cmd_validate)
 
     p = add("calibrate", "fit the paper-rig world to the real rig: DJI-only experiments, the paper's DJI row")
@@ -879,6 +920,74 @@ def build_parser() -> argparse.ArgumentParser:
     add_jobs_option(p, 1024, "one per CPU")
     add_world_option(p, default="ideal")
     p.set_defaults(func=_cmd_faults_run, command="faults")
+
+    p = add("ros2", "the robot over ROS 2 (Zenoh, rmw_zenoh's wire format; the ros2 extra): sim, onboard, router")
+    rsub = p.add_subparsers(dest="ros2_command", required=True)
+
+    def ros2_link(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--router", default="tcp/localhost:7447", help="the Zenoh router to join (rmw_zenoh's default)")
+        p.add_argument("--domain", type=int_in(0, 232), default=0, help="ROS_DOMAIN_ID")
+        p.add_argument(
+            "--distro",
+            choices=["jazzy", "kilted"],
+            default="jazzy",
+            help="the ROS 2 distribution the other nodes run (their type hashes differ)",
+        )
+        p.add_argument("--json", action="store_true", help="print one JSON object at the end")
+        p.add_argument("--quiet", action="store_true", help="no lines on stderr as things happen")
+
+    p = add("sim", "the simulated robot as the real one on ROS 2 (its sensors, eyes, frames; takes its commands)", rsub)
+    p.add_argument("--scene", choices=scenes, default="rig", help="which scene")
+    p.add_argument(
+        "--duration", type=float_in(0.0, DAY_S, open_lo=True), default=600.0, help="simulated seconds, after authority"
+    )
+    p.add_argument("--seed", type=SEED, default=0, help="seed of the sensor noise")
+    p.add_argument(
+        "--wait",
+        type=float_in(0.0, DAY_S),
+        default=None,
+        help="seconds to wait for the onboard side to take control authority (default: for ever; 0: start at once)",
+    )
+    p.add_argument(
+        "--images", type=float_in(0.0, 100.0), default=5.0, metavar="HZ", help="both eyes' images this often; 0: none"
+    )
+    p.add_argument("--log", default=None, help="write the run (the true state too) to this MCAP file")
+    ros2_link(p)
+    add_world_option(p)
+    p.set_defaults(func=_cmd_ros2_sim, command="ros2")
+    p = add("onboard", "the onboard stack flying a robot that offers the ROS 2 topics (ros2 sim or the real one)", rsub)
+    p.add_argument("--scene", choices=scenes, default="rig", help="the robot's configuration (with its rod on the rig)")
+    p.add_argument(
+        "--sequence",
+        choices=["validation", "validation-fast", "hold"],
+        default="validation-fast",
+        help="what it flies: the validation experiment's arm motions (full or fast), or home",
+    )
+    p.add_argument(
+        "--duration",
+        type=float_in(0.0, DAY_S, open_lo=True),
+        default=None,
+        help="seconds of the robot's clock (default: the sequence's settle and motions; hold: 60)",
+    )
+    p.add_argument(
+        "--connect-timeout",
+        type=float_in(0.0, 3600.0, open_lo=True),
+        default=30.0,
+        help="seconds to wait for the robot",
+    )
+    p.add_argument(
+        "--link-timeout",
+        type=float_in(0.0, DAY_S, open_lo=True),
+        default=10.0,
+        help="seconds without the robot (holding) before the run ends",
+    )
+    ros2_link(p)
+    add_controller_option(p)
+    p.set_defaults(func=_cmd_ros2_onboard, command="ros2")
+    p = add("router", "a Zenoh router on this machine (as rmw_zenohd), until Ctrl-C", rsub)
+    p.add_argument("--listen", default="tcp/127.0.0.1:7447", help="the endpoint it listens on")
+    p.add_argument("--duration", type=float_in(0.0, DAY_S, open_lo=True), default=None, help="stop after this long")
+    p.set_defaults(func=_cmd_ros2_router, command="ros2")
 
     p = add("view", "open MuJoCo's interactive viewer on a scene (needs a display)")
     p.add_argument("--scene", choices=scenes, default="rig", help="which scene")

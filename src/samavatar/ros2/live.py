@@ -21,12 +21,19 @@ class Ros2LiveSink(Ros2Messages):
     """One ROS 2 node (``samavatar_sim``) with a publisher per topic, made on first use."""
 
     STATIC_EVERY_S = 2.0
+    CLOCK_IN_WRITE = True  # False: a subclass publishes /clock itself
 
     def __init__(
-        self, robot: RobotParams, *, router: str = rz.ROUTER_ENDPOINT, domain_id: int = 0, node: str = "samavatar_sim"
+        self,
+        robot: RobotParams,
+        *,
+        router: str = rz.ROUTER_ENDPOINT,
+        domain_id: int = 0,
+        node: str = "samavatar_sim",
+        distro: str = "jazzy",
     ) -> None:
         super().__init__(robot)
-        self.node = rz.Node(node, connect=router, domain_id=domain_id)
+        self.node = rz.Node(node, connect=router, domain_id=domain_id, distro=distro)
         self._pubs: dict[str, rz.Publisher] = {}
 
     def _put(self, topic: str, msgtype: str, msg: object, t_s: float, latched: bool = False) -> None:
@@ -43,7 +50,7 @@ class Ros2LiveSink(Ros2Messages):
 
     def write(self, row: dict[str, Any], t_s: float) -> None:
         super().write(row, t_s)
-        if not self.closed:
+        if not self.closed and self.CLOCK_IN_WRITE:
             clock = self._m("rosgraph_msgs/msg/Clock")(clock=self.node.stamp(t_s))
             self._put("/clock", "rosgraph_msgs/msg/Clock", clock, t_s)
 

@@ -49,6 +49,8 @@ class Ros2Messages(SceneSink):
     """A :class:`~samavatar.sim.loop.SceneSink` that turns ticks, eyes and events into ROS 2
     messages (rosbags' classes, Jazzy); subclasses say where each goes (``_put``)."""
 
+    SENSORS_FROM_ROWS = True  # False: a subclass publishes the sensors from the robot's state
+
     def __init__(self, robot: RobotParams) -> None:
         from rosbags.typesys import Stores, get_typestore
 
@@ -102,6 +104,11 @@ class Ros2Messages(SceneSink):
             self._put("/robot_description", "std_msgs/msg/String", self._m("std_msgs/msg/String")(data=urdf), t_s, True)
         moving = [self._tf(t_s, *pose) for pose in scene.frame_poses(row["p_W"], row["euler_rad"], row["q_lb"])]
         self._put("/tf", TF, self._m(TF)(transforms=moving), t_s)
+        if self.SENSORS_FROM_ROWS:
+            self._row_sensors(row, t_s)
+
+    def _row_sensors(self, row: dict[str, Any], t_s: float) -> None:
+        """The joints, the motion-capture pose and the load cell as a log row has them."""
         q = np.asarray(row["q_lb"], dtype=float)
         js = self._m("sensor_msgs/msg/JointState")(
             header=self._header(t_s, ""),
