@@ -308,3 +308,18 @@ def test_a_task_whose_rope_is_cut_refuses_the_tare_and_runs_on() -> None:
     r = run_task("debris", seed=0, timeout_s=4.0, faults=[Fault.parse("tether_cut@0")], world=load_world("ideal"))
     assert r["tare"].startswith("refused:") and not r["success"]
     assert "tether_cut" in r["faults_seen"]
+
+
+def test_a_task_run_that_does_not_come_back_counts_as_a_failure_with_its_error() -> None:
+    from samavatar.tasks.runner import summarise
+
+    ok = {
+        "task": "debris", "seed": 0, "success": True, "duration_s": 30.0, "peak_tilt_deg": 2.0,
+        "peak_hand_contact_n": 10.0, "tether_tension_range_n": [100.0, 150.0], "wall_seconds": 5.0,
+        "mujoco_warnings": [], "controller": "proposed",
+    }  # fmt: skip
+    lost = {"task": "debris", "seed": 1, "success": False, "error": "its worker process died", "controller": "proposed"}
+    s = summarise([ok, lost])
+    assert s["runs"] == 2 and s["successes"] == 1 and s["failed_seeds"] == [1]
+    assert s["errors"] == {"1": "its worker process died"} and s["peak_tilt_deg"] == 2.0
+    assert s["wall_seconds_per_run"] == 5.0

@@ -259,3 +259,32 @@ def test_validate_with_a_live_view_keeps_every_flight_in_its_place(monkeypatch: 
         seeds = [r["seed"] for r in out["per_flight"][mode]]
         assert seeds == v.flight_seeds(0, mode.replace("_", "-"), 3)  # type: ignore[arg-type]
     assert [m for m, _ in shown] == ["dji", "proposed", "whole-body"]
+
+
+def test_a_flight_that_does_not_come_back_is_named_and_left_out(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A worker that died mid-sweep: the summary names the lost flight, its statistics are over
+    the flights that came back."""
+    import samavatar.experiments.validation as v
+    from samavatar.parallel import RunFailed
+
+    def result(f: v.Flight) -> dict[str, object]:
+        return {
+            **{k: 0.001 * (1 + f.seed % 7) for k in v.METRICS},
+            **{k: 0.0 for k in v.OFFSETS},
+            "max_counterweight_accel_m_s2": 0.0,
+            "sim_s": 1.0,
+            "seed": f.seed,
+        }
+
+    def fly_all(plan: list[v.Flight], **kw: object) -> list[object]:
+        assert kw.get("allow_failed") is True
+        return [RunFailed(i, "its worker process died") if i == 4 else result(f) for i, f in enumerate(plan)]
+
+    monkeypatch.setattr(v, "fly_all", fly_all)
+    out = v.validate(fast=True, flights=3, out_dir=None)
+    lost = v.flight_seeds(0, "proposed", 3)[1]  # plan index 4: the second proposed flight
+    assert out["failed_flights"] == [{"controller": "proposed", "seed": lost, "error": "its worker process died"}]
+    assert [r["seed"] for r in out["per_flight"]["proposed"]] == [
+        s for s in v.flight_seeds(0, "proposed", 3) if s != lost
+    ]
+    assert len(out["per_flight"]["dji"]) == 3 and out["sim_seconds"] == 8.0

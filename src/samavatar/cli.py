@@ -179,6 +179,17 @@ def add_jobs_option(p: argparse.ArgumentParser, most: int, default_text: str) ->
         # the variable is samavatar.experiments.validation.JOBS_ENV (not imported: the parser stays light)
         help=f"processes in parallel (default: $SAMAVATAR_JOBS, else {default_text})",
     )
+    p.add_argument(
+        "--engine",
+        choices=["local", "ray"],
+        default=None,
+        help="where the runs go: processes here (local, the default) or Ray tasks (the ray extra)",
+    )
+    p.add_argument(
+        "--address",
+        default=None,
+        help="with ray: an existing cluster (auto, or ray://HOST:10001); without: a local Ray instance of --jobs CPUs",
+    )
 
 
 def add_controller_option(p: argparse.ArgumentParser) -> None:
@@ -552,7 +563,8 @@ def _cmd_tasks_sweep(args: argparse.Namespace) -> int:
     def progress(done: int, total: int, r: dict[str, Any]) -> None:
         if not args.quiet:
             verdict = "SUCCESS" if r["success"] else "fail"
-            print(f"[{done}/{total}] {r['task']} seed {r['seed']}: {verdict} {r['duration_s']:.1f} s", file=sys.stderr)
+            how = f"{r['duration_s']:.1f} s" if "error" not in r else f"did not come back ({r['error']})"
+            print(f"[{done}/{total}] {r['task']} seed {r['seed']}: {verdict} {how}", file=sys.stderr)
 
     out = sweep(
         names,
@@ -1001,11 +1013,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        if getattr(args, "engine", None) or getattr(args, "address", None):
+            from samavatar.parallel import configure
+
+            configure(args.engine, args.address)
         return int(args.func(args))
     except BrokenPipeError:  # the reader went away (e.g. `| head`): not an error of ours
         sys.stderr.close()
         return 0
-    except (ValueError, OSError) as exc:
+    except (ValueError, OSError, RuntimeError) as exc:  # RuntimeError: runs of a sweep that did not come back
         print(f"samavatar {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

@@ -222,19 +222,18 @@ def run_all(
             sys.stderr.write(f"\rfaults [{done}/{len(names)}] {name:<20} {time.perf_counter() - t0:5.1f} s")
             sys.stderr.flush()
 
-    if jobs <= 1 or len(names) <= 1:
-        for i, name in enumerate(names):
-            show(i + 1, name)
-            out[name] = run_one(name, seed=seed, after_s=after_s, world=world)
-    else:
-        from concurrent.futures import ProcessPoolExecutor, as_completed
+    from functools import partial
 
-        with ProcessPoolExecutor(max_workers=min(jobs, len(names))) as pool:
-            futures = {pool.submit(run_one, name, seed=seed, after_s=after_s, world=world): name for name in names}
-            for i, fut in enumerate(as_completed(futures)):
-                show(i + 1, futures[fut])
-                out[futures[fut]] = fut.result()
-        out = {name: out[name] for name in names}
+    from samavatar.parallel import RunFailed, run_many
+
+    def done(n: int, total: int, i: int, _: Any) -> None:
+        show(n, names[i])
+
+    runs = run_many(partial(run_one, seed=seed, after_s=after_s, world=world), names, jobs=jobs, on_done=done)
+    for name, r in zip(names, runs, strict=True):
+        if isinstance(r, RunFailed):
+            raise RuntimeError(f"fault {name}: its run did not come back: {r.error}")
+        out[name] = r
     if progress:
         sys.stderr.write("\n")
     return out

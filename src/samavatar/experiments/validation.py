@@ -268,33 +268,37 @@ def fly(f: Flight, live: Any = None) -> dict[str, Any]:
 
 
 def fly_all(
-    flights: list[Flight], *, jobs: int = 1, progress: bool = False, label: str = "flights"
-) -> list[dict[str, Any]]:
-    """Fly every flight (``jobs`` processes in parallel), results in order; a progress line on stderr."""
-    t0 = time.perf_counter()
-    results: list[dict[str, Any] | None] = [None] * len(flights)
+    flights: list[Flight],
+    *,
+    jobs: int = 1,
+    progress: bool = False,
+    label: str = "flights",
+    allow_failed: bool = False,
+) -> list[Any]:
+    """Fly every flight (``jobs`` at a time, on the engine of :mod:`samavatar.parallel`), results in
+    order; a progress line on stderr. A flight that did not come back is a
+    :class:`~samavatar.parallel.RunFailed` in its place with ``allow_failed``; otherwise, once
+    every other flight is done, a RuntimeError names each one that failed."""
+    from samavatar.parallel import failures, run_many
 
-    def show(done: int) -> None:
+    t0 = time.perf_counter()
+
+    def show(done: int, total: int, *_: Any) -> None:
         if progress:
-            sys.stderr.write(f"\r{label} [{done}/{len(flights)}] {time.perf_counter() - t0:6.1f} s")
+            sys.stderr.write(f"\r{label} [{done}/{total}] {time.perf_counter() - t0:6.1f} s")
             sys.stderr.flush()
 
-    show(0)
-    if jobs <= 1 or len(flights) <= 1:
-        for i, fl in enumerate(flights):
-            results[i] = fly(fl)
-            show(i + 1)
-    else:
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-
-        with ProcessPoolExecutor(max_workers=min(jobs, len(flights))) as pool:
-            futures = {pool.submit(fly, fl): i for i, fl in enumerate(flights)}
-            for done, fut in enumerate(as_completed(futures)):
-                results[futures[fut]] = fut.result()
-                show(done + 1)
+    show(0, len(flights))
+    results = run_many(fly, flights, jobs=jobs, on_done=show)
     if progress:
         sys.stderr.write("\n")
-    return [r for r in results if r is not None]
+    bad = failures(results)
+    if bad and not allow_failed:
+        raise RuntimeError(
+            f"{len(bad)} of {len(flights)} flights did not come back: "
+            + "; ".join(f"{flights[f.index].mode} seed {flights[f.index].seed}: {f.error}" for f in bad)
+        )
+    return results
 
 
 JOBS_ENV = "SAMAVATAR_JOBS"
@@ -458,15 +462,31 @@ def validate(
             plan.append(Flight(mode, s, scale, spec, log_path=path, keep_log=i == 0))
     n_jobs = jobs if jobs is not None else default_jobs()
     if live is None:
-        rows = fly_all(plan, jobs=n_jobs, progress=progress, label="validate")
+        rows = fly_all(plan, jobs=n_jobs, progress=progress, label="validate", allow_failed=True)
     else:
         shown = [i for i, f in enumerate(plan) if f.keep_log]
         rest = [f for i, f in enumerate(plan) if i not in shown]
         done = dict(zip(shown, (fly(plan[i], live=live) for i in shown), strict=True))
-        others = iter(fly_all(rest, jobs=n_jobs, progress=progress, label="validate") if rest else [])
+        others = iter(fly_all(rest, jobs=n_jobs, progress=progress, label="validate", allow_failed=True))
         rows = [done[i] if i in done else next(others) for i in range(len(plan))]
     wall = time.perf_counter() - t0
-    by_mode = {m: [r for f, r in zip(plan, rows, strict=True) if f.mode == m] for m in modes}
+    # a flight whose worker died is named and left out; the statistics are over the rest
+    from samavatar.parallel import RunFailed
+
+    failed = [
+        {"controller": f.mode, "seed": f.seed, "error": r.error}
+        for f, r in zip(plan, rows, strict=True)
+        if isinstance(r, RunFailed)
+    ]
+    if failed and progress:
+        sys.stderr.write(f"validate: {len(failed)} flights did not come back: {failed}\n")
+    by_mode = {
+        m: [r for f, r in zip(plan, rows, strict=True) if f.mode == m and not isinstance(r, RunFailed)] for m in modes
+    }
+    for m in modes:
+        if not by_mode[m] or (out_dir is not None and "log" not in by_mode[m][0]):
+            raise RuntimeError(f"validate: the {m} flights did not come back (the first one or all): {failed}")
+    rows = [r for r in rows if not isinstance(r, RunFailed)]
     stats = {m: statistics(by_mode[m]) for m in modes}
     dji, dji_sd = stats["dji"]
     prop, prop_sd = stats["proposed"]
@@ -504,6 +524,7 @@ def validate(
             for m in modes
         },
         "sim_seconds": sim_s,
+        "failed_flights": failed,
         "wall_seconds": wall,
         "real_time_factor": sim_s / wall,
         "fast": fast,

@@ -145,24 +145,30 @@ def _run_one(job: tuple[str, int, str, float, WorldSpec | None, BaseMode]) -> di
 
 
 def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
-    """Success rate and the worst figures over several runs of one task."""
+    """Success rate and the worst figures over several runs of one task (a run that did not come
+    back counts as a failure, with its error; the figures are over the runs that did)."""
     ok = [r for r in runs if r["success"]]
-    return {
+    measured = [r for r in runs if "error" not in r]
+    nan = float("nan")
+    out = {
         "controller": runs[0].get("controller", "proposed") if runs else "proposed",
         "runs": len(runs),
         "successes": len(ok),
         "success_rate": round(len(ok) / len(runs), 3) if runs else 0.0,
         "duration_s": [min(r["duration_s"] for r in ok), max(r["duration_s"] for r in ok)] if ok else None,
-        "peak_tilt_deg": max(r["peak_tilt_deg"] for r in runs),
-        "peak_hand_contact_n": max(r["peak_hand_contact_n"] for r in runs),
+        "peak_tilt_deg": max((r["peak_tilt_deg"] for r in measured), default=nan),
+        "peak_hand_contact_n": max((r["peak_hand_contact_n"] for r in measured), default=nan),
         "tether_tension_range_n": [
-            min(r["tether_tension_range_n"][0] for r in runs),
-            max(r["tether_tension_range_n"][1] for r in runs),
+            min((r["tether_tension_range_n"][0] for r in measured), default=nan),
+            max((r["tether_tension_range_n"][1] for r in measured), default=nan),
         ],
         "failed_seeds": [r["seed"] for r in runs if not r["success"]],
-        "wall_seconds_per_run": round(sum(r["wall_seconds"] for r in runs) / len(runs), 2),
-        "mujoco_warnings": sorted({w for r in runs for w in r["mujoco_warnings"]}),
+        "wall_seconds_per_run": round(sum(r["wall_seconds"] for r in measured) / len(measured), 2) if measured else nan,
+        "mujoco_warnings": sorted({w for r in measured for w in r["mujoco_warnings"]}),
     }
+    if len(measured) < len(runs):
+        out["errors"] = {str(r["seed"]): r["error"] for r in runs if "error" in r}
+    return out
 
 
 def sweep(
@@ -185,20 +191,17 @@ def sweep(
     if jobs < 1:
         raise ValueError(f"jobs must be at least 1, got {jobs}")
     todo = [(t, s, operator, timeout_s, world, controller) for t in tasks for s in seeds]
-    results: list[dict[str, Any]] = []
+    from samavatar.parallel import RunFailed, run_many
 
-    def done(r: dict[str, Any]) -> None:
-        results.append(r)
+    def record(i: int, r: Any) -> dict[str, Any]:
+        if isinstance(r, RunFailed):  # its worker died (or it raised): a failure, with why
+            t, seed = todo[i][0], todo[i][1]
+            return {"task": t, "seed": seed, "success": False, "error": r.error, "controller": controller}
+        return dict(r)
+
+    def done(n: int, total: int, i: int, r: Any) -> None:
         if progress is not None:
-            progress(len(results), len(todo), r)
+            progress(n, total, record(i, r))
 
-    if jobs == 1:
-        for job in todo:
-            done(_run_one(job))
-    else:
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            for fut in as_completed([pool.submit(_run_one, job) for job in todo]):
-                done(fut.result())
+    results = [record(i, r) for i, r in enumerate(run_many(_run_one, todo, jobs=jobs, on_done=done))]
     return {t: summarise(sorted((r for r in results if r["task"] == t), key=lambda r: int(r["seed"]))) for t in tasks}

@@ -1,0 +1,111 @@
+"""Speed and scale, each figure as a ratio or a rate measured in this one run (issue 16's targets).
+
+    .venv/bin/python benchmarks/bench_speed.py [--flights 20] [--engine local|ray] [--json]
+
+- closed loop of the rig (1 ms physics, the 100 Hz hold controller) against the bare mj_step of
+  the same scene (target: at most 1.25x);
+- one fast validation flight (the onboard stack on, paper-rig world): real-time factor (target
+  at least 50x);
+- one task run (power, the scripted operator): real-time factor (target at least 20x);
+- the onboard tick (supervisor, planner, base, both arms on the pose task, head, hands) over a
+  validation flight: median and p99 (targets 50 us and 150 us);
+- a sweep of ``--flights`` short validation flights on 2 workers against 1 (target at least 1.8x).
+
+One core for the single-run figures; medians of 3 where cheap. On a 2-core machine the sweep's
+2-worker figure has no core to spare for anything else.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import mujoco
+import numpy as np
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--flights", type=int, default=20, help="flights in the sweep")
+    ap.add_argument("--engine", choices=["local", "ray"], default="local", help="the sweep's engine")
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+
+    from samavatar.cli import hold_controller_for
+    from samavatar.control.base import ControllerModel
+    from samavatar.control.planner import OperatorIntent
+    from samavatar.control.stack import OnboardStack
+    from samavatar.experiments.validation import Flight, Sequence, fly
+    from samavatar.parallel import run_many
+    from samavatar.sim.loop import run
+    from samavatar.sim.realism import load_world
+    from samavatar.sim.simulator import Simulator
+    from samavatar.tasks.runner import run_task
+
+    out: dict[str, object] = {"mujoco": mujoco.__version__}
+    world = load_world("paper-rig")
+
+    # 1. the closed loop against the bare step, same scene, interleaved
+    sim = Simulator("rig")
+    bare, loop = [], []
+    for _ in range(3):
+        mujoco.mj_resetDataKeyframe(sim.model, sim.data, 0)
+        t0 = time.perf_counter()
+        mujoco.mj_step(sim.model, sim.data, nstep=5000)
+        bare.append((time.perf_counter() - t0) / 5000.0)  # [s] per 1 ms step
+        sim.reset()
+        _, wall = run(sim, hold_controller_for(sim), 5.0)
+        loop.append(wall / 5000.0)  # [s] per 1 ms of the closed loop
+    out["bare_step_us"] = round(1e6 * float(np.median(bare)), 2)
+    out["closed_loop_us_per_step"] = round(1e6 * float(np.median(loop)), 2)
+    out["closed_loop_over_bare"] = round(float(np.median(loop)) / float(np.median(bare)), 2)
+
+    # 2. one fast validation flight, the onboard stack on
+    f = Flight("proposed", 0, 0.25, world)
+    t0 = time.perf_counter()
+    r = fly(f)  # settle and record, as `validate --fast` flies each flight
+    out["validate_flight_rtf"] = round(r["sim_s"] / (time.perf_counter() - t0), 1)
+
+    # 3. one task run (its simulated seconds over its wall seconds, the scene's build included)
+    t0 = time.perf_counter()
+    task = run_task("power", seed=0, world=world)
+    out["task_power_rtf"] = round(task["sim_seconds"] / (time.perf_counter() - t0), 1)
+    out["task_power_loop_rtf"] = round(task["sim_seconds"] / task["wall_seconds"], 1)  # the loop alone
+
+    # 4. the onboard tick, both arms on the pose task, over a validation flight
+    sim = Simulator("rig", seed=0, spec=world)
+    stack = OnboardStack(ControllerModel.nominal(sim.cad, sim.cad_tether_force_n), "proposed", arm_task="pose")
+    st = sim.state()
+    stack.start(st)
+    seq, ticks = Sequence(0.25), []
+    for _ in range(1475):
+        intent = OperatorIntent(st.t_s, arm_joint_targets=seq.joints(max(st.t_s - 4.0, 0.0)))
+        t0 = time.perf_counter()
+        cmd = stack.tick(st, intent)
+        ticks.append(time.perf_counter() - t0)
+        st = sim.step(cmd)
+    us = 1e6 * np.asarray(ticks)
+    out["onboard_tick_us_p50"] = round(float(np.percentile(us, 50)), 1)
+    out["onboard_tick_us_p99"] = round(float(np.percentile(us, 99)), 1)
+
+    # 5. a sweep of short flights on 1 and 2 workers
+    flights = [Flight("dji", s, 0.05, world) for s in range(args.flights)]
+    walls = {}
+    for jobs in (1, 2):
+        t0 = time.perf_counter()
+        run_many(fly, flights, jobs=jobs, engine=args.engine)  # type: ignore[arg-type]
+        walls[jobs] = time.perf_counter() - t0
+    out["sweep_engine"] = args.engine
+    out["sweep_1_worker_s"] = round(walls[1], 1)
+    out["sweep_2_workers_s"] = round(walls[2], 1)
+    out["sweep_speedup_2_over_1"] = round(walls[1] / walls[2], 2)
+    if args.json:
+        print(json.dumps(out))
+    else:
+        for k, v in out.items():
+            print(f"{k:28s} {v}")
+
+
+if __name__ == "__main__":
+    main()
