@@ -328,3 +328,30 @@ def test_a_service_answers_a_client_through_the_router(router: str) -> None:
     finally:
         caller.close()
         server.close()
+
+
+def test_a_latched_topic_reaches_a_subscription_that_joins_late(router: str) -> None:
+    """TRANSIENT_LOCAL as rmw_zenoh does it: the publisher keeps its last ``depth`` samples in a
+    cache; a TRANSIENT_LOCAL subscription that joins after the publication still gets the
+    newest one (a VOLATILE one does not)."""
+    pub_node = rz.Node("describer", connect=router)
+    sub_node = rz.Node("late", connect=router)
+    try:
+        pub = pub_node.publisher("/robot_description", "std_msgs/msg/String", rz.LATCHED_QOS)
+        time.sleep(0.3)
+        for text in ("old", "<robot name='sam_a'/>"):
+            pub.publish(pub_node.msg("std_msgs/msg/String", data=text))
+        time.sleep(0.3)
+        latched: list[str] = []
+        volatile: list[str] = []
+        sub_node.subscription(
+            "/robot_description", "std_msgs/msg/String", lambda m, _: latched.append(m.data), rz.LATCHED_QOS
+        )
+        sub_node.subscription("/robot_description", "std_msgs/msg/String", lambda m, _: volatile.append(m.data))
+        t_end = time.monotonic() + 5.0
+        while not latched and time.monotonic() < t_end:
+            time.sleep(0.05)
+        assert latched == ["<robot name='sam_a'/>"] and volatile == []  # depth 1: only the newest
+    finally:
+        sub_node.close()
+        pub_node.close()

@@ -155,6 +155,7 @@ def _run_ray(
             ray.init(address=address, log_to_driver=False, configure_logging=False)
         else:  # a local instance with as many CPUs as jobs (kept for this process's later sweeps)
             ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False, configure_logging=False)
+
     def call(item: Any) -> Any:  # Ray takes functions only (not a functools.partial, say)
         return fn(item)
 

@@ -2,10 +2,11 @@
 the same topics, types and frames as the log's ROS 2 flavour (:mod:`samavatar.sim.ros2_log`), plus
 ``/clock`` (rosgraph_msgs/msg/Clock) for nodes on simulated time.
 
-``samavatar sim --ros2`` runs it (in real time) as a peer of the Zenoh router at
+``samavatar sim --ros2`` runs it (in real time) as a client of the Zenoh router at
 ``--ros2-router`` (rmw_zenoh's default ``tcp/localhost:7447``; start one with ``ros2 run
-rmw_zenoh_cpp rmw_zenohd``). The publication cache that TRANSIENT_LOCAL asks for is not kept here:
-the latched topics (``/tf_static``, ``/robot_description``) are published again every 2 s instead.
+rmw_zenoh_cpp rmw_zenohd`` or ``samavatar ros2 router``). The latched topics (``/tf_static``,
+``/robot_description``) are kept in a publication cache for late subscribers (TRANSIENT_LOCAL, as
+rmw_zenoh does) and published again every 2 s for plain Zenoh subscribers.
 """
 
 from __future__ import annotations

@@ -265,15 +265,55 @@ def _endpoint(node: Node, entity_id: int, kind: str, topic: str, ros_type: str, 
     return type_hash, keyexpr, token
 
 
+SAMPLE_MISS_HEARTBEAT_S = 0.5  # rmw_zenoh's SAMPLE_MISS_DETECTION_HEARTBEAT_PERIOD (500 ms)
+
+
+def _advanced_publisher(session: Any, keyexpr: str, qos: Qos) -> Any:
+    """A Zenoh advanced publisher as rmw_zenoh declares one (rmw_publisher_data.cpp): congestion
+    control DROP, the QoS's reliability; TRANSIENT_LOCAL keeps a cache of ``depth`` samples for
+    late subscribers (publisher detection on; sample-miss heartbeats every 0.5 s when reliable)."""
+    import zenoh
+    import zenoh.ext as ze
+
+    reliable = qos.reliability == RELIABLE
+    kw: dict[str, Any] = {
+        "congestion_control": zenoh.CongestionControl.DROP,
+        "reliability": zenoh.Reliability.RELIABLE if reliable else zenoh.Reliability.BEST_EFFORT,
+    }
+    if qos.durability == TRANSIENT_LOCAL:
+        kw.update(cache=ze.CacheConfig(max_samples=qos.depth), publisher_detection=True)
+        if reliable:
+            kw["sample_miss_detection"] = ze.MissDetectionConfig(
+                heartbeat=None, sporadic_heartbeat=SAMPLE_MISS_HEARTBEAT_S
+            )
+    return ze.declare_advanced_publisher(session, keyexpr, **kw)
+
+
+def _advanced_subscriber(session: Any, keyexpr: str, qos: Qos, callback: Callable[[Any], None]) -> Any:
+    """A Zenoh advanced subscriber as rmw_zenoh declares one (rmw_subscription_data.cpp):
+    TRANSIENT_LOCAL detects late publishers and asks their caches for up to ``depth`` samples
+    (and recovers missed ones from the heartbeats when reliable)."""
+    import zenoh.ext as ze
+
+    kw: dict[str, Any] = {}
+    if qos.durability == TRANSIENT_LOCAL:
+        kw.update(
+            history=ze.HistoryConfig(detect_late_publishers=True, max_samples=qos.depth), subscriber_detection=True
+        )
+        if qos.reliability == RELIABLE:
+            kw["recovery"] = ze.RecoveryConfig(periodic_queries=None, heartbeat=True)
+    return ze.declare_advanced_subscriber(session, keyexpr, callback, **kw)
+
+
 class Publisher:
-    """A ROS 2 publisher: its liveliness token, its Zenoh publisher, CDR and the attachment."""
+    """A ROS 2 publisher: its liveliness token, its Zenoh (advanced) publisher, CDR and the attachment."""
 
     def __init__(self, node: Node, entity_id: int, topic: str, ros_type: str, qos: Qos) -> None:
         self.node, self.topic, self.ros_type, self.qos = node, topic, ros_type, qos
         self.type_hash, self.keyexpr, self.token = _endpoint(node, entity_id, "MP", topic, ros_type, qos)
         self.gid = entity_gid(self.token)
         self._liveliness = node.session.liveliness().declare_token(self.token)
-        self._pub = node.session.declare_publisher(self.keyexpr)
+        self._pub = _advanced_publisher(node.session, self.keyexpr, qos)
         self.seq = 0
         self._lock = threading.Lock()
 
@@ -302,7 +342,7 @@ class Subscription:
         self.rejected = 0
         self._callback = callback
         self._liveliness = node.session.liveliness().declare_token(self.token)
-        self._sub = node.session.declare_subscriber(self.keyexpr, self._on_sample)
+        self._sub = _advanced_subscriber(node.session, self.keyexpr, qos, self._on_sample)
 
     def _on_sample(self, sample: Any) -> None:
         try:
