@@ -296,6 +296,68 @@ def tick_row(sim: Simulator, state: RobotState, stack: Any | None = None) -> dic
     }
 
 
+class _Eyes:
+    """Both eyes' images for a run's sinks (JPEG, once for all of them). A run flown as fast as it
+    goes draws them here, between ticks; a run in real time draws them in a render process of
+    its own (:class:`samavatar.sim.render_process.StereoRenderProcess`: with OSMesa on a CPU a
+    pair takes tens of milliseconds, which would make a 10 ms tick late), the newest pose when
+    the last drawing is done, each image stamped with the tick it shows. Without OpenGL the run
+    goes on without images and says so once."""
+
+    def __init__(self, sim: Simulator, size: tuple[int, int], in_process: bool) -> None:
+        self.sim, self.size = sim, size
+        self.failed = False
+        self._proc: Any = None
+        self._busy_t: float | None = None
+        if in_process:
+            from samavatar.sim.render_process import RenderProcessError, StereoRenderProcess
+
+            try:
+                self._proc = StereoRenderProcess(sim.model, sim.ids.eye_cameras)
+            except (RenderProcessError, OSError) as exc:
+                sys.stderr.write(f"\nno render process ({exc}): the eyes are drawn between ticks\n")
+
+    def _fail(self, exc: Exception) -> None:
+        self.failed = True
+        sys.stderr.write(f"\nno eye images in the log: cannot render ({type(exc).__name__}: {exc})\n")
+
+    def capture(self, t_s: float) -> tuple[float, tuple[bytes, bytes]] | None:
+        """An image tick: the images of now (drawn here), or a drawing asked of the process."""
+        if self._proc is not None:
+            if self._busy_t is None:  # else the last one is still being drawn: this tick goes without
+                try:
+                    self._proc.send(self.sim.data, *self.size, separate=True)
+                    self._busy_t = t_s
+                except Exception as exc:
+                    self._fail(exc)
+            return None
+        try:
+            images = self.sim.render_eyes(*self.size)
+        except Exception as exc:  # no OpenGL here: the log goes on without images
+            self._fail(exc)
+            return None
+        from samavatar.sim.scene_log import encode_jpeg
+
+        return t_s, (encode_jpeg(images[0]), encode_jpeg(images[1]))
+
+    def collect(self) -> tuple[float, tuple[bytes, bytes]] | None:
+        """The process's drawing, once it is done (never waits)."""
+        if self._proc is None or self._busy_t is None or not self._proc.ready():
+            return None
+        t_s, self._busy_t = self._busy_t, None
+        try:
+            jpegs, _ = self._proc.receive_eyes(timeout_s=1.0)
+        except Exception as exc:
+            self._fail(exc)
+            return None
+        return t_s, jpegs
+
+    def close(self) -> None:
+        if self._proc is not None:
+            self._proc.close()
+            self._proc = None
+
+
 class _Progress:
     """A one-line progress bar on stderr (only when asked for)."""
 
@@ -372,6 +434,8 @@ def run(
     lives = [] if live is None else [live] if isinstance(live, SceneSink) else list(live)
     sinks = [x for x in (sink, *lives, bag) if x is not None]
     every = max(1, round(1.0 / (images_hz * sim.control_dt))) if images_hz > 0.0 and sinks else 0
+    realtime = any(x.REALTIME for x in lives)
+    eyes = _Eyes(sim, image_size, in_process=realtime) if every else None
     bar = _Progress(n, label, progress)
     state = sim.state()
     t0 = time.perf_counter()
@@ -386,19 +450,15 @@ def run(
                 buf[k][i] = v
             for x in sinks:
                 x.write(row, row["t_s"])
-            if every and i % every == 0:
-                try:
-                    images = sim.render_eyes(*image_size)
-                except Exception as exc:  # no OpenGL here: the log goes on without images
-                    every = 0
-                    sys.stderr.write(f"\nno eye images in the log: cannot render ({type(exc).__name__}: {exc})\n")
-                else:  # encoded once for every sink
-                    from samavatar.sim.scene_log import encode_jpeg
-
-                    jpegs = (encode_jpeg(images[0]), encode_jpeg(images[1]))
+            if eyes is not None:
+                frame = eyes.capture(row["t_s"]) if i % every == 0 else None
+                frame = frame or eyes.collect()
+                if frame is not None:  # encoded once for every sink
                     for x in sinks:
-                        x.eyes(row["t_s"], jpegs, *image_size)
-            if any(x.REALTIME for x in lives):  # in step with the wall clock, for the person watching
+                        x.eyes(frame[0], frame[1], *image_size)
+                if eyes.failed:
+                    eyes = None
+            if realtime:  # in step with the wall clock, for the person watching
                 ahead = t0 + (i + 1) * sim.control_dt - time.perf_counter()
                 if ahead > 0.0:
                     time.sleep(ahead)
@@ -408,6 +468,8 @@ def run(
             sink.close()
         if bag is not None:
             bag.close()
+        if eyes is not None:
+            eyes.close()
         if images_hz > 0.0:
             sim.close()  # the renderer's GL context, before the interpreter tears OpenGL down
         bar.close()

@@ -47,6 +47,7 @@ class _Request:
     width: int
     height: int
     quality: int
+    separate: bool = False  # one JPEG per eye instead of one of both side by side
 
 
 def _worker(conn: Connection) -> None:  # pragma: no cover - runs in the child process
@@ -96,9 +97,15 @@ def _worker(conn: Connection) -> None:  # pragma: no cover - runs in the child p
             for cam in cameras:
                 renderer.update_scene(data, camera=cam)
                 images.append(renderer.render())
-            buf = io.BytesIO()
-            Image.fromarray(np.concatenate(images, axis=1)).save(buf, format="JPEG", quality=req.quality)
-            conn.send((buf.getvalue(), 1000.0 * (time.perf_counter() - t0)))
+
+            def jpeg(image: Any, quality: int) -> bytes:
+                buf = io.BytesIO()
+                Image.fromarray(image).save(buf, format="JPEG", quality=quality)
+                return buf.getvalue()
+
+            q = req.quality
+            out: Any = tuple(jpeg(i, q) for i in images) if req.separate else jpeg(np.concatenate(images, axis=1), q)
+            conn.send((out, 1000.0 * (time.perf_counter() - t0)))
         except Exception as exc:  # tell the parent, keep serving
             conn.send(("error", f"{exc.__class__.__name__}: {exc}"))
     if renderer is not None:
@@ -149,7 +156,9 @@ class StereoRenderProcess:
         self.send(data, width, height, quality)
         return self.receive(timeout_s)
 
-    def send(self, data: mujoco.MjData, width: int, height: int, quality: int = 80) -> None:
+    def send(self, data: mujoco.MjData, width: int, height: int, quality: int = 80, separate: bool = False) -> None:
+        """Ask for the eyes of ``data`` (copied here): one side-by-side JPEG, or with ``separate``
+        one per eye (:meth:`receive_eyes`)."""
         m = data.model
         req = _Request(
             data.qpos.copy(),
@@ -159,22 +168,40 @@ class StereoRenderProcess:
             int(width),
             int(height),
             int(quality),
+            bool(separate),
         )
         try:
             self._conn.send(req)
         except (OSError, ValueError) as exc:
             raise RenderProcessError(f"the render process is gone ({exc})") from None
 
-    def receive(self, timeout_s: float = 10.0) -> tuple[bytes, float]:
+    def _receive(self, timeout_s: float) -> tuple[Any, float]:
         try:
             if not self._conn.poll(timeout_s):
                 raise RenderProcessError(f"no image from the render process within {timeout_s:.1f} s")
             out = self._conn.recv()
         except (EOFError, OSError) as exc:
             raise RenderProcessError(f"the render process is gone ({exc.__class__.__name__})") from None
-        if out[0] == "error":
+        if isinstance(out[0], str) and out[0] == "error":
             raise RenderProcessError(f"the render process failed: {out[1]}")
-        return bytes(out[0]), float(out[1])
+        return out[0], float(out[1])
+
+    def receive(self, timeout_s: float = 10.0) -> tuple[bytes, float]:
+        """The side-by-side JPEG asked for and the child's milliseconds."""
+        out, ms = self._receive(timeout_s)
+        return bytes(out), ms
+
+    def receive_eyes(self, timeout_s: float = 10.0) -> tuple[tuple[bytes, bytes], float]:
+        """The left and right JPEGs asked for with ``separate`` and the child's milliseconds."""
+        out, ms = self._receive(timeout_s)
+        return (bytes(out[0]), bytes(out[1])), ms
+
+    def ready(self) -> bool:
+        """An answer is waiting (:meth:`receive` would not block)."""
+        try:
+            return bool(self._conn.poll(0))
+        except (EOFError, OSError):
+            return True  # receive() names what happened
 
     @property
     def alive(self) -> bool:
