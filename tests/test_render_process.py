@@ -44,12 +44,7 @@ def test_a_run_in_real_time_gets_its_eyes_from_the_render_process_without_waitin
     sim = Simulator("rig", seed=0)
     eyes = _Eyes(sim, (160, 90), in_process=True)
     try:
-        first = eyes.capture(1.0)  # while the process starts: drawn here, at once
-        assert first is not None and first[0] == 1.0 and len(first[1]) == 2
-        t_end = time.monotonic() + 30.0
-        while not eyes.elsewhere and time.monotonic() < t_end:
-            time.sleep(0.05)
-        assert eyes.elsewhere
+        assert eyes.elsewhere  # started before the first tick
         assert eyes.capture(1.25) is None and eyes.capture(1.26) is None  # asked; the second skipped
         t_end = time.monotonic() + 20.0
         frame = None

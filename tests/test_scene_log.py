@@ -161,11 +161,20 @@ def test_a_live_foxglove_viewer_gets_the_frames_and_the_eyes() -> None:
 
     sim = Simulator("rig", seed=2)
     live = FoxgloveLive(sim.robot, port=0)
-    done = threading.Event()
+    done, seen = threading.Event(), threading.Event()
+
+    class SeenError(Exception):  # not an error: the viewer has seen what it came for
+        pass
+
+    def stop_once_seen(sim: Simulator, i: int) -> None:
+        if seen.is_set():
+            raise SeenError  # the viewer has what it came for: end the run (it would go on 20 s)
 
     def fly() -> None:
         try:
-            run(sim, hold_controller_for(sim), 3.0, live=live, images_hz=5.0)
+            run(sim, hold_controller_for(sim), 20.0, live=live, images_hz=5.0, on_tick=stop_once_seen)
+        except SeenError:
+            pass
         finally:
             done.set()
 
@@ -174,7 +183,7 @@ def test_a_live_foxglove_viewer_gets_the_frames_and_the_eyes() -> None:
         with connect(live.url, subprotocols=["foxglove.sdk.v1"]) as ws:
             chans: dict[str, dict] = {}  # type: ignore[type-arg]
             while not {"/tf", "/left_eye/compressed", "/robot_model"} <= set(chans):
-                m = ws.recv(timeout=5.0)
+                m = ws.recv(timeout=30.0)  # the run starts its render process first: seconds on a busy CPU
                 if isinstance(m, str) and json.loads(m)["op"] == "advertise":
                     chans |= {c["topic"]: c for c in json.loads(m)["channels"]}
             assert chans["/tf"]["schemaName"] == "foxglove.FrameTransforms" and chans["/tf"]["encoding"] == "protobuf"
@@ -204,6 +213,7 @@ def test_a_live_foxglove_viewer_gets_the_frames_and_the_eyes() -> None:
         pixels = np.asarray(Image.open(io.BytesIO(got["/left_eye/compressed"].data)))  # type: ignore[attr-defined]
         assert pixels.shape == (180, 320, 3)
     finally:
+        seen.set()
         done.wait(10.0)
         live.close()
 

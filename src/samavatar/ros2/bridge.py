@@ -67,7 +67,8 @@ NECK_JOINTS = ("head_q1", "head_q2")  # the VSA cubes drive the neck joints dire
 HAND_JOINTS = ("left_hand_synergy_joint", "right_hand_synergy_joint")
 ACTUATOR_NAMES = (*ARM_MOTORS[0], *ARM_MOTORS[1], "neck_motor_1", "neck_motor_2", *HAND_JOINTS)
 
-START_GRACE_S = 5.0  # the robot's first step after it gives the controls may come this late (wall)
+START_GRACE_S = 30.0  # the robot's first step after it gives the controls may come this late (wall): its
+# log opens and its render process starts first
 SETPOINT_TIMEOUT_S = 0.25  # the autopilot's own failsafe after this long without a fresh setpoint
 COMMAND_WAIT_S = 0.007  # the simulator waits at most this long (wall) for the answer to the state it sent
 # (of a 10 ms period: its own step and publishing take ~1.5 ms on this 2-core machine)

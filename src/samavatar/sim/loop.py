@@ -300,35 +300,22 @@ class _Eyes:
     """Both eyes' images for a run's sinks (JPEG, once for all of them). A run flown as fast as it
     goes draws them here, between ticks; a run in real time draws them in a render process of
     its own (:class:`samavatar.sim.render_process.StereoRenderProcess`: with OSMesa on a CPU a
-    pair takes tens of milliseconds, which would make a 10 ms tick late), once it has started
-    (here until then), the newest pose when the last drawing is done, each image stamped with
-    the tick it shows. Without OpenGL the run goes on without images and says so once."""
+    pair takes tens of milliseconds, which would make a 10 ms tick late), started before the
+    first tick; it draws the newest pose each time the last drawing is done, each image stamped
+    with the tick it shows. Without OpenGL the run goes on without images and says so once."""
 
     def __init__(self, sim: Simulator, size: tuple[int, int], in_process: bool) -> None:
         self.sim, self.size = sim, size
         self.failed = False
-        self._proc: Any = None  # set by the starter thread once the process answers
-        self._closed = False
-        import threading
-
-        self._lock = threading.Lock()
+        self._proc: Any = None
         self._busy_t: float | None = None
-        if in_process:  # a fresh interpreter takes seconds to start: until then, drawn here
-            threading.Thread(target=self._start, name="render-process-start", daemon=True).start()
+        if in_process:  # before the first tick (a fresh interpreter: a second or two)
+            from samavatar.sim.render_process import RenderProcessError, StereoRenderProcess
 
-    def _start(self) -> None:
-        from samavatar.sim.render_process import RenderProcessError, StereoRenderProcess
-
-        try:
-            proc = StereoRenderProcess(self.sim.model, self.sim.ids.eye_cameras)
-        except (RenderProcessError, OSError) as exc:
-            sys.stderr.write(f"\nno render process ({exc}): the eyes are drawn between ticks\n")
-            return
-        with self._lock:
-            if not self._closed:
-                self._proc = proc
-                return
-        proc.close()
+            try:
+                self._proc = StereoRenderProcess(sim.model, sim.ids.eye_cameras)
+            except (RenderProcessError, OSError) as exc:
+                sys.stderr.write(f"\nno render process ({exc}): the eyes are drawn between ticks\n")
 
     @property
     def elsewhere(self) -> bool:
@@ -371,11 +358,9 @@ class _Eyes:
         return t_s, jpegs
 
     def close(self) -> None:
-        with self._lock:
-            self._closed = True
-            proc, self._proc = self._proc, None
-        if proc is not None:
-            proc.close()
+        if self._proc is not None:
+            self._proc.close()
+            self._proc = None
 
 
 class _Progress:
