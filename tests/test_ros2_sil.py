@@ -226,6 +226,27 @@ def test_the_onboard_robot_sees_what_the_sensors_said_and_notices_the_rc_taking_
         robot.send(Command(autopilot=AutopilotCommand(0.3)))
         time.sleep(0.1)
         assert bridge.setpoints >= 1
+        # a pose in another frame (a tracker set up in its own "map") is refused and counted
+        liar = rz.Node("liar", connect=router)
+        try:
+            pub = liar.publisher(br.MOCAP_POSE, "geometry_msgs/msg/PoseStamped")
+            time.sleep(0.3)
+            m = liar.msg
+            pose = m(
+                "geometry_msgs/msg/PoseStamped",
+                header=m("std_msgs/msg/Header", stamp=liar.stamp(0.0), frame_id="map"),
+                pose=m(
+                    "geometry_msgs/msg/Pose",
+                    position=m("geometry_msgs/msg/Point", x=5.0, y=0.0, z=0.0),
+                    orientation=m("geometry_msgs/msg/Quaternion", x=0.0, y=0.0, z=0.0, w=1.0),
+                ),
+            )
+            pub.publish(pose)
+            time.sleep(0.3)
+        finally:
+            liar.close()
+        assert robot.rejected == {"pose: frame 'map', not 'world'": 1}
+        assert robot.state().p_W[0] < 1.0  # the robot's own pose, not the liar's 5 m
         time.sleep(0.5)  # past the guard on a refusal sent before the grant
         bridge.take_back()
         t_end = time.monotonic() + 2.0

@@ -572,12 +572,12 @@ class Ros2Robot(Robot):
         self._s: dict[str, Any] = {}
         n = self.node
         n.subscription(CLOCK, "rosgraph_msgs/msg/Clock", self._on_clock)
-        n.subscription(MOCAP_POSE, "geometry_msgs/msg/PoseStamped", self._on("pose"))
-        n.subscription(MOCAP_TWIST, "geometry_msgs/msg/TwistStamped", self._on("twist"))
-        n.subscription(IMU, "sensor_msgs/msg/Imu", self._on("imu"))
+        n.subscription(MOCAP_POSE, "geometry_msgs/msg/PoseStamped", self._on("pose", "world"))
+        n.subscription(MOCAP_TWIST, "geometry_msgs/msg/TwistStamped", self._on("twist", "world"))
+        n.subscription(IMU, "sensor_msgs/msg/Imu", self._on("imu", "base_link"))
         n.subscription(JOINT_STATES, "sensor_msgs/msg/JointState", self._on_joints(JOINT_NAMES, "joints"))
         n.subscription(ACTUATOR_STATES, "sensor_msgs/msg/JointState", self._on_joints(ACTUATOR_NAMES, "actuators"))
-        n.subscription(TETHER_LOAD, "geometry_msgs/msg/WrenchStamped", self._on("load"))
+        n.subscription(TETHER_LOAD, "geometry_msgs/msg/WrenchStamped", self._on("load", "tether_attach"))
         n.subscription(AUTHORITY, "std_msgs/msg/Bool", self._on_authority)
         self._joy = n.publisher(SETPOINT, "sensor_msgs/msg/Joy")
         self._arms = [n.publisher(t, "trajectory_msgs/msg/JointTrajectory") for t in ARM_TRAJECTORY]
@@ -607,8 +607,14 @@ class Ros2Robot(Robot):
             self.authority = False
             self.authority_lost = True
 
-    def _on(self, key: str) -> Any:
+    def _on(self, key: str, frame: str) -> Any:
+        """A sample in ``frame`` (the table's): kept as the newest; in another frame, refused and
+        counted (its numbers would mean something else). Values are the health monitor's to judge."""
+
         def cb(msg: Any, _: int) -> None:
+            if msg.header.frame_id != frame:
+                self.rejected[f"{key}: frame {msg.header.frame_id!r}, not {frame!r}"] += 1
+                return
             with self._cv:
                 self._s[key] = msg
 
