@@ -9,7 +9,9 @@ Starts a Zenoh router on a free loopback port, `samavatar ros2 sim` and `samavat
   simulator flying it (wall clock, one machine), p50 and p99 over every setpoint;
 - the real-time factor of the simulator's run (it keeps to real time: 1.0 means it kept up);
 - the onboard tick (state in, stack, commands out) p50 and p99, and how often it lost the robot
-  (no `/clock` for 0.25 s).
+  (no `/clock` for 0.25 s);
+- the flight's RMS figures (the simulator's log of the true state) against the same flight (seed
+  0) flown in one process.
 """
 
 from __future__ import annotations
@@ -32,8 +34,9 @@ def main() -> None:
 
     import zenoh
 
-    from samavatar.experiments.validation import Sequence, settle_s
+    from samavatar.experiments.validation import METRICS, Sequence, rms_metrics, run_controller, settle_s
     from samavatar.ros2 import rmw_zenoh as rz
+    from samavatar.sim.realism import load_world
 
     if args.sequence not in ("validation", "validation-fast"):
         raise SystemExit("--sequence: validation or validation-fast")
@@ -57,6 +60,8 @@ def main() -> None:
                 str(duration + 1.0),
                 "--images",
                 str(args.images),
+                "--log",
+                "sim.mcap",
                 "--json",
             ],
             cwd=d,
@@ -76,6 +81,10 @@ def main() -> None:
         )
         wall = time.perf_counter() - t0
         out, _ = sim.communicate(timeout=60)
+        from samavatar.sim.loop import read_log
+
+        settle = settle_s(seq.time_scale)
+        sil_log = read_log(os.path.join(d, "sim.mcap")).window(settle + 0.005, settle + seq.duration_s)
     router.close()
     flight = json.loads(onboard.stdout)
     bridge = json.loads(out)
@@ -88,6 +97,12 @@ def main() -> None:
     rtf = bridge["real_time_factor"]
     print(f"simulator: {bridge['sim_s']:g} s simulated in {bridge['wall_s']:.2f} s: real-time factor {rtf}")
     print(f"refused messages: {bridge['rejected'] or 'none'}; failsafe {bridge['failsafe_s']} s")
+    # the flight over ROS 2 against the same flight (seed 0, paper-rig) in one process
+    ref_log, _, ref = run_controller("proposed", seq, seed=0, world=load_world("paper-rig"))
+    sil, here = rms_metrics(sil_log, ref), rms_metrics(ref_log, ref)
+    print("RMS over ROS 2 vs in process (seed 0): " + ", ".join(
+        f"{k} {sil[k]:.4g} / {here[k]:.4g} ({100 * (sil[k] / here[k] - 1):+.2f} %)" for k in METRICS
+    ))  # fmt: skip
 
 
 if __name__ == "__main__":

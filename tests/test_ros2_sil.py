@@ -359,7 +359,7 @@ def test_onboard_flies_the_sim_over_ros2_like_in_process_and_each_side_survives_
     sil, inproc = rms_metrics(log, ref), rms_metrics(ref_log, ref)
     assert log.t_s.size == ref_log.t_s.size
     for k in ("theta_deg", "phi_deg", "psi_deg", "px_m", "py_m", "pz_m"):
-        # seeds 0-2 in process spread by 10-40 % (theta 0.97-1.38 deg); one seed over the link, 10 %
+        # seeds 0-2 in process differ by far more (theta 0.97-1.38 deg); one seed over the link: 10 %
         # (0.04 % on an idle machine; a loaded one answers a period late now and then)
         assert sil[k] == pytest.approx(inproc[k], rel=0.10), (k, sil, inproc)
 

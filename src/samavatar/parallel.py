@@ -75,7 +75,8 @@ def run_many(
     if retries < 0:
         raise ValueError(f"retries must be >= 0, got {retries}")
     if engine is None:
-        engine, address = (default_engine()[0], address or default_engine()[1])
+        engine, configured = default_engine()
+        address = address or configured
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
     done = 0

@@ -81,12 +81,10 @@ class Robot(ABC):
 def design_model(scene: SceneName = "rig") -> ControllerModel:
     """The onboard model of the robot as designed for ``scene`` (with its rod on the rig), with
     the compensation it was designed with: what a robot that is not simulated is flown with."""
-    from samavatar.params import DEFAULT_ROBOT
-    from samavatar.sim.world import generator_force_n
+    from samavatar.sim.world import design_robot, generator_force_n, scene_generator
 
-    cad = DEFAULT_ROBOT if scene == "rig" else DEFAULT_ROBOT.without_rod()
-    generator = None if scene == "free" else cad.compensation.kind
-    return ControllerModel.nominal(cad, generator_force_n(cad, generator))
+    cad = design_robot(scene)
+    return ControllerModel.nominal(cad, generator_force_n(cad, scene_generator(scene, cad)))
 
 
 class SimRobot(Robot):

@@ -39,6 +39,7 @@ from samavatar.robot import Robot, design_model
 from samavatar.ros2 import rmw_zenoh as rz
 from samavatar.ros2.live import Ros2LiveSink
 from samavatar.sim.mjcf import SceneName
+from samavatar.sim.scene_log import joint_names
 from samavatar.sim.simulator import Simulator
 
 # DJI Onboard-SDK flag bits (dji_control.hpp): the modes the paper flies
@@ -61,12 +62,13 @@ JOINT_STATES = "/joint_states"
 ACTUATOR_STATES = "/actuators/joint_states"
 TETHER_LOAD = "/tether/load"
 
-JOINT_NAMES = tuple([f"left_q{i}" for i in range(1, 6)] + [f"right_q{i}" for i in range(1, 6)] + ["head_q1", "head_q2"])
+JOINT_NAMES = joint_names()  # the URDF's, in q_lb order
 ARM_MOTORS = tuple(tuple(f"{side}_arm_motor_{i}" for i in range(1, 7)) for side in ("left", "right"))
-NECK_JOINTS = ("head_q1", "head_q2")  # the VSA cubes drive the neck joints directly
+NECK_JOINTS = JOINT_NAMES[10:12]  # the VSA cubes drive the neck joints directly
 HAND_JOINTS = ("left_hand_synergy_joint", "right_hand_synergy_joint")
 ACTUATOR_NAMES = (*ARM_MOTORS[0], *ARM_MOTORS[1], "neck_motor_1", "neck_motor_2", *HAND_JOINTS)
 
+FIRST_ANSWER_WAIT_S = 2.0  # the simulator waits this long (wall) for the first setpoint after the grant
 START_GRACE_S = 30.0  # the robot's first step after it gives the controls may come this late (wall): its
 # log opens and its render process starts first
 SETPOINT_TIMEOUT_S = 0.25  # the autopilot's own failsafe after this long without a fresh setpoint
@@ -499,7 +501,9 @@ class SimBridge(Ros2LiveSink):
                 self._answer.clear()
         self.publish_state(state)
         if not answered and self.authority:
-            self._answer.wait(self.command_wait_s)
+            # the first answer after the grant comes once the onboard side has started its stack:
+            # the robot waits for it at rest, as it waited for the grant
+            self._answer.wait(self.command_wait_s if self._joy_flown_source >= 0 else FIRST_ANSWER_WAIT_S)
         now = time.monotonic()
         with self._lock:
             cmd, self._pending = self._pending, Command()
@@ -612,23 +616,23 @@ class Ros2Robot(Robot):
         counted (its numbers would mean something else). Values are the health monitor's to judge."""
 
         def cb(msg: Any, _: int) -> None:
-            if msg.header.frame_id != frame:
-                self.rejected[f"{key}: frame {msg.header.frame_id!r}, not {frame!r}"] += 1
-                return
             with self._cv:
+                if msg.header.frame_id != frame:
+                    self.rejected[f"{key}: frame {msg.header.frame_id!r}, not {frame!r}"] += 1
+                    return
                 self._s[key] = msg
 
         return cb
 
     def _on_joints(self, names: tuple[str, ...], key: str) -> Any:
         def cb(msg: Any, _: int) -> None:
-            if tuple(msg.name) != names or len(msg.position) != len(names):
-                self.rejected[f"{key}: names or lengths"] += 1
-                return
-            if key == "joints" and len(msg.velocity) != len(names):
-                self.rejected[f"{key}: velocities"] += 1
-                return
             with self._cv:
+                if tuple(msg.name) != names or len(msg.position) != len(names):
+                    self.rejected[f"{key}: names or lengths"] += 1
+                    return
+                if key == "joints" and len(msg.velocity) != len(names):
+                    self.rejected[f"{key}: velocities"] += 1
+                    return
                 self._s[key] = msg
 
         return cb
@@ -643,10 +647,20 @@ class Ros2Robot(Robot):
     def connect(self, timeout_s: float = 30.0) -> None:
         """Wait for the robot's sensors, then take control authority; TimeoutError if either fails."""
         t_end = time.monotonic() + timeout_s
+        self.wait_for_robot(timeout_s)
+        self.take_controls(max(t_end - time.monotonic(), 0.0))
+
+    def wait_for_robot(self, timeout_s: float = 30.0) -> None:
+        """Until every sensor and the clock have been heard from; TimeoutError if not."""
+        t_end = time.monotonic() + timeout_s
         while not self.ready():
             if time.monotonic() > t_end:
                 raise TimeoutError(f"no robot on ROS 2 within {timeout_s:g} s (no /clock and sensors)")
             time.sleep(0.02)
+
+    def take_controls(self, timeout_s: float = 30.0) -> None:
+        """Take control authority (the robot's clock starts then); TimeoutError, or RuntimeError if refused."""
+        t_end = time.monotonic() + timeout_s
         while True:
             try:
                 reply = self._obtain.call(trigger_request(self.node), timeout_s=2.0)
@@ -804,11 +818,15 @@ def run_sim(
                 f"ros2 sim: node samavatar_sim on router {router}, domain {domain_id}; scene {scene}, "
                 f"world {world.label if world is not None else 'none'}\n"
             )
-        if wait_s != 0.0:
+
+        def start() -> None:  # once the log and the eyes' renderer are up: the first tick follows the grant
+            if wait_s == 0.0:
+                return
             if not quiet:
                 sys.stderr.write(f"ros2 sim: waiting for the onboard side to call {OBTAIN_AUTHORITY}\n")
             if not bridge.wait_for_authority(sim.state(), wait_s):
                 raise TimeoutError(f"nobody took control authority within {wait_s:g} s")
+
         _, wall = run(
             sim,
             bridge.controller,
@@ -817,6 +835,7 @@ def run_sim(
             label="ros2 sim",
             images_hz=images_hz if images_hz > 0.0 else 0.0,
             live=bridge,
+            start=start,
             meta={"seed": seed, "controller": "ros2", "world": world.label if world is not None else "none"},
         )
     finally:
@@ -860,9 +879,10 @@ def run_onboard(
     robot = Ros2Robot(scene, router=router, domain_id=domain_id, distro=distro)
     ticks: list[float] = []
     try:
-        robot.connect(connect_timeout_s)
+        robot.wait_for_robot(connect_timeout_s)
+        stack = OnboardStack(robot.controller_model(), controller)  # ready before the robot's clock starts
+        robot.take_controls(connect_timeout_s)
         state = robot.state()
-        stack = OnboardStack(robot.controller_model(), controller)
         stack.start(state)
         t0 = state.t_s
         if not quiet:

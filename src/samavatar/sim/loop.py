@@ -409,6 +409,7 @@ def run(
     image_size: tuple[int, int] = (320, 180),
     live: SceneSink | list[SceneSink] | None = None,
     ros2_log: str | Path | None = None,
+    start: Callable[[], None] | None = None,
 ) -> tuple[RunLog, float]:
     """Run the loop for ``duration_s`` from the simulator's current state.
 
@@ -421,6 +422,8 @@ def run(
     keeps to real time, so that a person (or another program) can follow.
     ``ros2_log``: also write the ROS 2 flavour of the log there (a rosbag2 directory,
     :mod:`samavatar.sim.ros2_log`).
+    ``start``: called once the logs, views and renderer are set up, just before the first tick
+    (and the wall clock of a real-time run starts): e.g. to wait for a peer.
     Returns the log and the wall-clock seconds the loop took.
     """
     if not math.isfinite(duration_s) or duration_s <= 0.0:
@@ -442,6 +445,14 @@ def run(
     realtime = any(x.REALTIME for x in lives)
     eyes = _Eyes(sim, image_size, in_process=realtime) if every else None
     bar = _Progress(n, label, progress)
+    try:
+        if start is not None:
+            start()
+    except BaseException:
+        for x in (eyes, sink, bag):
+            if x is not None:
+                x.close()
+        raise
     state = sim.state()
     t0 = time.perf_counter()
     try:

@@ -34,6 +34,7 @@ import numpy as np
 from samavatar.geometry import quat_from_euler
 from samavatar.params import RobotParams
 from samavatar.sim.loop import SceneSink
+from samavatar.sim.scene_log import joint_names
 
 ROS_DISTRO = "jazzy"
 
@@ -57,7 +58,7 @@ class Ros2Messages(SceneSink):
         super().__init__(robot)
         assert self.scene is not None
         self._ts = get_typestore(Stores.ROS2_JAZZY)
-        self._joint_names = [j.name for j, _ in sorted(self.scene.moving, key=lambda jk: jk[1])]
+        self._joint_names = list(joint_names(robot))
 
     def _put(self, topic: str, msgtype: str, msg: object, t_s: float, latched: bool = False) -> None:
         raise NotImplementedError

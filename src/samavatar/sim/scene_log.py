@@ -87,6 +87,16 @@ def _pose(T: Array) -> fm.Pose:
     )
 
 
+def joint_names(robot: RobotParams = DEFAULT_ROBOT) -> tuple[str, ...]:
+    """The 12 joints in ``q_lb`` order (left arm, right arm, head), as the MJCF and URDF name them."""
+    n_arm, n_head = robot.arm.chain.dof, robot.head.chain.dof
+    return tuple(
+        [f"left_q{i + 1}" for i in range(n_arm)]
+        + [f"right_q{i + 1}" for i in range(n_arm)]
+        + [f"head_q{i + 1}" for i in range(n_head)]
+    )
+
+
 class SceneEncoder:
     """Encodes one robot's log messages; every method returns ``(topic, schema, encoding, bytes)``
     records (``schema`` a :class:`foxglove.Schema` or, for JSON, a JSON-schema dict)."""
@@ -94,10 +104,7 @@ class SceneEncoder:
     def __init__(self, robot: RobotParams = DEFAULT_ROBOT, sim: SimParams = DEFAULT_SIM) -> None:
         self.robot, self.sim = robot, sim
         self.description = describe(robot, sim)
-        n_arm = robot.arm.chain.dof
-        index = {f"left_q{i + 1}": i for i in range(n_arm)}
-        index |= {f"right_q{i + 1}": n_arm + i for i in range(n_arm)}
-        index |= {f"head_q{i + 1}": 2 * n_arm + i for i in range(robot.head.chain.dof)}
+        index = {name: i for i, name in enumerate(joint_names(robot))}
         self.moving = [(j, index[j.name]) for j in self.description.joints if j.kind == "revolute"]
         self._moving = [
             (

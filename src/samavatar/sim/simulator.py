@@ -32,13 +32,13 @@ from numpy.typing import ArrayLike
 
 from samavatar.geometry import Array, euler_from_rotation, rotation_from_quat
 from samavatar.interfaces import AutopilotCommand, Command, RobotState
-from samavatar.params import DEFAULT_ROBOT, DEFAULT_SIM, POSES, RobotParams, SimParams
+from samavatar.params import DEFAULT_SIM, POSES, RobotParams, SimParams
 from samavatar.sim.autopilot import DJIAutopilot
 from samavatar.sim.faults import LINK_KINDS, Fault, FaultSet
 from samavatar.sim.mjcf import GeneratorKind, SceneName, rotor_layout
 from samavatar.sim.realism import WorldSpec
 from samavatar.sim.sensors import MotionCapture, noisy
-from samavatar.sim.world import World, build_world, generator_force_n
+from samavatar.sim.world import World, build_world, design_robot, generator_force_n
 from samavatar.tendons import joints_from_motors, motors_from_joints, tendon_matrix
 
 SuspensionTrajectory = Callable[[float], ArrayLike]
@@ -120,7 +120,7 @@ class Simulator:
         spec: WorldSpec | None = None,
     ) -> None:
         self.spec = spec
-        cad = robot if robot is not None else (DEFAULT_ROBOT if scene == "rig" else DEFAULT_ROBOT.without_rod())
+        cad = robot if robot is not None else design_robot(scene)
         n_rotors = cad.airframe.n_rotors
         self._build_gain = np.ones(n_rotors)  # per-rotor thrust at equal throttle (build scatter)
         if world is None:

@@ -234,6 +234,18 @@ def _static_equilibrium(
     return np.array(data.qpos), np.array(data.act[adr])
 
 
+def design_robot(scene: SceneName) -> RobotParams:
+    """The robot as designed for ``scene``: with the test rig's rod on the rig, without it elsewhere."""
+    return DEFAULT_ROBOT if scene == "rig" else DEFAULT_ROBOT.without_rod()
+
+
+def scene_generator(
+    scene: SceneName, robot: RobotParams, generator: GeneratorKind | None = None
+) -> GeneratorKind | None:
+    """The tether's force generator in ``scene``: none when free, else ``generator`` or the robot's own."""
+    return None if scene == "free" else (generator or robot.compensation.kind)
+
+
 def generator_force_n(robot: RobotParams, generator: GeneratorKind | None) -> float:
     """Static tether force F_t of a force generator through the adjuster (0: untethered)."""
     if generator is None:
@@ -257,8 +269,8 @@ def build_world(
     if scene not in SCENES:
         raise ValueError(f"scene must be one of {', '.join(SCENES)}; got {scene!r}")
     if robot is None:
-        robot = DEFAULT_ROBOT if scene == "rig" else DEFAULT_ROBOT.without_rod()
-    gen: GeneratorKind | None = None if scene == "free" else (generator or robot.compensation.kind)
+        robot = design_robot(scene)
+    gen = scene_generator(scene, robot, generator)
     robot_file = "sam_a.xml" if robot.rod is not None else "sam_a_norod.xml"
     r_text = robot_xml(robot, sim)
     s_text = scene_xml(
