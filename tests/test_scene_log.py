@@ -153,6 +153,7 @@ def test_a_live_foxglove_viewer_gets_the_frames_and_the_eyes() -> None:
     import base64
     import struct
     import threading
+    import time
 
     from mcap.records import Schema
     from websockets.sync.client import connect
@@ -187,18 +188,25 @@ def test_a_live_foxglove_viewer_gets_the_frames_and_the_eyes() -> None:
                 if isinstance(m, str) and json.loads(m)["op"] == "advertise":
                     chans |= {c["topic"]: c for c in json.loads(m)["channels"]}
             assert chans["/tf"]["schemaName"] == "foxglove.FrameTransforms" and chans["/tf"]["encoding"] == "protobuf"
-            subs = {1: "/tf", 2: "/left_eye/compressed"}
-            ws.send(
-                json.dumps(
-                    {
-                        "op": "subscribe",
-                        "subscriptions": [{"id": k, "channelId": chans[t]["id"]} for k, t in subs.items()],
-                    }
-                )
-            )
+            subs: dict[int, str] = {}
+
+            def subscribe(topics: list[str]) -> None:
+                new = {len(subs) + 1 + k: t for k, t in enumerate(topics)}
+                subs.update(new)
+                msg = [{"id": k, "channelId": chans[t]["id"]} for k, t in new.items()]
+                ws.send(json.dumps({"op": "subscribe", "subscriptions": msg}))
+
+            subscribe(["/tf", "/left_eye/compressed"])
             got: dict[str, object] = {}
             while len(got) < 2 and not done.is_set():
                 m = ws.recv(timeout=5.0)
+                if isinstance(m, str) and json.loads(m)["op"] == "status" and "Unknown channel" in m:
+                    # foxglove-sdk 0.30 sends an advertisement before it records the channel for this
+                    # client (connected_client.rs, advertise_channels): a subscription that arrives in
+                    # between is refused. A viewer asks again, as Foxglove's app does on the next change.
+                    cid = int(json.loads(m)["message"].rsplit(":", 1)[1])
+                    time.sleep(0.1)
+                    subscribe([t for t, c in chans.items() if c["id"] == cid])
                 if isinstance(m, bytes) and m[0] == 1:  # message data: opcode, subscription, log time, payload
                     sub, _ = struct.unpack("<IQ", m[1:13])
                     c = chans[subs[sub]]
