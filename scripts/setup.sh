@@ -6,10 +6,13 @@ cd "$(dirname "$0")/.."
 PYTHON="${PYTHON:-python3}"
 
 # System packages: OSMesa lets MuJoCo render camera images without a GPU or display;
-# Chromium runs the operator page in the browser tests (Debian: libosmesa6, chromium).
+# Chromium runs the operator page in the browser tests; a C compiler builds the simulator's
+# inner loops (samavatar.sim.native; without one the Python reference runs, slower)
+# (Debian: libosmesa6, chromium, gcc).
 need=()
 ldconfig -p 2>/dev/null | grep -q libOSMesa || need+=(libosmesa6)
 command -v chromium >/dev/null || need+=(chromium)
+command -v cc >/dev/null || command -v gcc >/dev/null || need+=(gcc libc6-dev)
 if [ ${#need[@]} -gt 0 ]; then
     if [ "$(id -u)" = "0" ] && command -v apt-get >/dev/null; then
         echo "setup: installing ${need[*]}"
@@ -18,7 +21,7 @@ if [ ${#need[@]} -gt 0 ]; then
             DEBIAN_FRONTEND=noninteractive apt-get install -y -q "${need[@]}" >/dev/null
         }
     else
-        echo "setup: warning: missing ${need[*]} (apt-get install ${need[*]}): rendering / browser tests need them" >&2
+        echo "setup: warning: missing ${need[*]} (apt-get install ${need[*]}): rendering, browser tests and the native inner loops need them" >&2
     fi
 fi
 
@@ -34,3 +37,4 @@ fi
 .venv/bin/python -m pip install --quiet --upgrade pip >/dev/null 2>&1 || true
 .venv/bin/python -m pip install --quiet -e '.[dev]' 2>&1 | grep -v "is ignored: it is neither a file nor a directory" || true
 .venv/bin/python -c "import samavatar, mujoco" # fails loudly if the install did not take
+.venv/bin/python -m samavatar.sim.native  # builds the native inner loops once, or says why it cannot

@@ -36,6 +36,8 @@ from samavatar.params import DEFAULT_SIM, POSES, RobotParams, SimParams
 from samavatar.sim.autopilot import DJIAutopilot
 from samavatar.sim.faults import LINK_KINDS, Fault, FaultSet
 from samavatar.sim.mjcf import GeneratorKind, SceneName, rotor_layout
+from samavatar.sim.native import MAX_SWITCH, NativeInner
+from samavatar.sim.native import available as native_available
 from samavatar.sim.realism import WorldSpec
 from samavatar.sim.sensors import MotionCapture, noisy
 from samavatar.sim.world import World, build_world, design_robot, generator_force_n
@@ -118,7 +120,11 @@ class Simulator:
         props_xml: str = "",
         extra_xml: str = "",
         spec: WorldSpec | None = None,
+        native: bool | None = None,
     ) -> None:
+        """``native``: run the inner loops in C inside the physics step (:mod:`samavatar.sim.native`);
+        None: where it can be built (``SAMAVATAR_NATIVE=0`` says no), True: or raise, False: the
+        Python reference."""
         self.spec = spec
         cad = robot if robot is not None else design_robot(scene)
         n_rotors = cad.airframe.n_rotors
@@ -195,7 +201,16 @@ class Simulator:
         r = self.robot.airframe.rotor_radius_m
         self._rotor_xy = np.array([[r * math.cos(a), r * math.sin(a)] for a, _ in lay])
         self._hand_bodies = np.array([int(self.model.site_bodyid[s]) for s in self.ids.palm_sites])
+        self._hand_closure = np.zeros(2)
+        self._hand_target = np.zeros(2)
+        self._native: NativeInner | None = None
+        self.native_periods = 0
+        """Calls of :meth:`advance` run by the native inner loop (the others ran the reference)."""
         self.reset(seed)
+        if native is None:
+            native = native_available()
+        if native:
+            self._native = NativeInner(self)  # raises NativeUnavailableError (with its reason) if it cannot
 
     # ------------------------------------------------------------------ set-up
 
@@ -218,15 +233,15 @@ class Simulator:
         self._sdk_next_t = 0.0
         self._ext_base[:] = 0.0
         self._ext_hands[:] = 0.0
-        if imp is not None:
+        if imp is not None:  # in place: the native inner loop shares these arrays
             w = self._rng_world.standard_normal(11)
-            self._turb = np.concatenate([imp.turbulence_force_sd_n, imp.turbulence_torque_sd_nm]) * w[:6]
-            self._ahrs_world = imp.ahrs_bias_sd_rad * w[6:8]
-            self._gyro_bias = imp.gyro_bias_sd_rad_s * w[8:11]
+            self._turb[:] = np.concatenate([imp.turbulence_force_sd_n, imp.turbulence_torque_sd_nm]) * w[:6]
+            self._ahrs_world[:] = imp.ahrs_bias_sd_rad * w[6:8]
+            self._gyro_bias[:] = imp.gyro_bias_sd_rad_s * w[8:11]
         self.autopilot.reset()
         self._set_motors_for(np.array(POSES["home"]))
-        self.hand_closure = np.zeros(2)
-        self.hand_target = np.zeros(2)
+        self._hand_closure[:] = 0.0
+        self._hand_target[:] = 0.0
         self.rejections.clear()
         self._pushes = []
         self._pushing = False
@@ -241,11 +256,36 @@ class Simulator:
         mujoco.mj_forward(self.model, self.data)
         b = self.ids.base_qpos
         self.mocap.prime(self.time, self.data.qpos[b : b + 3].copy(), self.data.qpos[b + 3 : b + 7].copy())
+        if self._native is not None:
+            self._native.bind(self)  # the new generators
         return self.state()
 
     @property
     def time(self) -> float:
         return float(self.data.time)
+
+    @property
+    def native(self) -> bool:
+        """Whether the inner loops run in C (:mod:`samavatar.sim.native`)."""
+        return self._native is not None
+
+    @property
+    def hand_closure(self) -> Array:
+        """Each hand's closure now (0 open, 1 closed)."""
+        return self._hand_closure
+
+    @hand_closure.setter
+    def hand_closure(self, value: ArrayLike) -> None:
+        self._hand_closure[:] = value
+
+    @property
+    def hand_target(self) -> Array:
+        """Each hand's commanded closure."""
+        return self._hand_target
+
+    @hand_target.setter
+    def hand_target(self, value: ArrayLike) -> None:
+        self._hand_target[:] = value
 
     def set_joint_configuration(self, q_lb: ArrayLike) -> None:
         """Place arms and head at q_lb at rest, with the motors where they must be (for tests)."""
@@ -336,6 +376,7 @@ class Simulator:
         self._rotor_fixed[:] = np.nan
         self._ahrs_bias_rad = 0.0
         self._frozen = {}
+        self._inner_faulted = False  # a fault acts inside the inner loops this period (the reference runs it)
         rope = self.faults.saved.pop("rope", None)
         if rope is not None:
             m.tendon_range[ids.tether_tendon, 1], m.tendon_limited[ids.tether_tendon] = rope
@@ -391,6 +432,12 @@ class Simulator:
         for kind, target in list(self._frozen):
             if fs.any(t, kind, target) is None:
                 del self._frozen[kind, target]
+        self._inner_faulted = bool(
+            np.any(self._rotor_gain != 1.0)
+            or not np.all(np.isnan(self._rotor_fixed))
+            or self._ahrs_bias_rad
+            or any(kind in ("finger_caught", "arm_motor_stalled") for kind, _ in self._frozen)
+        )
 
     def _sensor_value(self, kind: str, target: int) -> Any:
         d, ids = self.data, self.ids
@@ -437,7 +484,7 @@ class Simulator:
         if hands is not None:
             if np.any(hands < 0.0) or np.any(hands > 1.0):
                 self.rejections["hand_closure: out of [0, 1]"] += 1
-            self.hand_target = np.clip(hands, 0.0, 1.0)
+            self._hand_target[:] = np.clip(hands, 0.0, 1.0)
 
     # ------------------------------------------------------------------ physics
 
@@ -463,9 +510,11 @@ class Simulator:
                     self.servos.q[target] = value
         self._apply_servos()
 
-    def _sdk_tick(self) -> None:
-        """The SDK takes the newest onboard command at its own rate and hands it on after its latency."""
-        imp, t = self._imp, self.time
+    def _sdk_tick(self, t: float | None = None) -> None:
+        """The SDK takes the newest onboard command at its own rate and hands it on after its latency
+        (at time ``t``, now if None)."""
+        imp = self._imp
+        t = self.time if t is None else t
         assert imp is not None
         if imp.sdk_rate_hz > 0.0:
             if t >= self._sdk_next_t - 1e-9:
@@ -485,7 +534,7 @@ class Simulator:
         dt = self.k_ap * self.dt
         if self._turb_sd is not None:
             a = self._turb_decay
-            self._turb = a * self._turb + self._turb_sd * math.sqrt(1.0 - a * a) * self._rng_world.standard_normal(6)
+            self._turb[:] = a * self._turb + self._turb_sd * math.sqrt(1.0 - a * a) * self._rng_world.standard_normal(6)
             self._ext_base[:3] = self._turb[:3]
             self._ext_base[3:] = R @ self._turb[3:]
         if imp.ahrs_drift_rad_sqrt_s > 0.0:
@@ -521,7 +570,7 @@ class Simulator:
         if bias[0] or bias[1]:
             R = R @ _small_rotation(bias[0], bias[1])  # it believes it rolled/pitched by the bias
         f = self.autopilot.update(R, w)
-        self._rotor_throttle = f
+        self._rotor_throttle[:] = f
         if imp is not None:
             f = f * self._build_gain
             if imp.thrust_noise_frac > 0.0:
@@ -530,7 +579,7 @@ class Simulator:
         if self.faults.faults:
             f = np.where(np.isnan(self._rotor_fixed), f * self._rotor_gain, self._rotor_fixed)
         d.ctrl[ids.rotor_act] = f
-        if imp is not None and not self._pushes:
+        if imp is not None and not self._pushing:
             self._apply_pushes()
 
     def _ahrs_bias(self) -> tuple[float, float]:
@@ -549,10 +598,11 @@ class Simulator:
         if self._imp is not None:
             d.xfrc_applied[self.ids.base_body] = self._ext_base
             d.xfrc_applied[self._hand_bodies, :3] = self._ext_hands
-        self._pushing = bool(self._pushes)
+        self._pushing = False  # whether a push's force is in xfrc_applied now
         t = self.time
         for p in self._pushes:
             if p.t_start - 1e-9 <= t < p.t_end - 1e-9:
+                self._pushing = True
                 R = d.xmat[p.body].reshape(3, 3)
                 point = d.xpos[p.body] + R @ p.point_local
                 d.xfrc_applied[p.body, :3] += p.force_W
@@ -566,6 +616,13 @@ class Simulator:
         b = ids.base_qpos
         end = self._step + n_steps
         crane = ids.crane_mocap >= 0 and self.suspension is not None
+        if (
+            self._native is not None
+            and not (self._inner_faulted or self._pushing)
+            and not any(p.t_start - 1e-9 < self.time + n_steps * self.dt for p in self._pushes)
+        ):
+            self._advance_native(n_steps, crane)
+            return
         while self._step < end:
             k = self._step
             if k % k_bus == 0:
@@ -573,7 +630,9 @@ class Simulator:
             if k % k_ap == 0:
                 self._autopilot_tick()
             chunk = min(k_bus - k % k_bus, k_ap - k % k_ap, end - k)
-            if self._pushes or self._pushing:
+            if self._pushing or (
+                self._pushes and any(p.t_start - 1e-9 <= self.time + (chunk - 0.5) * self.dt for p in self._pushes)
+            ):  # a push acts in this chunk: step by step, its force set at each
                 self._apply_pushes()
                 chunk = 1
             if crane:
@@ -586,6 +645,64 @@ class Simulator:
             self._step += chunk
             if p0 is not None and q0 is not None:
                 self._sample_mocap_between(t0, p0, q0)
+
+    def _advance_native(self, n: int, crane: bool) -> None:
+        """:meth:`advance` with the inner loops in C: one ``mj_step`` call for the ``n`` steps."""
+        nat = self._native
+        assert nat is not None
+        st, ap, d = nat.st, self.autopilot, self.data
+        if ap.command is not nat.cmd_obj:
+            nat.set_command(ap.command)
+        n_switch = 0
+        if crane or not self._sdk_direct:  # what involves Python objects, worked out for the period
+            t, k, end, ap_i, chunk_i = float(d.time), self._step, self._step + n, 0, 0
+            k_bus, k_ap, dt = self.k_bus, self.k_ap, self.dt
+            while k < end:
+                if crane and chunk_i < MAX_SWITCH:
+                    assert self.suspension is not None
+                    nat.crane_pos[chunk_i] = np.asarray(self.suspension(t), dtype=float)
+                    chunk_i += 1
+                if k % k_ap == 0:
+                    if not self._sdk_direct:
+                        before = ap.command
+                        self._sdk_tick(t)
+                        if ap.command is not before and n_switch < MAX_SWITCH:
+                            nat.set_switch(n_switch, ap_i, ap.command)
+                            n_switch += 1
+                    ap_i += 1
+                chunk = min(k_bus - k % k_bus, k_ap - k % k_ap, end - k)
+                for _ in range(chunk):
+                    t += dt  # as MuJoCo advances its clock
+                k += chunk
+            if crane:
+                d.mocap_pos[self.ids.crane_mocap] = nat.crane_pos[0]
+                st.n_crane = chunk_i
+        st.n_switch = n_switch
+        st.step, st.period_end = self._step, self._step + n
+        mocap = self.mocap
+        st.next_sample_t, st.dropped = mocap.next_sample_t, 0
+        st.saturated, st.saturation_count, st.thrust_n = ap.saturated, ap.saturation_count, ap._thrust_n
+        nat.lib.sam_arm(st)
+        try:
+            mujoco.mj_step(self.model, d, nstep=n)
+        finally:
+            nat.lib.sam_finish(st)
+        if st.calls != n:
+            raise RuntimeError(
+                f"the native inner loop ran {st.calls} of {n} steps: MuJoCo's mjcb_control was replaced"
+                " (samavatar.sim.native installs it; do not set another in the same process)"
+            )
+        self._step += n
+        self.native_periods += 1
+        if n_switch:
+            nat.cmd_obj = ap.command  # the C side flies the last release now
+        ap.saturated, ap.saturation_count, ap._thrust_n = bool(st.saturated), st.saturation_count, st.thrust_n
+        mocap.next_sample_t = st.next_sample_t
+        mocap.dropped += st.dropped
+        buf, rows = mocap._buffer, nat.samples
+        for i in range(st.n_samples):
+            r = rows[i]
+            buf.append((float(r[0]), float(r[1]), r[2:5].copy(), r[5:9].copy()))
 
     def _sample_mocap_between(self, t0: float, p0: Array, q0: Array) -> None:
         """Motion-capture samples due in (t0, now], interpolated between the two physics states."""

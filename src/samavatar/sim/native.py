@@ -1,0 +1,441 @@
+"""The simulator's inner loops in C, inside the physics step (``mjcb_control``).
+
+:class:`samavatar.sim.simulator.Simulator` runs, between two control ticks, the DJI stand-in's
+inner loop and mixer (250 Hz), the motor bus (200 Hz), the world's turbulence, AHRS drift,
+downwash and thrust noise, and the motion capture's sampling. Its Python methods
+(``_bus_tick``, ``_autopilot_tick``, ``_sample_mocap_between``) are the readable reference;
+this module runs the same maths in C, called by MuJoCo at each physics step, so that one
+control period is one ``mj_step(nstep=k)`` call. The random numbers are drawn from the
+simulator's own numpy generators, in the reference's order, through numpy's C API
+(``libnpyrandom``): the two paths draw the same numbers, and their trajectories differ only by
+the rounding of a few small matrix products (``tests/test_native.py`` holds them within 1e-9).
+
+The C source (``inner.c``) is compiled on first use with the system's C compiler against the
+installed MuJoCo's and numpy's headers and cached (``$SAMAVATAR_CACHE`` or
+``~/.cache/samavatar``). Where it cannot be built or loaded the simulator says so once on
+stderr and runs the reference; ``SAMAVATAR_NATIVE=0`` asks for the reference.
+
+What stays in Python (the simulator falls back to the reference for that control period):
+scheduled pushes, injected faults. The SDK's rate and latency and a crane's suspension
+trajectory are worked out in Python at the start of each period (they involve Python objects)
+and handed to C.
+
+``mjcb_control`` is global to the process: the callback acts only on the ``mjData`` armed on
+the calling thread (the one whose period is being run); every other model steps untouched.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import math
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tempfile
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import mujoco
+import numpy as np
+
+if TYPE_CHECKING:
+    from samavatar.sim.simulator import Simulator
+
+MAX_ROTORS = 8
+MAX_SWITCH = 16  # SDK releases or crane positions in one control period
+MAX_SAMPLES = 32  # motion-capture samples in one control period
+
+D, I, L, P = ctypes.c_double, ctypes.c_int, ctypes.c_long, ctypes.c_void_p
+
+# The state the C loop works on: one place for its layout (the C header is made from it).
+FIELDS: list[tuple[str, Any, int]] = [
+    ("size", I, 1),  # sizeof as Python sees it: the C side checks it
+    # indices into the model
+    ("nrot", I, 1),
+    ("rotor_act", I, MAX_ROTORS),
+    ("arm_act", I, 10),
+    ("head_act", I, 2),
+    ("hand_act", I, 2),
+    ("base_body", I, 1),
+    ("base_qpos", I, 1),
+    ("gyro_adr", I, 1),
+    ("palm_site", I, 2),
+    ("hand_body", I, 2),
+    ("nbody", I, 1),
+    ("crane_mocap", I, 1),
+    ("k_bus", I, 1),
+    ("k_ap", I, 1),
+    # what this world has
+    ("has_world", I, 1),
+    ("turb_on", I, 1),
+    ("drift_on", I, 1),
+    ("downwash_on", I, 1),
+    ("thrust_noise_on", I, 1),
+    ("ahrs_noise_on", I, 1),
+    ("jitter_on", I, 1),
+    ("dropout_on", I, 1),
+    # motor bus and hands
+    ("alpha", D, 14),
+    ("max_step", D, 14),
+    ("F", D, 30),  # (5, 6) tendon matrix, row-major
+    ("synergy_closed", D, 1),
+    ("hand_step", D, 1),
+    # the DJI stand-in
+    ("max_thrust", D, 1),
+    ("rotor_max", D, 1),
+    ("A_pinv", D, MAX_ROTORS * 4),  # (nrot, 4) row-major
+    ("rate_gain", D, 3),
+    ("angle_gain", D, 1),
+    ("max_angle_rate", D, 1),
+    ("ki", D, 1),
+    ("integral_limit", D, 1),
+    ("dt_ap", D, 1),
+    ("moment_alpha", D, 1),
+    # the world's imperfections
+    ("turb_decay", D, 1),
+    ("turb_sd", D, 6),
+    ("drift_step", D, 1),
+    ("downwash_gain", D, 1),
+    ("prop_r2", D, 1),
+    ("rotor_xy", D, MAX_ROTORS * 2),
+    ("thrust_noise", D, 1),
+    ("ahrs_att_sd", D, 1),
+    ("ahrs_gyro_sd", D, 1),
+    # motion capture
+    ("mocap_period", D, 1),
+    ("mocap_pos_sd", D, 1),
+    ("mocap_att_sd", D, 1),
+    ("mocap_latency", D, 1),
+    ("jitter_sd", D, 1),
+    ("dropout", D, 1),
+    # the Python side's arrays (shared with the reference path)
+    ("servo_q", P, 1),
+    ("servo_ref", P, 1),
+    ("hand_closure", P, 1),
+    ("hand_target", P, 1),
+    ("integral", P, 1),
+    ("moment", P, 1),
+    ("turb", P, 1),
+    ("ext_base", P, 1),
+    ("ext_hands", P, 1),
+    ("ahrs_world", P, 1),
+    ("gyro_bias", P, 1),
+    ("build_gain", P, 1),
+    ("rotor_throttle", P, 1),
+    ("rng", P, 1),  # bitgen_t of the simulator's generators
+    ("rng_world", P, 1),
+    # this period (set by Python before the step, read back after)
+    ("ctrl_ptr", P, 1),  # d->ctrl of the mjData this state belongs to
+    ("xmat_ptr", P, 1),  # its arrays the first tick of a period reads
+    ("sensordata_ptr", P, 1),
+    ("site_xpos_ptr", P, 1),
+    ("xpos_ptr", P, 1),
+    ("last_d", P, 1),  # the mjData seen by this period's callbacks
+    ("step", L, 1),
+    ("period_start", L, 1),
+    ("period_end", L, 1),
+    ("cmd", D, 6),  # thrust fraction, roll, pitch, yaw rate, rate mode, motors off
+    ("n_switch", I, 1),
+    ("switch_tick", I, MAX_SWITCH),  # inner-loop tick (0: the period's first) of each SDK release
+    ("switch_cmd", D, MAX_SWITCH * 6),
+    ("switch_i", I, 1),
+    ("ap_i", I, 1),
+    ("n_crane", I, 1),
+    ("crane_pos", D, MAX_SWITCH * 3),  # the suspension point at each chunk start
+    ("crane_i", I, 1),
+    ("next_sample_t", D, 1),
+    ("dropped", L, 1),
+    ("saturated", I, 1),
+    ("saturation_count", L, 1),
+    ("thrust_n", D, 1),
+    ("n_samples", I, 1),
+    ("samples", D, MAX_SAMPLES * 9),  # capture t, delivery t, p (3), quat (4)
+    ("calls", L, 1),  # callbacks that acted this period (0 after a step: not installed)
+    ("t0", D, 1),
+    ("p0", D, 3),
+    ("q0", D, 4),
+    ("prev_R", D, 9),
+    ("prev_gyro", D, 3),
+    ("prev_palm", D, 6),
+    ("prev_base", D, 3),
+]
+
+
+class InnerState(ctypes.Structure):
+    _fields_ = [(name, t * n if n > 1 else t) for name, t, n in FIELDS]
+
+
+def c_header() -> str:
+    """The C declaration of :class:`InnerState`."""
+    names = {D: "double", I: "int", L: "long"}
+    lines = ["typedef struct {"]
+    for name, t, n in FIELDS:
+        if t is P:
+            lines.append(f"  void *{name};")
+        else:
+            lines.append(f"  {names[t]} {name}{f'[{n}]' if n > 1 else ''};")
+    lines.append("} sam_inner;")
+    return "\n".join(lines) + "\n"
+
+
+class NativeUnavailableError(RuntimeError):
+    """The native inner loops cannot be built or loaded here (the reason is the message)."""
+
+
+_LIB: ctypes.CDLL | None = None
+_FAILED: str | None = None
+_CALLBACK: Any = None
+
+
+def cache_dir() -> Path:
+    root = os.environ.get("SAMAVATAR_CACHE") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(Path.home(), ".cache"), "samavatar"
+    )
+    return Path(root) / "native"
+
+
+def _compiler() -> str:
+    for cand in (os.environ.get("CC"), (sysconfig.get_config_var("CC") or "").split(" ")[0], "cc", "gcc"):
+        if cand and shutil.which(cand):
+            return str(shutil.which(cand))
+    raise NativeUnavailableError("no C compiler (cc) found: install gcc, or set CC")
+
+
+def build() -> Path:
+    """Compile ``inner.c`` (once per source, MuJoCo and numpy version) and return the library."""
+    src = Path(__file__).with_name("inner.c").read_text()
+    header = c_header()
+    mj_inc = Path(mujoco.__file__).parent / "include"
+    np_root = Path(np.__file__).parent
+    np_inc = Path(np.get_include())
+    npyrandom = np_root / "random" / "lib" / "libnpyrandom.a"
+    npymath = np_root / "_core" / "lib"
+    for path, what in ((mj_inc / "mujoco" / "mujoco.h", "MuJoCo's headers"), (npyrandom, "numpy's libnpyrandom")):
+        if not path.exists():
+            raise NativeUnavailableError(f"{what} not found at {path}")
+    key = hashlib.sha256(
+        "\0".join([header, src, mujoco.__version__, np.__version__, sys.platform]).encode()
+    ).hexdigest()[:16]
+    out = cache_dir() / f"inner-{key}.so"
+    if out.exists():
+        return out
+    cc = _compiler()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=out.parent) as tmp:
+        (Path(tmp) / "sam_inner.h").write_text(header)
+        (Path(tmp) / "inner.c").write_text(src)
+        so = Path(tmp) / "inner.so"
+        cmd = [
+            cc,
+            "-O2",
+            "-std=c11",
+            "-fPIC",
+            "-shared",
+            "-ffp-contract=off",  # no fused multiply-adds: the same rounding as numpy's
+            f"-I{tmp}",
+            f"-I{mj_inc}",
+            f"-I{np_inc}",
+            str(Path(tmp) / "inner.c"),
+            str(npyrandom),
+            f"-L{npymath}",
+            "-lnpymath",
+            "-lm",
+            "-o",
+            str(so),
+        ]
+        res = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        if res.returncode != 0:
+            raise NativeUnavailableError(f"{Path(cc).name} failed: {res.stderr.strip()[:400]}")
+        os.replace(so, out)  # atomic: another process may be building the same library
+    return out
+
+
+def library() -> ctypes.CDLL:
+    """The loaded library with its callback installed as MuJoCo's ``mjcb_control``."""
+    global _LIB, _FAILED, _CALLBACK
+    if _LIB is not None:
+        return _LIB
+    if _FAILED is not None:
+        raise NativeUnavailableError(_FAILED)
+    try:
+        lib = ctypes.CDLL(str(build()))
+        lib.sam_sizeof.restype = ctypes.c_int
+        if lib.sam_sizeof() != ctypes.sizeof(InnerState):
+            raise NativeUnavailableError(
+                f"layout mismatch: C {lib.sam_sizeof()} bytes, Python {ctypes.sizeof(InnerState)}"
+            )
+        for fn in (lib.sam_arm, lib.sam_finish):
+            fn.argtypes = [ctypes.POINTER(InnerState)]
+            fn.restype = ctypes.c_int
+    except (OSError, NativeUnavailableError) as exc:
+        _FAILED = str(exc)
+        raise NativeUnavailableError(_FAILED) from None
+    _CALLBACK = ctypes.cast(lib.sam_control, ctypes.CFUNCTYPE(None, P, P))
+    mujoco.set_mjcb_control(_CALLBACK)
+    _LIB = lib
+    return lib
+
+
+_SAID = False
+
+
+def available(verbose: bool = True) -> bool:
+    """Whether the native inner loops run here; says why not once per process (stderr)."""
+    global _SAID
+    if os.environ.get("SAMAVATAR_NATIVE", "1") == "0":
+        return False
+    try:
+        library()
+        return True
+    except NativeUnavailableError as exc:
+        if verbose and not _SAID:
+            _SAID = True
+            sys.stderr.write(f"samavatar: native inner loops unavailable ({exc}); running the Python reference\n")
+        return False
+
+
+def _ints(dst: Any, values: Any) -> None:
+    for i, v in enumerate(values):
+        dst[i] = int(v)
+
+
+def _doubles(dst: Any, values: Any) -> None:
+    for i, v in enumerate(np.asarray(values, dtype=float).ravel()):
+        dst[i] = float(v)
+
+
+class NativeInner:
+    """One simulator's C state: its figures set once, its arrays shared with the reference."""
+
+    def __init__(self, sim: Simulator) -> None:
+        self.lib = library()
+        self.st = InnerState()
+        st, ids, ap = self.st, sim.ids, sim.autopilot
+        st.size = ctypes.sizeof(InnerState)
+        n = len(ids.rotor_act)
+        if n > MAX_ROTORS:
+            raise NativeUnavailableError(f"{n} rotors: the native loop takes at most {MAX_ROTORS}")
+        st.nrot = n
+        _ints(st.rotor_act, ids.rotor_act)
+        _ints(st.arm_act, ids.arm_act)
+        _ints(st.head_act, ids.head_act)
+        _ints(st.hand_act, ids.hand_act)
+        st.base_body, st.base_qpos, st.gyro_adr = int(ids.base_body), int(ids.base_qpos), int(ids.gyro_adr)
+        _ints(st.palm_site, ids.palm_sites)
+        _ints(st.hand_body, sim._hand_bodies)
+        st.nbody = int(sim.model.nbody)
+        st.crane_mocap = int(ids.crane_mocap)
+        st.k_bus, st.k_ap = sim.k_bus, sim.k_ap
+        _doubles(st.alpha, sim.servos.alpha)
+        _doubles(st.max_step, sim.servos.max_step)
+        _doubles(st.F, sim.F)
+        st.synergy_closed = sim.sim.hand.synergy_length_closed
+        st.hand_step = sim.k_bus * sim.dt / sim.robot.hand.closure_time_s
+        p = ap.params
+        st.max_thrust, st.rotor_max = ap.max_thrust_n, ap.rotor_max_n
+        _doubles(st.A_pinv, ap.A_pinv)
+        _doubles(st.rate_gain, ap._b)
+        st.angle_gain, st.max_angle_rate = p.angle_gain_1_s, p.max_angle_rate_rad_s
+        st.ki, st.integral_limit, st.dt_ap = p.integral_gain_1_s, p.integral_limit_nm, ap._dt
+        st.moment_alpha = ap._moment_alpha
+        s = sim.sim.sensors
+        st.ahrs_noise_on = int(s.ahrs_attitude_noise_rad > 0.0 or s.ahrs_gyro_noise_rad_s > 0.0)
+        st.ahrs_att_sd, st.ahrs_gyro_sd = s.ahrs_attitude_noise_rad, s.ahrs_gyro_noise_rad_s
+        st.mocap_period = sim.mocap.period
+        st.mocap_pos_sd, st.mocap_att_sd = s.mocap_position_noise_m, s.mocap_attitude_noise_rad
+        st.mocap_latency = s.mocap_latency_s
+        imp = sim._imp
+        st.has_world = int(imp is not None)
+        if imp is not None:
+            st.turb_on = int(sim._turb_sd is not None)
+            st.turb_decay = sim._turb_decay
+            if sim._turb_sd is not None:
+                _doubles(st.turb_sd, sim._turb_sd)
+            st.drift_on = int(imp.ahrs_drift_rad_sqrt_s > 0.0)
+            st.drift_step = imp.ahrs_drift_rad_sqrt_s * math.sqrt(sim.k_ap * sim.dt)
+            st.downwash_on = int(imp.downwash_cda_m2 > 0.0)
+            st.downwash_gain = imp.downwash_cda_m2 / (math.pi * imp.prop_radius_m**2)
+            st.prop_r2 = imp.prop_radius_m**2
+            _doubles(st.rotor_xy, sim._rotor_xy)
+            st.thrust_noise_on = int(imp.thrust_noise_frac > 0.0)
+            st.thrust_noise = imp.thrust_noise_frac
+            st.jitter_on, st.jitter_sd = int(imp.mocap_jitter_s > 0.0), imp.mocap_jitter_s
+            st.dropout_on, st.dropout = int(imp.mocap_dropout > 0.0), imp.mocap_dropout
+        d = sim.data
+        st.ctrl_ptr = d.ctrl.ctypes.data
+        st.xmat_ptr, st.sensordata_ptr = d.xmat.ctypes.data, d.sensordata.ctypes.data
+        st.site_xpos_ptr, st.xpos_ptr = d.site_xpos.ctypes.data, d.xpos.ctypes.data
+        self._data = d  # the arrays above live as long as it does
+        self.cmd = np.ctypeslib.as_array(st.cmd)
+        self.switch_cmd = np.ctypeslib.as_array(st.switch_cmd).reshape(MAX_SWITCH, 6)
+        self.crane_pos = np.ctypeslib.as_array(st.crane_pos).reshape(MAX_SWITCH, 3)
+        self.samples = np.ctypeslib.as_array(st.samples).reshape(MAX_SAMPLES, 9)
+        self.cmd_obj: Any = None
+        self.bind(sim)
+
+    def bind(self, sim: Simulator) -> None:
+        """Point the C state at the simulator's arrays and generators (after a reset: new generators)."""
+        st = self.st
+        shared = {
+            "servo_q": sim.servos.q,
+            "servo_ref": sim.servos.ref,
+            "hand_closure": sim._hand_closure,
+            "hand_target": sim._hand_target,
+            "integral": sim.autopilot._integral,
+            "moment": sim.autopilot._moment,
+            "turb": sim._turb,
+            "ext_base": sim._ext_base,
+            "ext_hands": sim._ext_hands,
+            "ahrs_world": sim._ahrs_world,
+            "gyro_bias": sim._gyro_bias,
+            "build_gain": sim._build_gain,
+            "rotor_throttle": sim._rotor_throttle,
+        }
+        for name, arr in shared.items():
+            if arr.dtype != np.float64 or not arr.flags.c_contiguous:
+                raise NativeUnavailableError(f"{name}: the native loop needs a contiguous float64 array")
+            setattr(st, name, arr.ctypes.data)
+        self._keep = (shared, sim.rng, sim._rng_world)  # alive as long as the C state points at them
+        st.rng = sim.rng.bit_generator.ctypes.bit_generator.value
+        st.rng_world = sim._rng_world.bit_generator.ctypes.bit_generator.value
+        self.cmd_obj = None
+
+    def set_command(self, c: Any) -> None:
+        """The command the C loop flies from now (an :class:`AutopilotCommand` as validated)."""
+        self.cmd[:] = _command_values(c)
+        self.cmd_obj = c
+
+    def set_switch(self, i: int, tick: int, c: Any) -> None:
+        """The ``i``-th SDK release of this period: command ``c`` from inner-loop tick ``tick``."""
+        self.st.switch_tick[i] = tick
+        self.switch_cmd[i] = _command_values(c)
+
+
+def _command_values(c: Any) -> tuple[float, ...]:
+    return (
+        float(c.thrust_fraction),
+        float(c.roll),
+        float(c.pitch),
+        float(c.yaw_rate),
+        1.0 if c.horizontal_mode == "rate" else 0.0,
+        1.0 if c.motors_off else 0.0,
+    )
+
+
+def main() -> int:
+    """``python -m samavatar.sim.native``: build the library (or say why not)."""
+    if os.environ.get("SAMAVATAR_NATIVE", "1") == "0":
+        print("native inner loops: off (SAMAVATAR_NATIVE=0)")
+        return 0
+    try:
+        print(f"native inner loops: {build()}")
+    except NativeUnavailableError as exc:
+        print(f"native inner loops unavailable ({exc}): the simulator runs the Python reference", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

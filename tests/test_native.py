@@ -1,0 +1,188 @@
+"""The inner loops in C (samavatar.sim.native) against the Python reference: the same random
+numbers drawn, the same trajectories (within 1e-9: the rounding of a few small matrix products
+differs), the reference taking over for pushes and faults, and a clear word where C cannot run."""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from samavatar.control.base import ControllerModel
+from samavatar.control.planner import OperatorIntent
+from samavatar.control.stack import OnboardStack
+from samavatar.experiments.validation import Sequence
+from samavatar.interfaces import Command
+from samavatar.sim import native
+from samavatar.sim.realism import load_world
+from samavatar.sim.simulator import Simulator
+
+if not native.available(verbose=False):
+    if os.environ.get("CI"):  # CI installs a compiler: a native path that does not build is a failure there
+        pytest.fail("the native inner loops do not build here", pytrace=False)
+    pytest.skip("the native inner loops do not build here (no C compiler?)", allow_module_level=True)
+
+TOL = 1e-9  # [m], [rad]: far below any sensor's noise (mocap 0.3 mm, the AHRS 0.5 mrad)
+
+
+def _truth(sim: Simulator) -> np.ndarray:
+    tr = sim.truth()
+    return np.concatenate([tr.p_W, tr.euler_rad, tr.v_W, tr.w_B, tr.q_lb, tr.rotor_thrust_n])
+
+
+def _same_draws(a: Simulator, b: Simulator) -> None:
+    assert a.rng.bit_generator.state == b.rng.bit_generator.state
+    assert a._rng_world.bit_generator.state == b._rng_world.bit_generator.state
+
+
+def test_the_validation_sequence_flies_the_same_in_c_and_in_python() -> None:
+    """The paper-rig world (SDK rate and latency, turbulence, downwash, thrust noise, AHRS drift,
+    mocap jitter and dropouts) under the onboard stack flying the fast validation sequence:
+    attitude and position traces equal within TOL, every random number the same."""
+    world = load_world("paper-rig")
+    seq = Sequence(0.25)
+    sims = {nat: Simulator("rig", seed=4, spec=world, native=nat) for nat in (False, True)}
+    assert sims[True].native and not sims[False].native
+    traces: dict[bool, list[np.ndarray]] = {True: [], False: []}
+    meas: dict[bool, list[np.ndarray]] = {True: [], False: []}
+    for nat, sim in sims.items():
+        stack = OnboardStack(ControllerModel.nominal(sim.cad, sim.cad_tether_force_n), "proposed")
+        st = sim.state()
+        stack.start(st)
+        for _ in range(round(seq.duration_s / sim.control_dt)):
+            intent = OperatorIntent(st.t_s, arm_joint_targets=seq.joints(max(st.t_s - 4.0, 0.0)))
+            st = sim.step(stack.tick(st, intent))
+            traces[nat].append(_truth(sim))
+            meas[nat].append(np.concatenate([st.p_W, st.quat_WB, [st.mocap_age_s]]))
+    a, b = np.array(traces[False]), np.array(traces[True])
+    assert np.abs(a - b).max() < TOL
+    assert np.ptp(a[:, 6:9], axis=0).max() > 0.01  # it moved: the comparison is not of two resting states
+    assert np.abs(np.array(meas[False]) - np.array(meas[True])).max() < TOL  # the mocap samples too
+    _same_draws(sims[False], sims[True])
+    assert sims[True].mocap.dropped == sims[False].mocap.dropped > 0  # dropouts happened, the same ones
+    ap_a, ap_b = sims[False].autopilot, sims[True].autopilot
+    assert ap_a.command.horizontal_mode == ap_b.command.horizontal_mode
+    assert abs(ap_a.command.thrust_fraction - ap_b.command.thrust_fraction) < TOL
+    assert ap_a.saturation_count == ap_b.saturation_count
+
+
+def _command(sim: Simulator, i: int, n: int, home: np.ndarray) -> Command:
+    """Arms, neck and hands moving, the thrust stepping, angle and rate modes: every path of the loop."""
+    t = sim.time
+    cmd = Command()
+    ap = cmd.autopilot
+    ap.thrust_fraction = sim.world.hover_thrust_n / sim.robot.airframe.max_thrust_n + 0.02 * (i // 40 % 2)
+    ap.roll = 0.02 * math.sin(3.0 * t)
+    ap.horizontal_mode = "rate" if i // 60 % 2 else "angle"
+    ap.yaw_rate = 0.05
+    cmd.left_arm_motors_rad = home[:6] + 0.3 * math.sin(2.0 * t)
+    cmd.right_arm_motors_rad = home[6:12] - 0.2 * math.sin(1.5 * t)
+    cmd.head_rad = np.array([0.2 * math.sin(t), 0.1])
+    cmd.hand_closure = np.array([0.5 + 0.5 * math.sin(2.0 * t), 1.0 if i > n // 2 else 0.0])
+    return cmd
+
+
+def _drive(sim: Simulator, n: int, out: list[np.ndarray]) -> None:
+    home = sim.servos.ref.copy()
+    for i in range(n):
+        sim.step(_command(sim, i, n, home))
+        out.append(_truth(sim))
+
+
+@pytest.mark.parametrize("scene", ["rig", "free", "crane"])
+def test_every_part_of_the_loop_is_the_same_in_each_scene(scene: str) -> None:
+    """Without a world, a crane whose suspension point moves: the same trajectories."""
+
+    def suspension(t: float) -> np.ndarray:
+        return np.array([0.3 * math.sin(0.5 * t), 0.0, 4.0])
+
+    kw = {"suspension": suspension} if scene == "crane" else {}
+    out: dict[bool, list[np.ndarray]] = {True: [], False: []}
+    sims = {}
+    for nat in (False, True):
+        sims[nat] = Simulator(scene, seed=1, native=nat, **kw)  # type: ignore[arg-type]
+        _drive(sims[nat], 250, out[nat])
+    assert np.abs(np.array(out[False]) - np.array(out[True])).max() < TOL
+    _same_draws(sims[False], sims[True])
+    assert np.allclose(sims[True].servos.q, sims[False].servos.q, atol=TOL, rtol=0)
+    assert np.array_equal(sims[True].hand_closure, sims[False].hand_closure)
+    if scene == "crane":
+        assert np.allclose(sims[True].data.mocap_pos, sims[False].data.mocap_pos, atol=1e-12)
+
+
+def test_pushes_and_faults_run_on_the_reference_and_hand_back() -> None:
+    """A push and a rotor fault in mid-flight: those periods run in Python, the rest in C; the
+    flight equals the reference's from end to end."""
+    out: dict[bool, list[np.ndarray]] = {True: [], False: []}
+    for nat in (False, True):
+        sim = Simulator("rig", seed=2, spec=load_world("paper-rig"), native=nat)
+        sim.push([0.0, 15.0, 0.0], 0.2, start_s=0.5)
+        sim.inject("esc_degraded:1@1.2+0.3=0.8")
+        sim.inject("tether_slack@0.2+0.3=0.05")  # a fault of the model, not of the inner loops: C flies it
+        _drive(sim, 200, out[nat])
+        if nat:
+            assert 200 - 20 - 30 - 2 <= sim.native_periods < 200 - 20 - 30 + 2  # all but the push's and the ESC's
+        else:
+            assert sim.native_periods == 0
+    a, b = np.array(out[False]), np.array(out[True])
+    assert np.abs(a - b).max() < TOL
+    assert np.abs(a[50:70, 0:3] - a[49, 0:3]).max() > 1e-3  # the push moved it
+
+
+def test_other_models_step_untouched_beside_a_native_one() -> None:
+    """mjcb_control is global: a model stepped between another's native periods steps as it
+    does alone, and a model of no simulator is left to itself."""
+    alone: list[np.ndarray] = []
+    _drive(Simulator("free", seed=5, native=False), 60, alone)
+    beside, ref, nat = [], Simulator("free", seed=5, native=False), Simulator("rig", seed=5, native=True)
+    home = ref.servos.ref.copy()
+    for i in range(60):
+        nat.step()
+        ref.step(_command(ref, i, 60, home))
+        beside.append(_truth(ref))
+    assert np.array_equal(np.array(beside), np.array(alone))
+    xml = "<mujoco><worldbody><body><freejoint/><geom size='.1'/></body></worldbody></mujoco>"
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    mujoco.mj_step(m, d, nstep=100)
+    t = 100 * m.opt.timestep
+    assert abs(d.qpos[2] - -0.5 * 9.81 * t**2) < 5e-3  # it fell freely, as it does without the callback
+
+
+def test_a_replaced_callback_is_an_error_not_a_silent_reference() -> None:
+    sim = Simulator("rig", native=True)
+    mujoco.set_mjcb_control(None)
+    try:
+        with pytest.raises(RuntimeError, match="mjcb_control was replaced"):
+            sim.step()
+    finally:
+        mujoco.set_mjcb_control(native._CALLBACK)
+    sim.step()  # installed again: it flies on
+
+
+def test_without_a_compiler_the_simulator_says_so_once_and_runs_the_reference(tmp_path: Path) -> None:
+    code = (
+        "from samavatar.sim.simulator import Simulator\n"
+        "a = Simulator('rig'); b = Simulator('free')\n"
+        "a.step(); print(a.native, b.native)\n"
+        "from samavatar.sim.native import NativeUnavailableError\n"
+        "try:\n    Simulator('rig', native=True)\nexcept NativeUnavailableError as e:\n    print('refused:', e)\n"
+    )
+    env = {**os.environ, "CC": "/nonexistent/cc", "PATH": str(tmp_path), "SAMAVATAR_CACHE": str(tmp_path / "c")}
+    env.pop("SAMAVATAR_NATIVE", None)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120, check=True)
+    assert r.stdout.splitlines() == ["False False", "refused: no C compiler (cc) found: install gcc, or set CC"]
+    assert r.stderr.count("native inner loops unavailable (no C compiler (cc) found") == 1
+
+
+def test_samavatar_native_0_asks_for_the_reference() -> None:
+    code = "from samavatar.sim.simulator import Simulator; print(Simulator('rig').native)"
+    env = {**os.environ, "SAMAVATAR_NATIVE": "0"}
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120, check=True)
+    assert r.stdout.strip() == "False" and r.stderr == ""
