@@ -3,7 +3,8 @@
     .venv/bin/python benchmarks/bench_speed.py [--flights 20] [--engine local|ray] [--json]
 
 - closed loop of the rig (1 ms physics, the 100 Hz hold controller) against the bare mj_step of
-  the same scene (target: at most 1.25x);
+  the same scene (target: at most 1.25x), with the native inner loops and with the Python
+  reference;
 - one fast validation flight (the onboard stack on, paper-rig world): real-time factor (target
   at least 50x);
 - one task run (power, the scripted operator): real-time factor (target at least 20x);
@@ -46,20 +47,26 @@ def main() -> None:
     out: dict[str, object] = {"mujoco": mujoco.__version__}
     world = load_world("paper-rig")
 
-    # 1. the closed loop against the bare step, same scene, interleaved
-    sim = Simulator("rig")
-    bare, loop = [], []
+    # 1. the closed loop against the bare step, same scene, interleaved; the inner loops in C
+    # (samavatar.sim.native) and, beside them, the Python reference
+    sims = {"native": Simulator("rig"), "reference": Simulator("rig", native=False)}
+    out["native"] = sims["native"].native
+    bare: list[float] = []
+    loop: dict[str, list[float]] = {k: [] for k in sims}
     for _ in range(3):
+        sim = sims["reference"]
         mujoco.mj_resetDataKeyframe(sim.model, sim.data, 0)
         t0 = time.perf_counter()
         mujoco.mj_step(sim.model, sim.data, nstep=5000)
         bare.append((time.perf_counter() - t0) / 5000.0)  # [s] per 1 ms step
-        sim.reset()
-        _, wall = run(sim, hold_controller_for(sim), 5.0)
-        loop.append(wall / 5000.0)  # [s] per 1 ms of the closed loop
+        for name, sim in sims.items():
+            sim.reset()
+            _, wall = run(sim, hold_controller_for(sim), 5.0)
+            loop[name].append(wall / 5000.0)  # [s] per 1 ms of the closed loop
     out["bare_step_us"] = round(1e6 * float(np.median(bare)), 2)
-    out["closed_loop_us_per_step"] = round(1e6 * float(np.median(loop)), 2)
-    out["closed_loop_over_bare"] = round(float(np.median(loop)) / float(np.median(bare)), 2)
+    out["closed_loop_us_per_step"] = round(1e6 * float(np.median(loop["native"])), 2)
+    out["closed_loop_over_bare"] = round(float(np.median(loop["native"])) / float(np.median(bare)), 2)
+    out["reference_loop_over_bare"] = round(float(np.median(loop["reference"])) / float(np.median(bare)), 2)
 
     # 2. one fast validation flight, the onboard stack on
     f = Flight("proposed", 0, 0.25, world)

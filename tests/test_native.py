@@ -1,5 +1,5 @@
 """The inner loops in C (samavatar.sim.native) against the Python reference: the same random
-numbers drawn, the same trajectories (within 1e-9: the rounding of a few small matrix products
+numbers drawn, the same trajectories (within TOL: the rounding of a few small matrix products
 differs), the reference taking over for pushes and faults, and a clear word where C cannot run."""
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from samavatar.control.base import ControllerModel
 from samavatar.control.planner import OperatorIntent
 from samavatar.control.stack import OnboardStack
 from samavatar.experiments.validation import Sequence
-from samavatar.interfaces import Command
+from samavatar.interfaces import Command, RobotState
 from samavatar.sim import native
 from samavatar.sim.realism import load_world
 from samavatar.sim.simulator import Simulator
@@ -28,12 +28,44 @@ if not native.available(verbose=False):
         pytest.fail("the native inner loops do not build here", pytrace=False)
     pytest.skip("the native inner loops do not build here (no C compiler?)", allow_module_level=True)
 
-TOL = 1e-9  # [m], [rad]: far below any sensor's noise (mocap 0.3 mm, the AHRS 0.5 mrad)
+# [m], [rad], and relative to 1 + |value| for forces [N]: the two paths round a few small matrix
+# products differently (1e-13), which a nearly slack rope amplifies most (1e-9 N at 3 N of
+# tension); four orders of magnitude below any sensor's noise (mocap 0.3 mm, AHRS 0.5 mrad, load cell 0.2 N)
+TOL = 1e-8
+
+
+def _gap(a: list[np.ndarray] | np.ndarray, b: list[np.ndarray] | np.ndarray) -> float:
+    """The largest difference, relative to 1 + |value| (absolute for small values, relative for forces)."""
+    x, y = np.asarray(a), np.asarray(b)
+    return float((np.abs(x - y) / (1.0 + np.abs(x))).max())
 
 
 def _truth(sim: Simulator) -> np.ndarray:
     tr = sim.truth()
-    return np.concatenate([tr.p_W, tr.euler_rad, tr.v_W, tr.w_B, tr.q_lb, tr.rotor_thrust_n])
+    scalars = [tr.tether_tension_n, tr.thrust_n, tr.generator_pos_m, tr.generator_vel_m_s, tr.radial_m]
+    return np.concatenate([tr.p_W, tr.quat_WB, tr.euler_rad, tr.v_W, tr.w_B, tr.q_lb, tr.rotor_thrust_n, scalars])
+
+
+def _sensed(st: RobotState) -> np.ndarray:
+    """Every field of what the onboard software is told."""
+    assert st.ahrs_euler_rad is not None and st.rotor_speed_frac is not None and st.rotor_cmd_frac is not None
+    return np.concatenate(
+        [
+            [st.t_s, st.tether_tension_n, st.mocap_age_s, float(st.mocap_valid)],
+            st.p_W,
+            st.v_W,
+            st.quat_WB,
+            st.euler_rad,
+            st.w_B,
+            st.q_lb,
+            st.dq_lb,
+            st.q_motors_rad,
+            st.hand_closure,
+            st.ahrs_euler_rad,
+            st.rotor_speed_frac,
+            st.rotor_cmd_frac,
+        ]
+    )
 
 
 def _same_draws(a: Simulator, b: Simulator) -> None:
@@ -59,11 +91,11 @@ def test_the_validation_sequence_flies_the_same_in_c_and_in_python() -> None:
             intent = OperatorIntent(st.t_s, arm_joint_targets=seq.joints(max(st.t_s - 4.0, 0.0)))
             st = sim.step(stack.tick(st, intent))
             traces[nat].append(_truth(sim))
-            meas[nat].append(np.concatenate([st.p_W, st.quat_WB, [st.mocap_age_s]]))
+            meas[nat].append(_sensed(st))
     a, b = np.array(traces[False]), np.array(traces[True])
-    assert np.abs(a - b).max() < TOL
+    assert _gap(a, b) < TOL
     assert np.ptp(a[:, 6:9], axis=0).max() > 0.01  # it moved: the comparison is not of two resting states
-    assert np.abs(np.array(meas[False]) - np.array(meas[True])).max() < TOL  # the mocap samples too
+    assert _gap(meas[False], meas[True]) < TOL  # every sensor too
     _same_draws(sims[False], sims[True])
     assert sims[True].mocap.dropped == sims[False].mocap.dropped > 0  # dropouts happened, the same ones
     ap_a, ap_b = sims[False].autopilot, sims[True].autopilot
@@ -91,8 +123,8 @@ def _command(sim: Simulator, i: int, n: int, home: np.ndarray) -> Command:
 def _drive(sim: Simulator, n: int, out: list[np.ndarray]) -> None:
     home = sim.servos.ref.copy()
     for i in range(n):
-        sim.step(_command(sim, i, n, home))
-        out.append(_truth(sim))
+        st = sim.step(_command(sim, i, n, home))
+        out.append(np.concatenate([_truth(sim), _sensed(st)]))
 
 
 @pytest.mark.parametrize("scene", ["rig", "free", "crane"])
@@ -108,7 +140,7 @@ def test_every_part_of_the_loop_is_the_same_in_each_scene(scene: str) -> None:
     for nat in (False, True):
         sims[nat] = Simulator(scene, seed=1, native=nat, **kw)  # type: ignore[arg-type]
         _drive(sims[nat], 250, out[nat])
-    assert np.abs(np.array(out[False]) - np.array(out[True])).max() < TOL
+    assert _gap(out[False], out[True]) < TOL
     _same_draws(sims[False], sims[True])
     assert np.allclose(sims[True].servos.q, sims[False].servos.q, atol=TOL, rtol=0)
     assert np.array_equal(sims[True].hand_closure, sims[False].hand_closure)
@@ -131,7 +163,7 @@ def test_pushes_and_faults_run_on_the_reference_and_hand_back() -> None:
         else:
             assert sim.native_periods == 0
     a, b = np.array(out[False]), np.array(out[True])
-    assert np.abs(a - b).max() < TOL
+    assert _gap(a, b) < TOL
     assert np.abs(a[50:70, 0:3] - a[49, 0:3]).max() > 1e-3  # the push moved it
 
 
@@ -144,8 +176,8 @@ def test_other_models_step_untouched_beside_a_native_one() -> None:
     home = ref.servos.ref.copy()
     for i in range(60):
         nat.step()
-        ref.step(_command(ref, i, 60, home))
-        beside.append(_truth(ref))
+        st = ref.step(_command(ref, i, 60, home))
+        beside.append(np.concatenate([_truth(ref), _sensed(st)]))
     assert np.array_equal(np.array(beside), np.array(alone))
     xml = "<mujoco><worldbody><body><freejoint/><geom size='.1'/></body></worldbody></mujoco>"
     m = mujoco.MjModel.from_xml_string(xml)

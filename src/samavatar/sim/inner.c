@@ -373,3 +373,71 @@ int sam_finish(sam_inner *s) {
   s->last_d = NULL;
   return 0;
 }
+
+/* ----------------------------------------------------------------- the sensors */
+
+/* roll, pitch, yaw (ZYX) of the quaternion q (w x y z), normalised first (simulator._euler) */
+static void euler_of_quat(const double *q, double *out) {
+  double w = q[0], x = q[1], y = q[2], z = q[3];
+  double n = sqrt(w * w + x * x + y * y + z * z);
+  w = w / n, x = x / n, y = y / n, z = z / n;
+  double r00 = 1 - 2 * (y * y + z * z), r10 = 2 * (x * y + w * z), r20 = 2 * (x * z - w * y);
+  double r21 = 2 * (y * z + w * x), r22 = 1 - 2 * (x * x + y * y);
+  out[0] = atan2(r21, r22);
+  out[1] = asin(clampd(-r20, -1.0, 1.0));
+  out[2] = atan2(r10, r00);
+}
+
+/* the A3's attitude: the body's, seen through its roll/pitch bias, R Rx(roll) Ry(pitch) */
+static void ahrs_euler(const double *q, const double *bias, double *out) {
+  if (bias[0] == 0.0 && bias[1] == 0.0) {
+    euler_of_quat(q, out);
+    return;
+  }
+  double w = q[0], x = q[1], y = q[2], z = q[3];
+  double n = sqrt(w * w + x * x + y * y + z * z);
+  w = w / n, x = x / n, y = y / n, z = z / n;
+  double R[9] = {1 - 2 * (y * y + z * z), 2 * (x * y - w * z),     2 * (x * z + w * y),
+                 2 * (x * y + w * z),     1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                 2 * (x * z - w * y),     2 * (y * z + w * x),     1 - 2 * (x * x + y * y)};
+  double cr = cos(bias[0]), sr = sin(bias[0]), cp = cos(bias[1]), sp = sin(bias[1]);
+  double rx[9] = {1.0, 0.0, 0.0, 0.0, cr, -sr, 0.0, sr, cr};
+  double ry[9] = {cp, 0.0, sp, 0.0, 1.0, 0.0, -sp, 0.0, cp};
+  double E[9], M[9];
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) E[3 * i + j] = rx[3 * i] * ry[j] + rx[3 * i + 1] * ry[3 + j] + rx[3 * i + 2] * ry[6 + j];
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) M[3 * i + j] = R[3 * i] * E[j] + R[3 * i + 1] * E[3 + j] + R[3 * i + 2] * E[6 + j];
+  out[0] = atan2(M[7], M[8]);
+  out[1] = asin(clampd(-M[6], -1.0, 1.0));
+  out[2] = atan2(M[3], M[0]);
+}
+
+/* the sensors' and the world's values now, before any noise, at the offsets of native.READ */
+int sam_read(const sam_inner *s, double *out) {
+  const double *qpos = (const double *)s->qpos_ptr, *qvel = (const double *)s->qvel_ptr;
+  const double *sens = (const double *)s->sensordata_ptr, *force = (const double *)s->actuator_force_ptr;
+  memcpy(out + SAM_READ_GYRO, sens + s->gyro_adr, 3 * sizeof(double));
+  for (int i = 0; i < 12; i++) out[SAM_READ_Q_LB + i] = qpos[s->qlb_qpos[i]];
+  for (int i = 0; i < 12; i++) out[SAM_READ_DQ_LB + i] = qvel[s->qlb_qvel[i]];
+  memcpy(out + SAM_READ_MOTORS, s->servo_q, 14 * sizeof(double));
+  memcpy(out + SAM_READ_HAND, s->hand_closure, 2 * sizeof(double));
+  out[SAM_READ_TENSION] = s->tension_adr >= 0 ? fabs(sens[s->tension_adr]) : 0.0;
+  const double *quat = qpos + s->base_qpos + 3;
+  ahrs_euler(quat, (const double *)s->ahrs_world, out + SAM_READ_AHRS_EULER);
+  const double *thr = (const double *)s->rotor_throttle;
+  for (int k = 0; k < s->nrot; k++) {
+    double f = force[s->rotor_act[k]];
+    out[SAM_READ_ROTOR_SPEED + k] = sqrt(clampd(f / s->rotor_max, 0.0, 1.0));
+    out[SAM_READ_ROTOR_CMD + k] = clampd(thr[k] / s->rotor_max, 0.0, 1.0);
+    out[SAM_READ_ROTOR_THRUST + k] = f;
+  }
+  memcpy(out + SAM_READ_P, qpos + s->base_qpos, 3 * sizeof(double));
+  memcpy(out + SAM_READ_QUAT, quat, 4 * sizeof(double));
+  euler_of_quat(quat, out + SAM_READ_EULER);
+  memcpy(out + SAM_READ_V, qvel + s->base_qvel, 3 * sizeof(double));
+  memcpy(out + SAM_READ_W, qvel + s->base_qvel + 3, 3 * sizeof(double));
+  out[SAM_READ_GENERATOR] = s->generator_qpos >= 0 ? qpos[s->generator_qpos] : 0.0;
+  out[SAM_READ_GENERATOR + 1] = s->generator_qvel >= 0 ? qvel[s->generator_qvel] : 0.0;
+  return SAM_READ_SIZE;
+}

@@ -3,25 +3,31 @@
 :class:`samavatar.sim.simulator.Simulator` runs, between two control ticks, the DJI stand-in's
 inner loop and mixer (250 Hz), the motor bus (200 Hz), the world's turbulence, AHRS drift,
 downwash and thrust noise, and the motion capture's sampling. Its Python methods
-(``_bus_tick``, ``_autopilot_tick``, ``_sample_mocap_between``) are the readable reference;
-this module runs the same maths in C, called by MuJoCo at each physics step, so that one
-control period is one ``mj_step(nstep=k)`` call. The random numbers are drawn from the
-simulator's own numpy generators, in the reference's order, through numpy's C API
-(``libnpyrandom``): the two paths draw the same numbers, and their trajectories differ only by
-the rounding of a few small matrix products (``tests/test_native.py`` holds them within 1e-9).
+(``_bus_tick``, ``_autopilot_tick``, ``_world_tick``, ``_sample_mocap_between``) are the
+readable reference; this module runs the same maths in C, called by MuJoCo at each physics
+step, so that one control period is one ``mj_step(nstep=k)`` call. ``sam_read`` then gives the
+sensors' and the world's values in one call (the noise is added in Python, as the reference
+does). The random numbers are drawn from the simulator's own numpy generators, in the
+reference's order, through numpy's C API (``libnpyrandom``): the two paths draw the same
+numbers, and their trajectories differ only by the rounding of a few small matrix products
+(``tests/test_native.py``: within 1e-8 m, rad, and relative for forces).
 
 The C source (``inner.c``) is compiled on first use with the system's C compiler against the
 installed MuJoCo's and numpy's headers and cached (``$SAMAVATAR_CACHE`` or
-``~/.cache/samavatar``). Where it cannot be built or loaded the simulator says so once on
-stderr and runs the reference; ``SAMAVATAR_NATIVE=0`` asks for the reference.
+``~/.cache/samavatar``); ``python -m samavatar.sim.native`` builds it (``scripts/setup.sh``
+does). Where it cannot be built or loaded the simulator says so once on stderr and runs the
+reference; ``SAMAVATAR_NATIVE=0`` asks for the reference.
 
-What stays in Python (the simulator falls back to the reference for that control period):
-scheduled pushes, injected faults. The SDK's rate and latency and a crane's suspension
-trajectory are worked out in Python at the start of each period (they involve Python objects)
-and handed to C.
+What stays in Python (the simulator runs the reference for those control periods): scheduled
+pushes while they act, faults that act inside the inner loops (rotor, ESC, AHRS bias, a caught
+finger, a stalled arm motor). The SDK's rate and latency and a crane's suspension trajectory
+are worked out in Python at the start of each period (they involve Python objects) and handed
+to C.
 
 ``mjcb_control`` is global to the process: the callback acts only on the ``mjData`` armed on
 the calling thread (the one whose period is being run); every other model steps untouched.
+Another ``mjcb_control`` installed in the same process stops the native loop: the next period
+raises instead of flying without its inner loops.
 """
 
 from __future__ import annotations
@@ -48,6 +54,32 @@ MAX_ROTORS = 8
 MAX_SWITCH = 16  # SDK releases or crane positions in one control period
 MAX_SAMPLES = 32  # motion-capture samples in one control period
 
+# What ``sam_read`` writes (the sensors' and the world's values before any noise): name -> size.
+READ: dict[str, int] = {
+    "gyro": 3,
+    "q_lb": 12,
+    "dq_lb": 12,
+    "motors": 14,
+    "hand": 2,
+    "tension": 1,  # |load cell|, 0 untethered
+    "ahrs_euler": 3,  # the A3's roll, pitch, yaw with its bias, before its noise
+    "rotor_speed": MAX_ROTORS,
+    "rotor_cmd": MAX_ROTORS,
+    "p": 3,
+    "quat": 4,
+    "euler": 3,
+    "v": 3,
+    "w": 3,
+    "rotor_thrust": MAX_ROTORS,
+    "generator": 2,  # position, velocity (0 without a counterweight)
+}
+READ_AT: dict[str, slice] = {}
+_at = 0
+for _name, _n in READ.items():
+    READ_AT[_name] = slice(_at, _at + _n)
+    _at += _n
+READ_SIZE = _at
+
 D, I, L, P = ctypes.c_double, ctypes.c_int, ctypes.c_long, ctypes.c_void_p
 
 # The state the C loop works on: one place for its layout (the C header is made from it).
@@ -68,6 +100,12 @@ FIELDS: list[tuple[str, Any, int]] = [
     ("crane_mocap", I, 1),
     ("k_bus", I, 1),
     ("k_ap", I, 1),
+    ("qlb_qpos", I, 12),  # the 12 joints (left arm, right arm, head)
+    ("qlb_qvel", I, 12),
+    ("base_qvel", I, 1),
+    ("tension_adr", I, 1),  # -1 untethered
+    ("generator_qpos", I, 1),  # -1 none
+    ("generator_qvel", I, 1),
     # what this world has
     ("has_world", I, 1),
     ("turb_on", I, 1),
@@ -133,6 +171,9 @@ FIELDS: list[tuple[str, Any, int]] = [
     ("sensordata_ptr", P, 1),
     ("site_xpos_ptr", P, 1),
     ("xpos_ptr", P, 1),
+    ("qpos_ptr", P, 1),  # what sam_read reads
+    ("qvel_ptr", P, 1),
+    ("actuator_force_ptr", P, 1),
     ("last_d", P, 1),  # the mjData seen by this period's callbacks
     ("step", L, 1),
     ("period_start", L, 1),
@@ -178,6 +219,8 @@ def c_header() -> str:
         else:
             lines.append(f"  {names[t]} {name}{f'[{n}]' if n > 1 else ''};")
     lines.append("} sam_inner;")
+    lines += [f"#define SAM_READ_{name.upper()} {at.start}" for name, at in READ_AT.items()]
+    lines.append(f"#define SAM_READ_SIZE {READ_SIZE}")
     return "\n".join(lines) + "\n"
 
 
@@ -270,6 +313,8 @@ def library() -> ctypes.CDLL:
         for fn in (lib.sam_arm, lib.sam_finish):
             fn.argtypes = [ctypes.POINTER(InnerState)]
             fn.restype = ctypes.c_int
+        lib.sam_read.argtypes = [ctypes.POINTER(InnerState), P]
+        lib.sam_read.restype = ctypes.c_int
     except (OSError, NativeUnavailableError) as exc:
         _FAILED = str(exc)
         raise NativeUnavailableError(_FAILED) from None
@@ -329,6 +374,10 @@ class NativeInner:
         st.nbody = int(sim.model.nbody)
         st.crane_mocap = int(ids.crane_mocap)
         st.k_bus, st.k_ap = sim.k_bus, sim.k_ap
+        _ints(st.qlb_qpos, sim._qlb_qpos)
+        _ints(st.qlb_qvel, sim._qlb_qvel)
+        st.base_qvel, st.tension_adr = int(ids.base_qvel), int(ids.tether_tension_adr)
+        st.generator_qpos, st.generator_qvel = int(ids.generator_qpos), int(ids.generator_qvel)
         _doubles(st.alpha, sim.servos.alpha)
         _doubles(st.max_step, sim.servos.max_step)
         _doubles(st.F, sim.F)
@@ -368,6 +417,10 @@ class NativeInner:
         st.ctrl_ptr = d.ctrl.ctypes.data
         st.xmat_ptr, st.sensordata_ptr = d.xmat.ctypes.data, d.sensordata.ctypes.data
         st.site_xpos_ptr, st.xpos_ptr = d.site_xpos.ctypes.data, d.xpos.ctypes.data
+        st.qpos_ptr, st.qvel_ptr = d.qpos.ctypes.data, d.qvel.ctypes.data
+        st.actuator_force_ptr = d.actuator_force.ctypes.data
+        self.read_buf = np.zeros(READ_SIZE)
+        self._read_args = (ctypes.byref(st), self.read_buf.ctypes.data)
         self._data = d  # the arrays above live as long as it does
         self.cmd = np.ctypeslib.as_array(st.cmd)
         self.switch_cmd = np.ctypeslib.as_array(st.switch_cmd).reshape(MAX_SWITCH, 6)
@@ -402,6 +455,12 @@ class NativeInner:
         st.rng = sim.rng.bit_generator.ctypes.bit_generator.value
         st.rng_world = sim._rng_world.bit_generator.ctypes.bit_generator.value
         self.cmd_obj = None
+
+    def read(self) -> np.ndarray:
+        """The sensors' and the world's values now, before any noise (:data:`READ`; overwritten
+        by the next call)."""
+        self.lib.sam_read(*self._read_args)
+        return self.read_buf
 
     def set_command(self, c: Any) -> None:
         """The command the C loop flies from now (an :class:`AutopilotCommand` as validated)."""

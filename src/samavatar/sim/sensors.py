@@ -95,9 +95,15 @@ class MotionCapture:
 
     def read(self, t: float) -> tuple[Array, Array, Array]:
         """Newest sample older than the latency: (p_W, quat, v_W). v_W is low-pass filtered."""
-        ready = [s for s in self._buffer if s[1] <= t + 1e-12]
-        if ready:
-            ts, _, p, q = ready[-1] if self.jitter_s == 0.0 else max(ready, key=lambda s: s[0])
+        # the newest capture delivered by t: samples are buffered in capture order, so it is the
+        # last one delivered (with jitter a later capture may arrive before an earlier one)
+        newest = None
+        for sample in reversed(self._buffer):
+            if sample[1] <= t + 1e-12:
+                newest = sample
+                break
+        if newest is not None:
+            ts, _, p, q = newest
             if ts > self._delivered_t:
                 if self._have and ts > self._delivered_t:
                     v_raw = (p - self._p) / (ts - self._delivered_t)

@@ -30,13 +30,14 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike
 
-from samavatar.geometry import Array, euler_from_rotation, rotation_from_quat
+from samavatar.geometry import Array, euler_from_rotation
 from samavatar.interfaces import AutopilotCommand, Command, RobotState
 from samavatar.params import DEFAULT_SIM, POSES, RobotParams, SimParams
 from samavatar.sim.autopilot import DJIAutopilot
 from samavatar.sim.faults import LINK_KINDS, Fault, FaultSet
 from samavatar.sim.mjcf import GeneratorKind, SceneName, rotor_layout
 from samavatar.sim.native import MAX_SWITCH, NativeInner
+from samavatar.sim.native import READ_AT as _AT
 from samavatar.sim.native import available as native_available
 from samavatar.sim.realism import WorldSpec
 from samavatar.sim.sensors import MotionCapture, noisy
@@ -53,6 +54,32 @@ def _small_rotation(roll: float, pitch: float) -> Array:
     rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
     ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
     return np.asarray(rx @ ry, dtype=float)
+
+
+def _rotation(q: Array) -> Array:
+    """:func:`rotation_from_quat` of a quaternion the simulator made (finite, non-zero): the same
+    arithmetic without the checks (this runs every control period)."""
+    w, x, y, z = q.tolist()
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / n, x / n, y / n, z / n
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _euler(q: Array) -> Array:
+    """``euler_from_rotation(rotation_from_quat(q))`` for the simulator's own quaternions, with the
+    same arithmetic on the five entries it needs."""
+    w, x, y, z = q.tolist()
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / n, x / n, y / n, z / n
+    r00, r10, r20 = 1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)
+    r21, r22 = 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+    return np.array([math.atan2(r21, r22), math.asin(min(max(-r20, -1.0), 1.0)), math.atan2(r10, r00)])
 
 
 class ServoBank:
@@ -203,6 +230,8 @@ class Simulator:
         self._hand_bodies = np.array([int(self.model.site_bodyid[s]) for s in self.ids.palm_sites])
         self._hand_closure = np.zeros(2)
         self._hand_target = np.zeros(2)
+        self._qlb_qpos = np.concatenate([self.ids.arm_qpos, self.ids.head_qpos])  # the 12 joints' qpos
+        self._qlb_qvel = np.concatenate([self.ids.arm_qvel, self.ids.head_qvel])
         self._native: NativeInner | None = None
         self.native_periods = 0
         """Calls of :meth:`advance` run by the native inner loop (the others ran the reference)."""
@@ -727,25 +756,38 @@ class Simulator:
 
     def state(self) -> RobotState:
         d, ids, s = self.data, self.ids, self.sim.sensors
-        p, q, v = self.mocap.read(self.time)
-        age = self.time - self.mocap.delivered_t
-        w = noisy(self.rng, d.sensordata[ids.gyro_adr : ids.gyro_adr + 3], s.gyro_noise_rad_s)
+        now = float(d.time)
+        p, q, v = self.mocap.read(now)
+        age = now - self.mocap.delivered_t
+        rotor_max = self.robot.airframe.rotor_max_thrust_n
+        nat = self._native
+        if nat is not None and not self._ahrs_bias_rad:  # the values before noise, read in C
+            r, n = nat.read(), len(ids.rotor_act)
+            gyro = r[_AT["gyro"]]
+            q_lb, dq_lb = r[_AT["q_lb"]].copy(), r[_AT["dq_lb"]].copy()
+            motors, hand = r[_AT["motors"]].copy(), r[_AT["hand"]].copy()
+            tension, ahrs = float(r[_AT["tension"].start]), r[_AT["ahrs_euler"]].copy()
+            speed, cmd_frac = r[_AT["rotor_speed"]][:n].copy(), r[_AT["rotor_cmd"]][:n].copy()
+        else:  # the reference
+            gyro = d.sensordata[ids.gyro_adr : ids.gyro_adr + 3]
+            q_lb, dq_lb = d.qpos[self._qlb_qpos], d.qvel[self._qlb_qvel]
+            motors, hand = self.servos.q.copy(), self._hand_closure.copy()
+            tension = self.tether_tension()
+            b = ids.base_qpos
+            bias = self._ahrs_bias()
+            if bias[0] or bias[1]:
+                ahrs = euler_from_rotation(_rotation(d.qpos[b + 3 : b + 7]) @ _small_rotation(bias[0], bias[1]))
+            else:
+                ahrs = _euler(d.qpos[b + 3 : b + 7])
+            speed = np.sqrt(np.minimum(np.maximum(d.actuator_force[ids.rotor_act] / rotor_max, 0.0), 1.0))
+            cmd_frac = np.minimum(np.maximum(self._rotor_throttle / rotor_max, 0.0), 1.0)
+        w = noisy(self.rng, gyro, s.gyro_noise_rad_s)
         if self._imp is not None:
             w += self._gyro_bias
-        q_lb = np.concatenate([d.qpos[ids.arm_qpos], d.qpos[ids.head_qpos]])
-        dq_lb = np.concatenate([d.qvel[ids.arm_qvel], d.qvel[ids.head_qvel]])
-        motors = self.servos.q.copy()
-        tension = self.tether_tension()
-        b = ids.base_qpos
-        R = rotation_from_quat(d.qpos[b + 3 : b + 7])
-        bias = self._ahrs_bias()
-        if bias[0] or bias[1]:
-            R = R @ _small_rotation(bias[0], bias[1])
-        ahrs = euler_from_rotation(R) + self._rng_telemetry.normal(0.0, s.ahrs_attitude_noise_rad, 3)
-        rotor_max = self.robot.airframe.rotor_max_thrust_n
-        speed = np.sqrt(np.clip(d.actuator_force[ids.rotor_act] / rotor_max, 0.0, 1.0))
+        ahrs += self._rng_telemetry.normal(0.0, s.ahrs_attitude_noise_rad, 3)
         valid = True
-        q_lb = noisy(self.rng, q_lb, s.joint_encoder_noise_rad)
+        if s.joint_encoder_noise_rad > 0.0:
+            q_lb = noisy(self.rng, q_lb, s.joint_encoder_noise_rad)
         if self.faults.faults:
             t, fs = self.time, self.faults
             for (kind, target), value in self._frozen.items():
@@ -766,22 +808,22 @@ class Simulator:
             for f in fs.active(t, "encoder_nan"):
                 q_lb[f.target] = np.nan
         return RobotState(
-            t_s=self.time,
+            t_s=now,
             p_W=p,
             v_W=v,
             quat_WB=q,
-            euler_rad=euler_from_rotation(rotation_from_quat(q)),
+            euler_rad=_euler(q),
             w_B=w,
             q_lb=q_lb,
             dq_lb=dq_lb,
             q_motors_rad=motors,
-            hand_closure=self.hand_closure.copy(),
+            hand_closure=hand,
             tether_tension_n=float(tension + self.rng.normal(0.0, s.tether_load_cell_noise_n)) if tension else 0.0,
             mocap_valid=valid,
             mocap_age_s=age,
             ahrs_euler_rad=ahrs,
             rotor_speed_frac=speed,
-            rotor_cmd_frac=np.clip(self._rotor_throttle / rotor_max, 0.0, 1.0),
+            rotor_cmd_frac=cmd_frac,
         )
 
     def _load_cell(self, tension: float) -> float:
@@ -812,26 +854,37 @@ class Simulator:
 
     def truth(self) -> Truth:
         d, ids = self.data, self.ids
-        b = ids.base_qpos
-        quat = d.qpos[b + 3 : b + 7].copy()
-        R = rotation_from_quat(quat)
-        rotor = d.actuator_force[ids.rotor_act].copy()
-        gpos = float(d.qpos[ids.generator_qpos]) if ids.generator_qpos >= 0 else 0.0
-        gvel = float(d.qvel[ids.generator_qvel]) if ids.generator_qvel >= 0 else 0.0
+        if self._native is not None:  # read in C
+            r, n = self._native.read(), len(ids.rotor_act)
+            quat, rotor = r[_AT["quat"]].copy(), r[_AT["rotor_thrust"]][:n].copy()
+            p, euler, v, w = r[_AT["p"]].copy(), r[_AT["euler"]].copy(), r[_AT["v"]].copy(), r[_AT["w"]].copy()
+            gpos, gvel = float(r[_AT["generator"]][0]), float(r[_AT["generator"]][1])
+            q_lb = r[_AT["q_lb"]].copy()
+        else:
+            b = ids.base_qpos
+            quat, rotor = d.qpos[b + 3 : b + 7].copy(), d.actuator_force[ids.rotor_act]
+            p, euler = d.qpos[b : b + 3].copy(), _euler(quat)
+            v, w = (
+                d.qvel[ids.base_qvel : ids.base_qvel + 3].copy(),
+                d.qvel[ids.base_qvel + 3 : ids.base_qvel + 6].copy(),
+            )
+            gpos = float(d.qpos[ids.generator_qpos]) if ids.generator_qpos >= 0 else 0.0
+            gvel = float(d.qvel[ids.generator_qvel]) if ids.generator_qvel >= 0 else 0.0
+            q_lb = d.qpos[self._qlb_qpos]
         return Truth(
             t_s=self.time,
-            p_W=d.qpos[b : b + 3].copy(),
+            p_W=p,
             quat_WB=quat,
-            euler_rad=euler_from_rotation(R),
-            v_W=d.qvel[ids.base_qvel : ids.base_qvel + 3].copy(),
-            w_B=d.qvel[ids.base_qvel + 3 : ids.base_qvel + 6].copy(),
+            euler_rad=euler,
+            v_W=v,
+            w_B=w,
             tether_tension_n=self.tether_tension(),
             thrust_n=float(rotor.sum()),
             rotor_thrust_n=rotor,
             generator_pos_m=gpos,
             generator_vel_m_s=gvel,
             radial_m=self.radial_m(),
-            q_lb=np.concatenate([d.qpos[ids.arm_qpos], d.qpos[ids.head_qpos]]),
+            q_lb=q_lb,
         )
 
     def snapshot(self) -> mujoco.MjData:
