@@ -47,26 +47,28 @@ def main() -> None:
     out: dict[str, object] = {"mujoco": mujoco.__version__}
     world = load_world("paper-rig")
 
-    # 1. the closed loop against the bare step, same scene, interleaved; the inner loops in C
-    # (samavatar.sim.native) and, beside them, the Python reference
+    # 1. the closed loop against the bare step, same scene; the inner loops in C
+    # (samavatar.sim.native) and, beside them, the Python reference. This machine's speed drifts
+    # by tens of percent within a minute: each ratio is taken over 1 s of each, side by side,
+    # and the median over 9 such rounds is reported
     sims = {"native": Simulator("rig"), "reference": Simulator("rig", native=False)}
     out["native"] = sims["native"].native
     bare: list[float] = []
-    loop: dict[str, list[float]] = {k: [] for k in sims}
-    for _ in range(3):
+    ratio: dict[str, list[float]] = {k: [] for k in sims}
+    for _ in range(9):
         sim = sims["reference"]
         mujoco.mj_resetDataKeyframe(sim.model, sim.data, 0)
         t0 = time.perf_counter()
-        mujoco.mj_step(sim.model, sim.data, nstep=5000)
-        bare.append((time.perf_counter() - t0) / 5000.0)  # [s] per 1 ms step
+        mujoco.mj_step(sim.model, sim.data, nstep=1000)
+        bare.append((time.perf_counter() - t0) / 1000.0)  # [s] per 1 ms step
         for name, sim in sims.items():
             sim.reset()
-            _, wall = run(sim, hold_controller_for(sim), 5.0)
-            loop[name].append(wall / 5000.0)  # [s] per 1 ms of the closed loop
+            _, wall = run(sim, hold_controller_for(sim), 1.0)
+            ratio[name].append(wall / 1000.0 / bare[-1])
     out["bare_step_us"] = round(1e6 * float(np.median(bare)), 2)
-    out["closed_loop_us_per_step"] = round(1e6 * float(np.median(loop["native"])), 2)
-    out["closed_loop_over_bare"] = round(float(np.median(loop["native"])) / float(np.median(bare)), 2)
-    out["reference_loop_over_bare"] = round(float(np.median(loop["reference"])) / float(np.median(bare)), 2)
+    out["closed_loop_over_bare"] = round(float(np.median(ratio["native"])), 2)
+    out["closed_loop_over_bare_range"] = [round(min(ratio["native"]), 2), round(max(ratio["native"]), 2)]
+    out["reference_loop_over_bare"] = round(float(np.median(ratio["reference"])), 2)
 
     # 2. one fast validation flight, the onboard stack on
     f = Flight("proposed", 0, 0.25, world)
