@@ -167,6 +167,41 @@ def test_pushes_and_faults_run_on_the_reference_and_hand_back() -> None:
     assert np.abs(a[50:70, 0:3] - a[49, 0:3]).max() > 1e-3  # the push moved it
 
 
+def test_a_long_advance_keeps_every_sample_and_release() -> None:
+    """advance(n) over many periods at once (more mocap samples and SDK releases than one C call
+    holds): the same as the reference's."""
+    sims = {nat: Simulator("crane", seed=3, spec=load_world("paper-rig"), native=nat) for nat in (False, True)}
+    for sim in sims.values():
+        sim.apply_command(_command(sim, 0, 1, sim.servos.ref.copy()))
+        sim.advance(1000)  # 1 s: 120 mocap samples, 50 SDK releases
+    a, b = sims[False], sims[True]
+    assert b.native_periods > 1 and len(a.mocap._buffer) == len(b.mocap._buffer) == 64  # the buffer's depth
+    assert _gap(_truth(a), _truth(b)) < TOL
+    assert all(_gap(x[2], y[2]) < TOL and x[0] == y[0] for x, y in zip(a.mocap._buffer, b.mocap._buffer, strict=True))
+    _same_draws(a, b)
+
+
+def test_clocks_the_c_loop_cannot_hold_run_the_reference_with_a_word(capsys: pytest.CaptureFixture[str]) -> None:
+    """An inner loop every 7 steps and a bus every 11 tick together every 77: more chunks than one
+    call holds. native=None runs the reference and says why; native=True refuses."""
+    from dataclasses import replace
+
+    from samavatar.params import DEFAULT_SIM
+
+    odd = replace(
+        DEFAULT_SIM,
+        autopilot=replace(DEFAULT_SIM.autopilot, inner_rate_hz=1000.0 / 7.0),
+        arm=replace(DEFAULT_SIM.arm, motor_bus_rate_hz=1000.0 / 11.0),
+    )
+    sim = Simulator("rig", sim=odd)
+    assert not sim.native and (sim.k_ap, sim.k_bus) == (7, 11)
+    sim.step()
+    Simulator("rig", sim=odd)  # said once
+    assert capsys.readouterr().err.count("tick together only every 77 steps") == 1
+    with pytest.raises(native.NativeUnavailableError, match="every 77 steps"):
+        Simulator("rig", sim=odd, native=True)
+
+
 def test_other_models_step_untouched_beside_a_native_one() -> None:
     """mjcb_control is global: a model stepped between another's native periods steps as it
     does alone, and a model of no simulator is left to itself."""

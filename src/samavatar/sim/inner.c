@@ -37,6 +37,20 @@ static double uniform(void *g) {
 
 static double clampd(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
 
+/* out = A B, 3 x 3 row-major */
+static void mat3_mul(const double A[9], const double B[9], double out[9]) {
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) out[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
+}
+
+/* Rx(roll) Ry(pitch): an attitude estimate's error (simulator._small_rotation) */
+static void small_rotation(double roll, double pitch, double E[9]) {
+  double cr = cos(roll), sr = sin(roll), cp = cos(pitch), sp = sin(pitch);
+  double rx[9] = {1.0, 0.0, 0.0, 0.0, cr, -sr, 0.0, sr, cr};
+  double ry[9] = {cp, 0.0, sp, 0.0, 1.0, 0.0, -sp, 0.0, cp};
+  mat3_mul(rx, ry, E);
+}
+
 /* ------------------------------------------------------------------ motor bus */
 
 static void apply_servos(sam_inner *s, mjData *d) {
@@ -214,21 +228,15 @@ static void autopilot_tick(sam_inner *s, mjData *d) {
     double a[3] = {n[0] * s->ahrs_att_sd, n[1] * s->ahrs_att_sd, n[2] * s->ahrs_att_sd};
     double S[9] = {0.0, -a[2], a[1], a[2], 0.0, -a[0], -a[1], a[0], 0.0};
     double RS[9];
-    for (int i = 0; i < 3; i++)
-      for (int j = 0; j < 3; j++) RS[3 * i + j] = R[3 * i] * S[j] + R[3 * i + 1] * S[3 + j] + R[3 * i + 2] * S[6 + j];
+    mat3_mul(R, S, RS);
     for (int i = 0; i < 9; i++) R[i] = R[i] + RS[i];
     for (int i = 0; i < 3; i++) w[i] = w[i] + n[3 + i] * s->ahrs_gyro_sd;
   }
   const double *bias = (const double *)s->ahrs_world;
   if (bias[0] != 0.0 || bias[1] != 0.0) { /* it believes it rolled/pitched by the bias: R Rx Ry */
-    double cr = cos(bias[0]), sr = sin(bias[0]), cp = cos(bias[1]), sp = sin(bias[1]);
-    double rx[9] = {1.0, 0.0, 0.0, 0.0, cr, -sr, 0.0, sr, cr};
-    double ry[9] = {cp, 0.0, sp, 0.0, 1.0, 0.0, -sp, 0.0, cp};
     double E[9], RE[9];
-    for (int i = 0; i < 3; i++)
-      for (int j = 0; j < 3; j++) E[3 * i + j] = rx[3 * i] * ry[j] + rx[3 * i + 1] * ry[3 + j] + rx[3 * i + 2] * ry[6 + j];
-    for (int i = 0; i < 3; i++)
-      for (int j = 0; j < 3; j++) RE[3 * i + j] = R[3 * i] * E[j] + R[3 * i + 1] * E[3 + j] + R[3 * i + 2] * E[6 + j];
+    small_rotation(bias[0], bias[1], E);
+    mat3_mul(R, E, RE);
     memcpy(R, RE, sizeof R);
   }
   double f[16];
@@ -400,14 +408,9 @@ static void ahrs_euler(const double *q, const double *bias, double *out) {
   double R[9] = {1 - 2 * (y * y + z * z), 2 * (x * y - w * z),     2 * (x * z + w * y),
                  2 * (x * y + w * z),     1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
                  2 * (x * z - w * y),     2 * (y * z + w * x),     1 - 2 * (x * x + y * y)};
-  double cr = cos(bias[0]), sr = sin(bias[0]), cp = cos(bias[1]), sp = sin(bias[1]);
-  double rx[9] = {1.0, 0.0, 0.0, 0.0, cr, -sr, 0.0, sr, cr};
-  double ry[9] = {cp, 0.0, sp, 0.0, 1.0, 0.0, -sp, 0.0, cp};
   double E[9], M[9];
-  for (int i = 0; i < 3; i++)
-    for (int j = 0; j < 3; j++) E[3 * i + j] = rx[3 * i] * ry[j] + rx[3 * i + 1] * ry[3 + j] + rx[3 * i + 2] * ry[6 + j];
-  for (int i = 0; i < 3; i++)
-    for (int j = 0; j < 3; j++) M[3 * i + j] = R[3 * i] * E[j] + R[3 * i + 1] * E[3 + j] + R[3 * i + 2] * E[6 + j];
+  small_rotation(bias[0], bias[1], E);
+  mat3_mul(R, E, M);
   out[0] = atan2(M[7], M[8]);
   out[1] = asin(clampd(-M[6], -1.0, 1.0));
   out[2] = atan2(M[3], M[0]);

@@ -324,21 +324,26 @@ def library() -> ctypes.CDLL:
     return lib
 
 
-_SAID = False
+_SAID: set[str] = set()
+
+
+def say_once(reason: str) -> None:
+    """Say on stderr, once per process and reason, that the Python reference runs instead."""
+    if reason not in _SAID:
+        _SAID.add(reason)
+        sys.stderr.write(f"samavatar: native inner loops unavailable ({reason}); running the Python reference\n")
 
 
 def available(verbose: bool = True) -> bool:
-    """Whether the native inner loops run here; says why not once per process (stderr)."""
-    global _SAID
+    """Whether the native inner loops can run here; says why not once per process (stderr)."""
     if os.environ.get("SAMAVATAR_NATIVE", "1") == "0":
         return False
     try:
         library()
         return True
     except NativeUnavailableError as exc:
-        if verbose and not _SAID:
-            _SAID = True
-            sys.stderr.write(f"samavatar: native inner loops unavailable ({exc}); running the Python reference\n")
+        if verbose:
+            say_once(str(exc))
         return False
 
 
@@ -427,6 +432,16 @@ class NativeInner:
         self.crane_pos = np.ctypeslib.as_array(st.crane_pos).reshape(MAX_SWITCH, 3)
         self.samples = np.ctypeslib.as_array(st.samples).reshape(MAX_SAMPLES, 9)
         self.cmd_obj: Any = None
+        # the most steps one call may run: its motion-capture samples and its SDK releases or
+        # crane chunks must fit the fixed arrays (a longer advance is run as several calls)
+        by_samples = (MAX_SAMPLES - 2) / (sim.sim.sensors.mocap_rate_hz * sim.dt)
+        by_chunks = (MAX_SWITCH - 1) * sim.k_ap * sim.k_bus / (sim.k_ap + sim.k_bus)
+        self.max_steps = int(min(by_samples, by_chunks)) // sim._lcm * sim._lcm  # a piece ends on a common tick
+        if self.max_steps < sim._lcm:
+            raise NativeUnavailableError(
+                f"the motor bus ({sim.k_bus} steps) and the inner loop ({sim.k_ap} steps) tick together only every"
+                f" {sim._lcm} steps, more than one call of the C loop holds"
+            )
         self.bind(sim)
 
     def bind(self, sim: Simulator) -> None:

@@ -36,9 +36,10 @@ from samavatar.params import DEFAULT_SIM, POSES, RobotParams, SimParams
 from samavatar.sim.autopilot import DJIAutopilot
 from samavatar.sim.faults import LINK_KINDS, Fault, FaultSet
 from samavatar.sim.mjcf import GeneratorKind, SceneName, rotor_layout
-from samavatar.sim.native import MAX_SWITCH, NativeInner
+from samavatar.sim.native import MAX_SWITCH, NativeInner, NativeUnavailableError
 from samavatar.sim.native import READ_AT as _AT
 from samavatar.sim.native import available as native_available
+from samavatar.sim.native import say_once as native_unavailable_once
 from samavatar.sim.realism import WorldSpec
 from samavatar.sim.sensors import MotionCapture, noisy
 from samavatar.sim.world import World, build_world, design_robot, generator_force_n
@@ -233,13 +234,17 @@ class Simulator:
         self._qlb_qpos = np.concatenate([self.ids.arm_qpos, self.ids.head_qpos])  # the 12 joints' qpos
         self._qlb_qvel = np.concatenate([self.ids.arm_qvel, self.ids.head_qvel])
         self._native: NativeInner | None = None
+        self._lcm = math.lcm(self.k_bus, self.k_ap)  # the bus and the inner loop tick together
         self.native_periods = 0
         """Calls of :meth:`advance` run by the native inner loop (the others ran the reference)."""
         self.reset(seed)
-        if native is None:
-            native = native_available()
-        if native:
-            self._native = NativeInner(self)  # raises NativeUnavailableError (with its reason) if it cannot
+        if native or (native is None and native_available()):
+            try:
+                self._native = NativeInner(self)
+            except NativeUnavailableError as exc:  # this simulator's figures do not fit the C loop
+                if native:
+                    raise
+                native_unavailable_once(str(exc))
 
     # ------------------------------------------------------------------ set-up
 
@@ -650,7 +655,10 @@ class Simulator:
             and not (self._inner_faulted or self._pushing)
             and not any(p.t_start - 1e-9 < self.time + n_steps * self.dt for p in self._pushes)
         ):
-            self._advance_native(n_steps, crane)
+            end, piece = self._step + n_steps, self._native.max_steps
+            while self._step < end:  # in pieces that end where the reference's chunks end
+                cut = end if end - self._step <= piece else (self._step + piece) // self._lcm * self._lcm
+                self._advance_native(cut - self._step, crane)
             return
         while self._step < end:
             k = self._step
