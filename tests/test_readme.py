@@ -355,11 +355,15 @@ def run_tasks_sweep_whole_body(cwd: Path) -> None:  # 50 scripted runs as writte
 def run_sim(cwd: Path) -> None:
     out = _cli("sim", "--scene", "rig", "--duration", "10", cwd=cwd)
     assert out.returncode == 0 and "tether tension" in out.stdout and "MuJoCo warnings  none" in out.stdout
+    from samavatar.sim.native import available
+
+    assert ("inner loops      C, in the physics step" in out.stdout) == available(verbose=False)
 
 
 def run_sim_json(cwd: Path) -> None:
     s = json.loads(_cli("sim", "--scene", "rig", "--duration", "10", "--json", cwd=cwd).stdout)
     assert s["tether_tension_n"] == pytest.approx(s["expected_tether_n"], rel=0.05)
+    assert isinstance(s["native"], bool)
 
 
 def run_sim_log(cwd: Path) -> None:

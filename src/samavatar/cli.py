@@ -115,6 +115,7 @@ def _cmd_sim(args: argparse.Namespace) -> int:
         print(f"  max tilt         {summary['max_tilt_deg']:8.2f} deg")
         print(f"  max radial       {summary['max_radial_m']:8.4f} m")
         print(f"  MuJoCo warnings  {summary['mujoco_warnings'] or 'none'}")
+        print(f"  inner loops      {'C, in the physics step' if summary['native'] else 'Python (the reference)'}")
         if args.log:
             print(f"  log              {args.log}")
     return 0

@@ -511,6 +511,7 @@ def hover_summary(log: RunLog, sim: Simulator, wall_s: float, duration_s: float)
         "real_time_factor": duration_s / wall_s if wall_s > 0 else float("inf"),
         "wall_seconds": wall_s,
         "mujoco_warnings": warnings,
+        "native": sim.native,  # the inner loops ran in C (samavatar.sim.native)
         "autopilot_rejections": dict(sim.autopilot.rejections),
         "command_rejections": dict(sim.rejections),
     }
