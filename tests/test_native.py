@@ -222,6 +222,27 @@ def test_other_models_step_untouched_beside_a_native_one() -> None:
     assert abs(d.qpos[2] - -0.5 * 9.81 * t**2) < 5e-3  # it fell freely, as it does without the callback
 
 
+def test_two_threads_fly_two_native_simulators_as_each_alone() -> None:
+    """The armed state is per thread: two simulators flown at once in two threads (MuJoCo's step
+    lets go of the GIL) give what each gives alone."""
+    import threading
+
+    def fly(scene: str, out: list[np.ndarray]) -> None:
+        _drive(Simulator(scene, seed=6, native=True), 150, out)
+
+    alone: dict[str, list[np.ndarray]] = {"rig": [], "free": []}
+    for scene, out in alone.items():
+        fly(scene, out)
+    together: dict[str, list[np.ndarray]] = {"rig": [], "free": []}
+    threads = [threading.Thread(target=fly, args=(scene, out)) for scene, out in together.items()]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for scene in alone:
+        assert np.array_equal(np.array(alone[scene]), np.array(together[scene]))
+
+
 def test_a_replaced_callback_is_an_error_not_a_silent_reference() -> None:
     sim = Simulator("rig", native=True)
     mujoco.set_mjcb_control(None)
