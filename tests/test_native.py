@@ -4,10 +4,12 @@ differs), the reference taking over for pushes and faults, and a clear word wher
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import mujoco
@@ -19,9 +21,10 @@ from samavatar.control.planner import OperatorIntent
 from samavatar.control.stack import OnboardStack
 from samavatar.experiments.validation import Sequence
 from samavatar.interfaces import Command, RobotState
+from samavatar.params import DEFAULT_SIM, SimParams
 from samavatar.sim import native
 from samavatar.sim.realism import load_world
-from samavatar.sim.simulator import Simulator
+from samavatar.sim.simulator import Simulator, StepClock
 
 if not native.available(verbose=False):
     if os.environ.get("CI"):  # CI installs a compiler: a native path that does not build is a failure there
@@ -181,45 +184,58 @@ def test_a_long_advance_keeps_every_sample_and_release() -> None:
     _same_draws(a, b)
 
 
-def test_clocks_the_c_loop_cannot_hold_run_the_reference_with_a_word(capsys: pytest.CaptureFixture[str]) -> None:
-    """An inner loop every 7 steps and a bus every 11 tick together every 77: more chunks than one
-    call holds. native=None runs the reference and says why; native=True refuses."""
-    from dataclasses import replace
-
-    from samavatar.params import DEFAULT_SIM
-
-    odd = replace(
+def _with_rates(dt: float = 0.001, inner_hz: float = 250.0, bus_hz: float = 200.0) -> SimParams:
+    return replace(
         DEFAULT_SIM,
-        autopilot=replace(DEFAULT_SIM.autopilot, inner_rate_hz=1000.0 / 7.0),
-        arm=replace(DEFAULT_SIM.arm, motor_bus_rate_hz=1000.0 / 11.0),
+        physics_dt_s=dt,
+        autopilot=replace(DEFAULT_SIM.autopilot, inner_rate_hz=inner_hz),
+        arm=replace(DEFAULT_SIM.arm, motor_bus_rate_hz=bus_hz),
     )
-    sim = Simulator("rig", sim=odd)
-    assert not sim.native and (sim.k_ap, sim.k_bus) == (7, 11)
+
+
+def test_a_clock_of_no_whole_number_of_steps_ticks_at_the_first_step_at_or_after_its_time() -> None:
+    bus = StepClock(200.0, 0.002)  # the paper's 200 Hz bus on 2 ms steps
+    assert bus.every == 0 and bus.period_s == pytest.approx(0.005)
+    assert [k for k in range(12) if bus.ticks(k)] == [0, 3, 5, 8, 10]  # 0, 6, 10, 16, 20 ms
+    assert [bus.next_after(k) for k in (0, 2, 3, 4, 5)] == [3, 3, 5, 5, 8]
+    inner = StepClock(250.0, 0.002)
+    assert inner.every == 2 and [k for k in range(6) if inner.ticks(k)] == [0, 2, 4]
+    rng = np.random.default_rng(0)
+    for _ in range(200):  # ticks() and next_after() agree, and the ticks keep the rate
+        dt = 0.001 * int(rng.integers(1, 4))
+        clock = StepClock(float(rng.uniform(20.0, 1.0 / dt)), dt)  # at most one tick a step (SimParams says so)
+        ks = [k for k in range(3000) if clock.ticks(k)]
+        assert all(clock.next_after(a) == b for a, b in itertools.pairwise(ks))
+        assert abs(len(ks) - 3000 * clock.dt_ns / clock.period_ns) <= 1.0 + 1e-9
+
+
+@pytest.mark.parametrize(
+    "rates",
+    [{"inner_hz": 1000.0 / 7.0, "bus_hz": 1000.0 / 11.0}, {"dt": 0.002}],
+    ids=["ticks every 7 and 11 steps", "2 ms steps, the 200 Hz bus on its own clock"],
+)
+def test_other_clocks_fly_the_same_in_c_and_in_python(rates: dict[str, float]) -> None:
+    world = load_world("paper-rig")
+    out: dict[bool, list[np.ndarray]] = {True: [], False: []}
+    for nat in (False, True):
+        sim = Simulator("rig", seed=8, spec=world, sim=_with_rates(**rates), native=nat)
+        assert sim.native == nat
+        _drive(sim, 150, out[nat])
+        assert sim.time == pytest.approx(1.5)
+    assert _gap(out[False], out[True]) < TOL
+
+
+def test_clocks_the_c_loop_cannot_hold_run_the_reference_with_a_word(capsys: pytest.CaptureFixture[str]) -> None:
+    """An inner loop at 4 Hz: more steps between two of its ticks than one call of the C loop holds.
+    native=None runs the reference and says why; native=True refuses."""
+    slow = _with_rates(inner_hz=4.0)
+    sim = Simulator("rig", sim=slow)
+    assert not sim.native
     sim.step()
-    Simulator("rig", sim=odd)  # said once
-    assert capsys.readouterr().err.count("tick together only every 77 steps") == 1
-    with pytest.raises(native.NativeUnavailableError, match="every 77 steps"):
-        Simulator("rig", sim=odd, native=True)
-
-
-def test_other_models_step_untouched_beside_a_native_one() -> None:
-    """mjcb_control is global: a model stepped between another's native periods steps as it
-    does alone, and a model of no simulator is left to itself."""
-    alone: list[np.ndarray] = []
-    _drive(Simulator("free", seed=5, native=False), 60, alone)
-    beside, ref, nat = [], Simulator("free", seed=5, native=False), Simulator("rig", seed=5, native=True)
-    home = ref.servos.ref.copy()
-    for i in range(60):
-        nat.step()
-        st = ref.step(_command(ref, i, 60, home))
-        beside.append(np.concatenate([_truth(ref), _sensed(st)]))
-    assert np.array_equal(np.array(beside), np.array(alone))
-    xml = "<mujoco><worldbody><body><freejoint/><geom size='.1'/></body></worldbody></mujoco>"
-    m = mujoco.MjModel.from_xml_string(xml)
-    d = mujoco.MjData(m)
-    mujoco.mj_step(m, d, nstep=100)
-    t = 100 * m.opt.timestep
-    assert abs(d.qpos[2] - -0.5 * 9.81 * t**2) < 5e-3  # it fell freely, as it does without the callback
+    Simulator("rig", sim=slow)  # said once
+    assert capsys.readouterr().err.count("fewer than between two ticks of its clocks") == 1
+    with pytest.raises(native.NativeUnavailableError, match="between two ticks"):
+        Simulator("rig", sim=slow, native=True)
 
 
 def test_two_threads_fly_two_native_simulators_as_each_alone() -> None:

@@ -847,16 +847,19 @@ class SimParams:
     def __post_init__(self) -> None:
         dt = _positive("sim.physics_dt_s", self.physics_dt_s)
         rate = _positive("sim.control_rate_hz", self.control_rate_hz)
+        ratio = 1.0 / (rate * dt)  # one control period is a whole number of physics steps
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ParameterError(
+                f"sim.control_rate_hz ({rate} Hz) must make its period a whole multiple of the physics step ({dt} s)"
+            )
+        # the on-board clocks tick at the first step at or after each of their times
+        # (samavatar.sim.simulator.StepClock): a period of at least one step
         for name, hz in (
-            ("sim.control_rate_hz", rate),
             ("autopilot.inner_rate_hz", self.autopilot.inner_rate_hz),
             ("arm_compliance.motor_bus_rate_hz", self.arm.motor_bus_rate_hz),
         ):
-            ratio = 1.0 / (hz * dt)
-            if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
-                raise ParameterError(
-                    f"{name} ({hz} Hz) must make its period a whole multiple of the physics step ({dt} s)"
-                )
+            if 1.0 / hz < dt * (1.0 - 1e-9):
+                raise ParameterError(f"{name} ({hz} Hz) must be at most the physics rate ({1.0 / dt:g} Hz)")
 
     def steps_per(self, rate_hz: float) -> int:
         return round(1.0 / (rate_hz * self.physics_dt_s))

@@ -51,6 +51,12 @@ static void small_rotation(double roll, double pitch, double E[9]) {
   mat3_mul(rx, ry, E);
 }
 
+/* whether a clock ticks at step k: a time j P in ((k - 1) dt, k dt] (simulator.StepClock.ticks) */
+static int clock_ticks(long k, int every, long period_ns, long dt_ns) {
+  if (every) return k % every == 0;
+  return k == 0 || (k * dt_ns) / period_ns != ((k - 1) * dt_ns) / period_ns;
+}
+
 /* ------------------------------------------------------------------ motor bus */
 
 static void apply_servos(sam_inner *s, mjData *d) {
@@ -350,7 +356,8 @@ void sam_control(const mjModel *m, mjData *d) {
   if (s == NULL || (void *)d->ctrl != s->ctrl_ptr || s->step >= s->period_end) return;
   s->last_d = d;
   long k = s->step;
-  int bus = k % s->k_bus == 0, ap = k % s->k_ap == 0;
+  int bus = clock_ticks(k, s->bus_every, s->bus_period_ns, s->dt_ns);
+  int ap = clock_ticks(k, s->ap_every, s->ap_period_ns, s->dt_ns);
   if (k == s->period_start) {
     chunk_start(s, d);
     if (bus) bus_tick(s, d);
@@ -364,7 +371,9 @@ void sam_control(const mjModel *m, mjData *d) {
   keep_forward(s, d->xmat, d->sensordata, d->site_xpos, d->xpos); /* for the next step's ticks */
   /* a crane's suspension point for the chunk that starts at the next step (its forward pass reads it) */
   long next = k + 1;
-  if (s->crane_mocap >= 0 && next < s->period_end && (next % s->k_bus == 0 || next % s->k_ap == 0) &&
+  if (s->crane_mocap >= 0 && next < s->period_end &&
+      (clock_ticks(next, s->bus_every, s->bus_period_ns, s->dt_ns) ||
+       clock_ticks(next, s->ap_every, s->ap_period_ns, s->dt_ns)) &&
       s->crane_i < s->n_crane) {
     memcpy(d->mocap_pos + 3 * s->crane_mocap, s->crane_pos + 3 * s->crane_i, 3 * sizeof(double));
     s->crane_i++;

@@ -98,8 +98,11 @@ FIELDS: list[tuple[str, Any, int]] = [
     ("hand_body", I, 2),
     ("nbody", I, 1),
     ("crane_mocap", I, 1),
-    ("k_bus", I, 1),
-    ("k_ap", I, 1),
+    ("bus_every", I, 1),  # steps per tick, 0: not a whole number (samavatar.sim.simulator.StepClock)
+    ("ap_every", I, 1),
+    ("bus_period_ns", L, 1),
+    ("ap_period_ns", L, 1),
+    ("dt_ns", L, 1),
     ("qlb_qpos", I, 12),  # the 12 joints (left arm, right arm, head)
     ("qlb_qvel", I, 12),
     ("base_qvel", I, 1),
@@ -378,7 +381,9 @@ class NativeInner:
         _ints(st.hand_body, sim._hand_bodies)
         st.nbody = int(sim.model.nbody)
         st.crane_mocap = int(ids.crane_mocap)
-        st.k_bus, st.k_ap = sim.k_bus, sim.k_ap
+        st.bus_every, st.ap_every = sim.bus_clock.every, sim.ap_clock.every
+        st.bus_period_ns, st.ap_period_ns = sim.bus_clock.period_ns, sim.ap_clock.period_ns
+        st.dt_ns = sim.bus_clock.dt_ns
         _ints(st.qlb_qpos, sim._qlb_qpos)
         _ints(st.qlb_qvel, sim._qlb_qvel)
         st.base_qvel, st.tension_adr = int(ids.base_qvel), int(ids.tether_tension_adr)
@@ -387,7 +392,7 @@ class NativeInner:
         _doubles(st.max_step, sim.servos.max_step)
         _doubles(st.F, sim.F)
         st.synergy_closed = sim.sim.hand.synergy_length_closed
-        st.hand_step = sim.k_bus * sim.dt / sim.robot.hand.closure_time_s
+        st.hand_step = sim.bus_clock.period_s / sim.robot.hand.closure_time_s
         p = ap.params
         st.max_thrust, st.rotor_max = ap.max_thrust_n, ap.rotor_max_n
         _doubles(st.A_pinv, ap.A_pinv)
@@ -409,7 +414,7 @@ class NativeInner:
             if sim._turb_sd is not None:
                 _doubles(st.turb_sd, sim._turb_sd)
             st.drift_on = int(imp.ahrs_drift_rad_sqrt_s > 0.0)
-            st.drift_step = imp.ahrs_drift_rad_sqrt_s * math.sqrt(sim.k_ap * sim.dt)
+            st.drift_step = imp.ahrs_drift_rad_sqrt_s * math.sqrt(sim.ap_clock.period_s)
             st.downwash_on = int(imp.downwash_cda_m2 > 0.0)
             st.downwash_gain = imp.downwash_cda_m2 / (math.pi * imp.prop_radius_m**2)
             st.prop_r2 = imp.prop_radius_m**2
@@ -433,14 +438,16 @@ class NativeInner:
         self.samples = np.ctypeslib.as_array(st.samples).reshape(MAX_SAMPLES, 9)
         self.cmd_obj: Any = None
         # the most steps one call may run: its motion-capture samples and its SDK releases or
-        # crane chunks must fit the fixed arrays (a longer advance is run as several calls)
+        # crane chunks must fit the fixed arrays (a longer advance is run as several calls, each
+        # ending on a tick of the bus or the inner loop, where the reference's chunks end too)
+        ticks_per_s = 1.0 / sim.ap_clock.period_s + 1.0 / sim.bus_clock.period_s
         by_samples = (MAX_SAMPLES - 2) / (sim.sim.sensors.mocap_rate_hz * sim.dt)
-        by_chunks = (MAX_SWITCH - 1) * sim.k_ap * sim.k_bus / (sim.k_ap + sim.k_bus)
-        self.max_steps = int(min(by_samples, by_chunks)) // sim._lcm * sim._lcm  # a piece ends on a common tick
-        if self.max_steps < sim._lcm:
+        by_chunks = (MAX_SWITCH - 2) / (ticks_per_s * sim.dt)
+        self.max_steps = int(min(by_samples, by_chunks))
+        gap = max(sim.ap_clock.next_after(0), sim.bus_clock.next_after(0)) + 1  # steps between two ticks, at most
+        if self.max_steps < gap:
             raise NativeUnavailableError(
-                f"the motor bus ({sim.k_bus} steps) and the inner loop ({sim.k_ap} steps) tick together only every"
-                f" {sim._lcm} steps, more than one call of the C loop holds"
+                f"{self.max_steps} steps per call of the C loop, fewer than between two ticks of its clocks ({gap})"
             )
         self.bind(sim)
 

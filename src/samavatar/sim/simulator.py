@@ -83,6 +83,34 @@ def _euler(q: Array) -> Array:
     return np.array([math.atan2(r21, r22), math.asin(min(max(-r20, -1.0), 1.0)), math.atan2(r10, r00)])
 
 
+class StepClock:
+    """An on-board clock of ``rate_hz`` on the physics step ``dt``: it ticks at the first step at or
+    after each of its times (j / rate_hz). Where its period is a whole number of steps that is
+    every ``every`` steps; otherwise the ticks fall ``floor`` or ``ceil`` steps apart (a 200 Hz
+    bus on 2 ms steps: 0, 6, 10, 16, 20 ms), as a clock of its own seen at the step's times."""
+
+    def __init__(self, rate_hz: float, dt: float) -> None:
+        self.period_ns = round(1e9 / rate_hz)
+        self.dt_ns = round(dt * 1e9)
+        whole = self.period_ns % self.dt_ns == 0
+        self.every = self.period_ns // self.dt_ns if whole else 0  # steps per tick, 0: not a whole number
+        self.period_s = self.every * dt if whole else 1.0 / rate_hz
+        """Its period [s] (as the steps give it where they can)."""
+
+    def ticks(self, k: int) -> bool:
+        """Whether it ticks at step ``k`` (a time j / rate in ((k - 1) dt, k dt])."""
+        if self.every:
+            return k % self.every == 0
+        return k == 0 or (k * self.dt_ns) // self.period_ns != ((k - 1) * self.dt_ns) // self.period_ns
+
+    def next_after(self, k: int) -> int:
+        """The first step after ``k`` at which it ticks."""
+        if self.every:
+            return k + self.every - k % self.every
+        j = (k * self.dt_ns) // self.period_ns + 1
+        return -(-j * self.period_ns // self.dt_ns)
+
+
 class ServoBank:
     """Position servos: first-order lag toward the reference, capped at each motor's speed."""
 
@@ -178,11 +206,13 @@ class Simulator:
         self.ids = self.world.ids
         self.dt = float(self.model.opt.timestep)
         self.k_control = self.sim.steps_per(self.sim.control_rate_hz)
-        self.k_ap = self.sim.steps_per(self.sim.autopilot.inner_rate_hz)
+        self.ap_clock = StepClock(self.sim.autopilot.inner_rate_hz, self.dt)  # the A3's inner loop
+        self.bus_clock = StepClock(self.sim.arm.motor_bus_rate_hz, self.dt)  # the motor bus
+        self.k_ap = self.sim.steps_per(self.sim.autopilot.inner_rate_hz)  # steps per tick (about, where not whole)
         self.k_bus = self.sim.steps_per(self.sim.arm.motor_bus_rate_hz)
         self.control_dt = self.k_control * self.dt
         self.autopilot = DJIAutopilot(self.sim.autopilot, self.robot, rotor_layout(self.robot))
-        bus_dt = self.k_bus * self.dt
+        bus_dt = self.bus_clock.period_s
         arm_speeds = [m.max_output_speed_rad_s for m in self.robot.arm.motors]
         hd = self.sim.head
         # one bank for all 14 motors: left arm 0-5, right arm 6-11, neck 12-13
@@ -224,7 +254,7 @@ class Simulator:
             if imp is not None and imp.has_turbulence
             else None
         )
-        self._turb_decay = math.exp(-self.k_ap * self.dt / imp.turbulence_tau_s) if imp is not None else 0.0
+        self._turb_decay = math.exp(-self.ap_clock.period_s / imp.turbulence_tau_s) if imp is not None else 0.0
         lay = rotor_layout(self.robot)
         r = self.robot.airframe.rotor_radius_m
         self._rotor_xy = np.array([[r * math.cos(a), r * math.sin(a)] for a, _ in lay])
@@ -234,7 +264,6 @@ class Simulator:
         self._qlb_qpos = np.concatenate([self.ids.arm_qpos, self.ids.head_qpos])  # the 12 joints' qpos
         self._qlb_qvel = np.concatenate([self.ids.arm_qvel, self.ids.head_qvel])
         self._native: NativeInner | None = None
-        self._lcm = math.lcm(self.k_bus, self.k_ap)  # the bus and the inner loop tick together
         self.native_periods = 0
         """Calls of :meth:`advance` run by the native inner loop (the others ran the reference)."""
         self.reset(seed)
@@ -534,7 +563,7 @@ class Simulator:
     def _bus_tick(self) -> None:
         self.servos.update()
         if self.hand_closure[0] != self.hand_target[0] or self.hand_closure[1] != self.hand_target[1]:
-            step = self.k_bus * self.dt / self.robot.hand.closure_time_s
+            step = self.bus_clock.period_s / self.robot.hand.closure_time_s
             self.hand_closure += np.clip(self.hand_target - self.hand_closure, -step, step)
         if self._frozen:
             for (kind, target), value in self._frozen.items():
@@ -565,7 +594,7 @@ class Simulator:
         """Turbulence (OU), AHRS drift and downwash, once per inner-loop tick."""
         imp = self._imp
         assert imp is not None
-        dt = self.k_ap * self.dt
+        dt = self.ap_clock.period_s
         if self._turb_sd is not None:
             a = self._turb_decay
             self._turb[:] = a * self._turb + self._turb_sd * math.sqrt(1.0 - a * a) * self._rng_world.standard_normal(6)
@@ -646,7 +675,7 @@ class Simulator:
     def advance(self, n_steps: int) -> None:
         """Run n physics steps with every on-board clock ticking where it should."""
         m, d, ids = self.model, self.data, self.ids
-        k_bus, k_ap = self.k_bus, self.k_ap
+        bus, ap = self.bus_clock, self.ap_clock
         b = ids.base_qpos
         end = self._step + n_steps
         crane = ids.crane_mocap >= 0 and self.suspension is not None
@@ -656,17 +685,21 @@ class Simulator:
             and not any(p.t_start - 1e-9 < self.time + n_steps * self.dt for p in self._pushes)
         ):
             end, piece = self._step + n_steps, self._native.max_steps
-            while self._step < end:  # in pieces that end where the reference's chunks end
-                cut = end if end - self._step <= piece else (self._step + piece) // self._lcm * self._lcm
+            while self._step < end:  # in pieces that end where the reference's chunks end: on a tick
+                cut = end
+                if end - self._step > piece:
+                    cut = self._step + piece
+                    while not (bus.ticks(cut) or ap.ticks(cut)):
+                        cut -= 1
                 self._advance_native(cut - self._step, crane)
             return
         while self._step < end:
             k = self._step
-            if k % k_bus == 0:
+            if bus.ticks(k):
                 self._bus_tick()
-            if k % k_ap == 0:
+            if ap.ticks(k):
                 self._autopilot_tick()
-            chunk = min(k_bus - k % k_bus, k_ap - k % k_ap, end - k)
+            chunk = min(bus.next_after(k), ap.next_after(k), end) - k
             if self._pushing or (
                 self._pushes and any(p.t_start - 1e-9 <= self.time + (chunk - 0.5) * self.dt for p in self._pushes)
             ):  # a push acts in this chunk: step by step, its force set at each
@@ -693,13 +726,13 @@ class Simulator:
         n_switch = 0
         if crane or not self._sdk_direct:  # what involves Python objects, worked out for the period
             t, k, end, ap_i, chunk_i = float(d.time), self._step, self._step + n, 0, 0
-            k_bus, k_ap, dt = self.k_bus, self.k_ap, self.dt
+            bus, ap_clock, dt = self.bus_clock, self.ap_clock, self.dt
             while k < end:
                 if crane and chunk_i < MAX_SWITCH:
                     assert self.suspension is not None
                     nat.crane_pos[chunk_i] = np.asarray(self.suspension(t), dtype=float)
                     chunk_i += 1
-                if k % k_ap == 0:
+                if ap_clock.ticks(k):
                     if not self._sdk_direct:
                         before = ap.command
                         self._sdk_tick(t)
@@ -707,7 +740,7 @@ class Simulator:
                             nat.set_switch(n_switch, ap_i, ap.command)
                             n_switch += 1
                     ap_i += 1
-                chunk = min(k_bus - k % k_bus, k_ap - k % k_ap, end - k)
+                chunk = min(bus.next_after(k), ap_clock.next_after(k), end) - k
                 for _ in range(chunk):
                     t += dt  # as MuJoCo advances its clock
                 k += chunk
