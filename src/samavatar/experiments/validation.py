@@ -44,7 +44,7 @@ from samavatar.control.stack import OnboardStack
 from samavatar.geometry import Array
 from samavatar.kinematics import mirror_arm_q
 from samavatar.mass import MassModel
-from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT, POSES, ControlParams
+from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT, DEFAULT_SIM, POSES, ControlParams
 from samavatar.sim.loop import RunLog, run
 from samavatar.sim.realism import WorldSpec, load_world
 from samavatar.sim.simulator import Simulator
@@ -175,6 +175,7 @@ class Flight:
     com_scale: float = 1.0  # model-error sweep: its c(q)
     log_path: Path | None = None
     keep_log: bool = False
+    physics_dt_s: float = DEFAULT_SIM.physics_dt_s  # the simulator's step (benchmarks/bench_step.py compares)
 
 
 def com_error_B(world: WorldSpec) -> Array:
@@ -196,11 +197,15 @@ def run_controller(
     log_path: Path | None = None,
     progress: bool = False,
     live: Any = None,
+    physics_dt_s: float = DEFAULT_SIM.physics_dt_s,
 ) -> tuple[RunLog, float, Array]:
     """One validation flight in the rig scene; returns its log, its wall time and the position
     reference (the rig axis at the nominal height; z: the altitude reference). ``live``: a live
     view (:class:`samavatar.sim.live.FoxgloveLive`) that follows the flight in real time."""
-    sim = Simulator("rig", seed=seed, spec=world)
+    params = DEFAULT_SIM
+    if physics_dt_s != DEFAULT_SIM.physics_dt_s:
+        params = replace(DEFAULT_SIM, physics_dt_s=physics_dt_s)
+    sim = Simulator("rig", seed=seed, spec=world, sim=params)
     if model is None:
         model = ControllerModel.nominal(sim.cad, sim.cad_tether_force_n)
     stack = OnboardStack(model, mode, control)
@@ -253,6 +258,7 @@ def fly(f: Flight, live: Any = None) -> dict[str, Any]:
         control=control,
         log_path=f.log_path,
         live=live,
+        physics_dt_s=f.physics_dt_s,
     )
     out: dict[str, Any] = {
         **rms_metrics(log, ref),
