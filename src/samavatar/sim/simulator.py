@@ -265,7 +265,7 @@ class Simulator:
         self._qlb_qvel = np.concatenate([self.ids.arm_qvel, self.ids.head_qvel])
         self._native: NativeInner | None = None
         self.native_periods = 0
-        """Calls of :meth:`advance` run by the native inner loop (the others ran the reference)."""
+        """Calls into the C loop so far (a control period is one; the periods not counted ran the reference)."""
         self.reset(seed)
         if native or (native is None and native_available()):
             try:
