@@ -134,3 +134,21 @@ def test_stereo_pair_renders_two_views() -> None:
     assert left.std() > 5.0  # a scene, not a blank frame
     diff = np.abs(left.astype(int) - right.astype(int)).mean()
     assert diff > 1.0  # 63 mm apart: the two eyes see different images
+
+
+@pytest.mark.parametrize("mode", ["dji", "proposed"])
+def test_a_2_ms_step_flies_the_fast_validation_as_1_ms_does(mode: str) -> None:
+    """The evidence for a 2 ms step in the rig (benchmarks/bench_step.py over 5 seeds and three
+    controllers: <= 0.2 % paired): one flight of the fast sequence, the same seed, at 1 and 2 ms
+    (the 200 Hz bus then on its own clock): every RMS figure within 1 %; the counterweight's peak
+    acceleration, the maximum of a noisy signal, within 20 % (+13 % for dji at this seed; the
+    5-seed means move -3.9 to +3.4 %)."""
+    from samavatar.experiments.validation import Flight, fly
+    from samavatar.sim.realism import load_world
+
+    world = load_world("paper-rig")
+    a, b = (fly(Flight(mode, 3, 0.25, world, physics_dt_s=dt)) for dt in (0.001, 0.002))
+    for k in ("theta_deg", "phi_deg", "psi_deg", "px_m", "py_m", "pz_m"):
+        assert b[k] == pytest.approx(a[k], rel=0.01), k
+    assert b["max_counterweight_accel_m_s2"] == pytest.approx(a["max_counterweight_accel_m_s2"], rel=0.2)
+    assert b["sim_s"] == a["sim_s"]
