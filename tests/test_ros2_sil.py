@@ -355,13 +355,17 @@ def test_onboard_flies_the_sim_over_ros2_like_in_process_and_each_side_survives_
     seq = Sequence(0.25)
     settle = settle_s(seq.time_scale)
     log = read_log(tmp_path / "sim.mcap").window(settle + 0.005, settle + seq.duration_s)  # rows after each step
-    ref_log, _, ref = run_controller("proposed", seq, seed=0, world=load_world("paper-rig"))
+    world = load_world("paper-rig")
+    ref_log, _, ref = run_controller("proposed", seq, seed=0, world=world)
     sil, inproc = rms_metrics(log, ref), rms_metrics(ref_log, ref)
     assert log.t_s.size == ref_log.t_s.size
+    # the run-to-run spread: seeds 1 and 2 in process beside seed 0 (theta 0.97-1.38 deg)
+    others = [rms_metrics(*run_controller("proposed", seq, seed=s, world=world)[::2]) for s in (1, 2)]
     for k in ("theta_deg", "phi_deg", "psi_deg", "px_m", "py_m", "pz_m"):
-        # seeds 0-2 in process differ by far more (theta 0.97-1.38 deg); one seed over the link: 10 %
-        # (0.04 % on an idle machine; a loaded one answers a period late now and then)
-        assert sil[k] == pytest.approx(inproc[k], rel=0.10), (k, sil, inproc)
+        # the same seed over the link: 0.04 % apart on an idle machine; a loaded one answers a period
+        # late now and then, which makes it another flight: within 10 % or the seeds' spread
+        spread = max(m[k] for m in [inproc, *others]) - min(m[k] for m in [inproc, *others])
+        assert abs(sil[k] - inproc[k]) <= max(0.10 * inproc[k], spread), (k, spread, sil, inproc)
 
 
 @pytest.mark.parametrize("scene", ["rig", "crane", "free"])
