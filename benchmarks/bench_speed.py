@@ -8,6 +8,8 @@
 - one fast validation flight (the onboard stack on, paper-rig world): real-time factor (target
   at least 50x);
 - one task run (power, the scripted operator): real-time factor (target at least 20x);
+- where the closed loop's time goes per control period (controller, command, the physics call
+  against 10 bare steps of the same state, the sensors' read, the log row);
 - the onboard tick (supervisor, planner, base, both arms on the pose task, head, hands) over a
   validation flight: median and p99 (targets 50 us and 150 us);
 - a sweep of ``--flights`` short validation flights on 2 workers against 1 (target at least 1.8x).
@@ -39,7 +41,7 @@ def main() -> None:
     from samavatar.control.stack import OnboardStack
     from samavatar.experiments.validation import Flight, Sequence, fly
     from samavatar.parallel import run_many
-    from samavatar.sim.loop import run
+    from samavatar.sim.loop import SIGNALS, run, tick_row
     from samavatar.sim.realism import load_world
     from samavatar.sim.simulator import Simulator
     from samavatar.tasks.runner import run_task
@@ -69,6 +71,43 @@ def main() -> None:
     out["closed_loop_over_bare"] = round(float(np.median(ratio["native"])), 2)
     out["closed_loop_over_bare_range"] = [round(min(ratio["native"]), 2), round(max(ratio["native"]), 2)]
     out["reference_loop_over_bare"] = round(float(np.median(ratio["reference"])), 2)
+
+    # 1b. where the closed loop's time goes, per 10 ms control period (the loop of run() taken
+    # apart; the native inner loops): each part's median over 2000 periods, and the physics call
+    # (one mj_step of 10 steps with the C loops in it) against 10 bare steps measured beside it
+    sim = sims["native"]
+    sim.reset()
+    hold = hold_controller_for(sim)
+    parts: dict[str, list[float]] = {k: [] for k in ("controller", "apply_command", "advance", "state", "log_row")}
+    bare10: list[float] = []
+    spare = mujoco.MjData(sim.model)
+    buf = {k: np.zeros((2000, w)) if w > 1 else np.zeros(2000) for k, w in SIGNALS.items()}
+    st = sim.state()
+    clock = time.perf_counter
+    for i in range(2000):
+        t0 = clock()
+        cmd = hold(st)
+        t1 = clock()
+        sim.apply_command(cmd)
+        sim._update_faults()
+        t2 = clock()
+        sim.advance(sim.k_control)
+        t3 = clock()
+        st = sim.state()
+        t4 = clock()
+        for k, v in tick_row(sim, st).items():
+            buf[k][i] = v
+        t5 = clock()
+        for k, a, b in zip(parts, (t0, t1, t2, t3, t4), (t1, t2, t3, t4, t5), strict=True):
+            parts[k].append(b - a)
+        if i % 10 == 0:  # a bare 10 steps of the same scene now and then, from the flight's own state
+            mujoco.mj_copyData(spare, sim.model, sim.data)
+            t6 = clock()
+            mujoco.mj_step(sim.model, spare, nstep=sim.k_control)
+            bare10.append(clock() - t6)
+    for k, v in parts.items():
+        out[f"period_{k}_us"] = round(1e6 * float(np.median(v)), 1)
+    out["period_advance_over_bare_10_steps"] = round(float(np.median(parts["advance"]) / np.median(bare10)), 2)
 
     # 2. one fast validation flight, the onboard stack on
     f = Flight("proposed", 0, 0.25, world)

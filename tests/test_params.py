@@ -112,3 +112,17 @@ def test_without_rod() -> None:
     assert free.rod is None
     assert free.total_mass_kg == pytest.approx(DEFAULT_ROBOT.mass_without_rod_kg)
     assert free.tether_attach_height_m == 0.0
+
+
+def test_the_step_must_divide_the_control_period_and_be_no_slower_than_the_on_board_clocks() -> None:
+    from samavatar.params import DEFAULT_SIM
+
+    sim = replace(DEFAULT_SIM, physics_dt_s=0.002)  # the 200 Hz bus then ticks on its own clock: allowed
+    assert sim.steps_per(sim.control_rate_hz) == 5
+    with pytest.raises(ParameterError, match=r"sim\.control_rate_hz \(100.0 Hz\) must make its period a whole"):
+        replace(DEFAULT_SIM, physics_dt_s=0.003)
+    with pytest.raises(ParameterError, match=r"autopilot\.inner_rate_hz \(250.0 Hz\) must be at most the physics"):
+        replace(DEFAULT_SIM, physics_dt_s=0.005)
+    fast_bus = replace(DEFAULT_SIM.arm, motor_bus_rate_hz=2000.0)
+    with pytest.raises(ParameterError, match=r"arm_compliance\.motor_bus_rate_hz \(2000.0 Hz\) must be at most"):
+        replace(DEFAULT_SIM, arm=fast_bus)
