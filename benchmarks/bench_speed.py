@@ -10,8 +10,10 @@
 - one task run (power, the scripted operator): real-time factor (target at least 20x);
 - where the closed loop's time goes per control period (controller, command, the physics call
   against 10 bare steps of the same state, the sensors' read, the log row);
-- the onboard tick (supervisor, planner, base, both arms on the pose task, head, hands) over a
-  validation flight: median and p99 (targets 50 us and 150 us);
+- the onboard tick (health, supervisor, planner, base, both arms on the pose task, head, hands,
+  both estimators) replayed over two recorded flights, the validation sequence (joint targets)
+  and teleoperation (both palms moving: the CLIK at work): median and p99 (targets 50 us and
+  150 us), with the numerics in C (samavatar.control.native) and, beside them, in numpy;
 - a sweep of ``--flights`` short validation flights on 2 workers against 1 (target at least 1.8x).
 
 One core for the single-run figures; medians of 3 where cheap. On a 2-core machine the sweep's
@@ -27,6 +29,79 @@ import time
 import mujoco
 import numpy as np
 
+Recorded = tuple  # (model, [(state, intent), ...]) of a recorded closed-loop flight
+
+
+def _fly_recorded(world: object, intent_at: object, arm_task: str) -> Recorded:
+    from samavatar.control.base import ControllerModel
+    from samavatar.control.stack import OnboardStack
+    from samavatar.sim.simulator import Simulator
+
+    sim = Simulator("rig", seed=0, spec=world)
+    model = ControllerModel.nominal(sim.cad, sim.cad_tether_force_n)
+    stack = OnboardStack(model, "proposed", arm_task=arm_task)  # type: ignore[arg-type]
+    st = sim.state()
+    stack.start(st)
+    rec = []
+    for _ in range(1475):  # a fast validation flight's length
+        intent = intent_at(stack, st.t_s)  # type: ignore[operator]
+        rec.append((st, intent))
+        st = sim.step(stack.tick(st, intent))
+    return model, rec
+
+
+def _validation_flight(world: object) -> Recorded:
+    from samavatar.control.planner import OperatorIntent
+    from samavatar.experiments.validation import Sequence
+
+    seq = Sequence(0.25)
+    return _fly_recorded(
+        world, lambda _s, t: OperatorIntent(t, arm_joint_targets=seq.joints(max(t - 4.0, 0.0))), "pose"
+    )
+
+
+def _pose_flight(world: object) -> Recorded:
+    """Both palms on circles of 5 cm in {B} at their start orientation, the head panning, the
+    hands closing, a slow climb and turn: every part of the stack at work."""
+    from samavatar.control.planner import OperatorIntent
+
+    start: dict[str, np.ndarray] = {}
+
+    def intent(stack: object, t: float) -> OperatorIntent:
+        if not start:
+            start["p"] = np.array([stack._palm_B(0), stack._palm_B(1)])  # type: ignore[attr-defined]
+            start["R"] = np.array([stack.palm_orientation_B(s) for s in range(2)])  # type: ignore[attr-defined]
+        c, s = np.cos(1.5 * t), np.sin(1.5 * t)
+        circle = 0.05 * np.array([[c - 1.0, s, 0.5 * s], [c - 1.0, -s, 0.5 * s]])
+        return OperatorIntent(
+            t,
+            0.02 * np.sin(0.5 * t),
+            0.05 * np.cos(0.3 * t),
+            start["p"] + circle,
+            np.array([0.3 * s, 0.1]),
+            np.full(2, 0.5 + 0.4 * s),
+            None,
+            start["R"],
+        )
+
+    return _fly_recorded(world, intent, "pose")
+
+
+def _tick_times(flight: Recorded, native: bool) -> list[float]:
+    from samavatar.control.stack import OnboardStack
+
+    model, rec = flight
+    stack = OnboardStack(model, "proposed", arm_task="pose", native=native)
+    stack.start(rec[0][0])
+    times = []
+    for st, intent in rec:
+        t0 = time.perf_counter()
+        stack.tick(st, intent)
+        times.append(time.perf_counter() - t0)
+    if stack.tick_errors or stack.supervisor.mode != "flying":
+        raise RuntimeError(f"the replayed flight did not fly: {stack.events[:3]}")
+    return times
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -36,10 +111,7 @@ def main() -> None:
     args = ap.parse_args()
 
     from samavatar.cli import hold_controller_for
-    from samavatar.control.base import ControllerModel
-    from samavatar.control.planner import OperatorIntent
-    from samavatar.control.stack import OnboardStack
-    from samavatar.experiments.validation import Flight, Sequence, fly
+    from samavatar.experiments.validation import Flight, fly
     from samavatar.parallel import run_many
     from samavatar.sim.loop import SIGNALS, run, tick_row
     from samavatar.sim.realism import load_world
@@ -121,21 +193,18 @@ def main() -> None:
     out["task_power_rtf"] = round(task["sim_seconds"] / (time.perf_counter() - t0), 1)
     out["task_power_loop_rtf"] = round(task["sim_seconds"] / task["wall_seconds"], 1)  # the loop alone
 
-    # 4. the onboard tick, both arms on the pose task, over a validation flight
-    sim = Simulator("rig", seed=0, spec=world)
-    stack = OnboardStack(ControllerModel.nominal(sim.cad, sim.cad_tether_force_n), "proposed", arm_task="pose")
-    st = sim.state()
-    stack.start(st)
-    seq, ticks = Sequence(0.25), []
-    for _ in range(1475):
-        intent = OperatorIntent(st.t_s, arm_joint_targets=seq.joints(max(st.t_s - 4.0, 0.0)))
-        t0 = time.perf_counter()
-        cmd = stack.tick(st, intent)
-        ticks.append(time.perf_counter() - t0)
-        st = sim.step(cmd)
-    us = 1e6 * np.asarray(ticks)
-    out["onboard_tick_us_p50"] = round(float(np.percentile(us, 50)), 1)
-    out["onboard_tick_us_p99"] = round(float(np.percentile(us, 99)), 1)
+    # 4. the onboard tick over a recorded flight (states and intents replayed, so the simulator
+    # is not timed): the validation sequence (joint targets) and teleoperation (both palms moving
+    # on the pose task: the CLIK runs); the numerics in C and, beside them, the numpy reference
+    for name, flight in (("validation", _validation_flight(world)), ("pose", _pose_flight(world))):
+        times: dict[bool, list[float]] = {True: [], False: []}
+        for _ in range(3):
+            for nat in (True, False):
+                times[nat] += _tick_times(flight, nat)
+        for nat, label in ((True, ""), (False, "_reference")):
+            us = 1e6 * np.asarray(times[nat])
+            out[f"onboard_tick_{name}{label}_us_p50"] = round(float(np.percentile(us, 50)), 1)
+            out[f"onboard_tick_{name}{label}_us_p99"] = round(float(np.percentile(us, 99)), 1)
 
     # 5. a sweep of short flights on 1 and 2 workers
     flights = [Flight("dji", s, 0.05, world) for s in range(args.flights)]

@@ -38,3 +38,4 @@ fi
 .venv/bin/python -m pip install --quiet -e '.[dev]' 2>&1 | grep -v "is ignored: it is neither a file nor a directory" || true
 .venv/bin/python -c "import samavatar, mujoco" # fails loudly if the install did not take
 .venv/bin/python -m samavatar.sim.native  # builds the native inner loops once, or says why it cannot
+.venv/bin/python -m samavatar.control.native  # the onboard stack's numerics in C, likewise

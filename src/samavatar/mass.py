@@ -13,10 +13,12 @@ plus the parallel-axis term). q_lb is (12,): left arm (5), right arm (5), head (
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from samavatar.cbuild import BuildError
 from samavatar.geometry import Array, as_vector
 from samavatar.kinematics import DHChain, mount_transform
 from samavatar.params import DEFAULT_ROBOT, Inertial, RobotParams
@@ -37,7 +39,7 @@ class MassProperties:
 class MassModel:
     """Precomputed body list of one robot; ``evaluate(q_lb)`` gives its mass properties."""
 
-    def __init__(self, robot: RobotParams = DEFAULT_ROBOT) -> None:
+    def __init__(self, robot: RobotParams = DEFAULT_ROBOT, native: bool | None = False) -> None:
         self.robot = robot
         attached: list[tuple[str, int, Inertial]] = [(_FIXED, 0, robot.airframe.inertial)]
         if robot.rod is not None:
@@ -76,12 +78,53 @@ class MassModel:
         # frames 0..n of each arm in {B} (the mount, then its DH frames): the hand-force estimator's
         self.arm_frame_slots = np.array([np.arange(s, s + n + 1) for s, _, n, _ in self._chains[:2]])
         self._memo: tuple[Array, Array] | None = None  # (q_lb, frames) of the last call
+        # the same frames and properties in C (samavatar.control.native): True, or None (where
+        # it builds: the onboard stack's choice); False, the default: numpy
+        self._native = self._make_native() if native is not False else None
+        if native and self._native is None:
+            raise BuildError("the native mass model is not available here")
+
+    @property
+    def native(self) -> bool:
+        """Whether ``frames`` and ``evaluate`` run in C (the numpy reference otherwise)."""
+        return self._native is not None
+
+    def _make_native(self) -> Any:
+        from samavatar.control import native
+
+        if not native.available():
+            return None
+        chains = [v for s, j, n, _ in self._chains for v in (s, j, n)]
+        ints = np.array([len(self.masses), self._n_joints, len(self._chains), *chains, *self._frame_index])
+        doubles = np.concatenate(
+            [
+                np.concatenate([m.ravel() for *_, m in self._chains]),
+                self._theta0,
+                self._K0.ravel(),
+                self._Kc.ravel(),
+                self._Ks.ravel(),
+                self.masses,
+                self._com_local.ravel(),
+                self.central_inertias_local.ravel(),
+                [self.mass_kg],
+            ]
+        )
+        nat = native.NativeMass(ints, doubles)
+        return nat if nat.n_frames == self._n_frames else None
 
     def frames(self, q_lb: ArrayLike) -> Array:
         """(1 + 6 + 6 + 3, 4, 4): identity, then each chain's frames 0..n in {B} (read-only)."""
         q = as_vector("q_lb", q_lb, self._n_joints)
         if self._memo is not None and np.array_equal(self._memo[0], q):
             return self._memo[1]  # the base law and the hand-force estimate of one tick share them
+        if self._native is not None:
+            F = self._native.frames(q)
+            F.flags.writeable = False
+            self._memo = (q.copy(), F)
+            return F
+        return self._frames_reference(q)
+
+    def _frames_reference(self, q: Array) -> Array:
         theta = self._theta0 + q
         A = self._K0 + np.cos(theta)[:, None, None] * self._Kc + np.sin(theta)[:, None, None] * self._Ks
         F = np.empty((self._n_frames, 4, 4))
@@ -102,6 +145,15 @@ class MassModel:
         return R, p
 
     def evaluate(self, q_lb: ArrayLike) -> MassProperties:
+        if self._native is not None:
+            out = self._native.evaluate(self.frames(q_lb))
+            return MassProperties(
+                self.mass_kg, out[0:3].copy(), out[3:12].reshape(3, 3).copy(), out[12:21].reshape(3, 3).copy()
+            )
+        return self.evaluate_reference(q_lb)
+
+    def evaluate_reference(self, q_lb: ArrayLike) -> MassProperties:
+        """``evaluate`` in numpy: the readable reference the C code follows."""
         R, p = self.body_poses_B(q_lb)
         mp = self.masses[:, None] * p
         c = mp.sum(axis=0) / self.mass_kg

@@ -28,12 +28,14 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
+from samavatar.control import native as native_mod
 from samavatar.geometry import Array, as_vector, cross_rows
 from samavatar.kinematics import DHChain
 from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT, ClikParams, RobotParams
 from samavatar.tendons import tendon_pinv
 
 ArmTask = Literal["position", "pose"]
+DQ_EPS = 1e-12  # [rad/s] joint speeds this small neither push into a limit nor away from it
 
 
 def orientation_error(R: Array, R_d: Array) -> Array:
@@ -76,6 +78,7 @@ class ArmClik:
         params: ClikParams = DEFAULT_CONTROL.clik,
         dt_s: float = 0.01,
         task: ArmTask = "position",
+        native: bool | None = None,
     ) -> None:
         if task not in ("position", "pose"):
             raise ValueError(f"arm task must be 'position' or 'pose', got {task!r}")
@@ -92,6 +95,15 @@ class ArmClik:
         self.last_sigma_min = 0.0
         self.last_w1 = params.w1_far
         self.last_damping = 0.0
+        # the same velocity in C (samavatar.control.native); None: where it builds
+        self._native = _native_clik(self) if native is not False else None
+        if native and self._native is None:
+            raise native_mod.BuildError("the native CLIK is not available here")
+
+    @property
+    def native(self) -> bool:
+        """Whether ``velocity`` runs in C (the numpy reference otherwise)."""
+        return self._native is not None
 
     def reset(self, q: ArrayLike) -> None:
         self.q = np.clip(as_vector("q_arm", q, 5), self.q_min, self.q_max)
@@ -112,6 +124,19 @@ class ArmClik:
 
     def velocity(self, x_d: ArrayLike, R_d: ArrayLike | None = None) -> Array:
         """dq_ad for the current q toward x_d (and R_d for the pose task), limits respected."""
+        xd = as_vector("x_d", x_d, 3)
+        pose = self.task == "pose"
+        if pose and R_d is None:
+            raise ValueError("the pose task needs R_d")
+        nat = self._native
+        if nat is not None and nat.velocity(self.q, xd, R_d, pose):
+            d = nat.diag
+            self.last_sigma_min, self.last_w1, self.last_damping = float(d[0]), float(d[1]), float(d[2])
+            return nat.dq.copy()
+        return self.velocity_reference(xd, R_d)
+
+    def velocity_reference(self, x_d: ArrayLike, R_d: ArrayLike | None = None) -> Array:
+        """``velocity`` in numpy: the readable reference the C code follows."""
         xd = as_vector("x_d", x_d, 3)
         frames = self.chain.frames(self.q)
         T = frames[-1]
@@ -138,8 +163,10 @@ class ArmClik:
                 dq[active] = self._prioritised(J[:, active], w_inv[active], lam, e)
             else:
                 dq[active] = weighted_pinv(J[:, active], w_inv[active], lam) @ e
-            m = self.p.limit_margin_rad
-            blocked = active & (((self.q <= self.q_min + m) & (dq < 0)) | ((self.q >= self.q_max - m) & (dq > 0)))
+            # a speed within rounding of zero (the wrist roll's, for the position) pushes nowhere:
+            # its sign is the solver's rounding, and taking the joint off on it would not be
+            m, eps = self.p.limit_margin_rad, DQ_EPS
+            blocked = active & (((self.q <= self.q_min + m) & (dq < -eps)) | ((self.q >= self.q_max - m) & (dq > eps)))
             if not blocked.any():
                 break
             active &= ~blocked
@@ -186,3 +213,25 @@ class ArmClik:
         """Palm position in the arm base frame at q (default: the current reference)."""
         T = self.chain.forward(self.q if q is None else q)
         return np.array(T[:3, 3])
+
+
+def _native_clik(arm: ArmClik) -> native_mod.NativeClik | None:
+    """The C twin of ``arm``'s velocity, or None where the library does not build (said once)."""
+    if arm.chain.dof != 5 or not native_mod.available():
+        return None
+    c, p = arm.chain, arm.p
+    gains = [
+        p.k_position,
+        p.k_orientation,
+        p.sigma_blend,
+        p.w1_far,
+        p.w1_singular,
+        p.sigma_damp,
+        p.damping_max,
+        p.limit_margin_rad,
+        p.max_joint_speed_rad_s,
+    ]
+    consts = np.concatenate(
+        [c._theta0, c._K0.ravel(), c._Kc.ravel(), c._Ks.ravel(), arm.q_min, arm.q_max, np.array(gains, dtype=float)]
+    )
+    return native_mod.NativeClik(consts)

@@ -99,6 +99,7 @@ class BaseController:
         mode: BaseMode = "proposed",
         params: BaseControlParams = DEFAULT_CONTROL.base,
         command_delay_s: float = DEFAULT_CONTROL.estimation.command_delay_s,
+        native: bool | None = None,
     ) -> None:
         if mode not in BASE_MODES:
             raise ParameterError(f"base controller mode must be one of {', '.join(BASE_MODES)}, got {mode!r}")
@@ -107,7 +108,7 @@ class BaseController:
         self.model = model
         self.mode: BaseMode = mode
         self.p = params
-        self.mass_model = MassModel(model.robot)
+        self.mass_model = MassModel(model.robot, native=native)  # in C where it builds (None)
         self.mass_kg = self.mass_model.mass_kg * model.mass_scale
         self._com_offset = np.array(model.com_offset_B, dtype=float)
         self._b = np.array(params.rate_gain_nms_rad)

@@ -44,6 +44,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -87,6 +88,7 @@ class WrenchObserver:
         rotor_time_constant_s: float,
         tether_attach_height_m: float,
         g: float,
+        native: bool | None = None,
     ) -> None:
         if not (math.isfinite(dt) and dt > 0.0):
             raise ValueError(f"dt must be > 0, got {dt}")
@@ -103,7 +105,13 @@ class WrenchObserver:
         self._slow = 1.0 - math.exp(-dt / params.com_time_constant_s)
         self.estimate = WrenchEstimate()
         self.resets = 0
+        # the lumped model and residual in C (samavatar.control.native); None: numpy
+        self._native = _native_observer(self, native)
         self.reset()
+
+    @property
+    def native(self) -> bool:
+        return self._native is not None
 
     def reset(self) -> None:
         """Forget everything (a gap in the signals, a mode change): start again from zero."""
@@ -111,6 +119,9 @@ class WrenchObserver:
         self._thrust: float | None = None  # the rotors' lagged collective [N]
         self._moment: Array | None = None  # their lagged roll/pitch moment [N m]
         self._p0: Array | None = None
+        self._started = False  # the first tick's momentum taken (p0)
+        if getattr(self, "_native", None) is not None:
+            self._native.reset()
         self._acc = np.zeros(6)
         self._prev_M: Array | None = None
         self._r = np.zeros(6)
@@ -151,7 +162,7 @@ class WrenchObserver:
             and math.isfinite(sent.thrust_fraction)
         )
         if not ok:
-            if self._p0 is not None:
+            if self._started:
                 self.reset()
             self.estimate.t_s = t_s
             return self.estimate
@@ -169,6 +180,39 @@ class WrenchObserver:
             self._thrust += self.alpha * (thrust_cmd - self._thrust)
             self._moment += self.alpha * (moment_cmd - self._moment)
 
+        if self._native is not None:
+            nat = self._native
+            x = nat.inp
+            x[0:9] = R_WB.reshape(9)
+            x[9:12] = v_W
+            x[12:15] = w_B
+            x[15] = mass_kg
+            x[16:19] = com_B
+            x[19:28] = inertia_B.reshape(9)
+            x[28] = tether_n
+            x[29] = self._thrust
+            x[30:32] = self._moment
+            self._started = True
+            if not nat.step():
+                return self.estimate
+            r = nat.r.copy()
+            nat.state[49:55] = r  # the residual fed back (the reference's self._r), if kept
+            if not np.all(np.isfinite(r)):
+                self.reset()
+                return self.estimate
+        else:
+            r_ref = self._residual_reference(R_WB, v_W, w_B, mass_kg, com_B, inertia_B, tether_n)
+            if r_ref is None:
+                return self.estimate
+            r = r_ref
+        return self._publish(t_s, r, mass_kg, tether_n, contact_torque_B, contact_force_W)
+
+    def _residual_reference(
+        self, R_WB: Array, v_W: Array, w_B: Array, mass_kg: float, com_B: Array, inertia_B: Array, tether_n: float
+    ) -> Array | None:
+        """The residual in numpy (the readable reference of onboard.c's sam_observer_step);
+        None on the first tick (its momentum is p0) and after a non-finite one (reset)."""
+        assert self._thrust is not None and self._moment is not None
         # the lumped model of samavatar.dynamics (mass_matrix, bias, applied_wrench), written out
         # here without their per-call validation: this runs every tick on validated signals
         m, c, R = mass_kg, com_B, R_WB
@@ -189,16 +233,28 @@ class WrenchObserver:
         Sw = skew(w_B)
         bias = np.concatenate([m * R @ Sw @ Sw @ c, Sw @ inertia_B @ w_B])
         W = np.concatenate([F, tau])
+        self._started = True
         if self._p0 is None or self._prev_M is None:
             self._p0, self._prev_M = mom, M
-            return self.estimate
+            return None
         self._acc += (W - bias + self._r) * self.dt + (M - self._prev_M) @ nu
         self._prev_M = M
-        r = self.K * (mom - self._p0 - self._acc)
+        r: Array = self.K * (mom - self._p0 - self._acc)
         if not np.all(np.isfinite(r)):
             self.reset()
-            return self.estimate
+            return None
         self._r = r
+        return r
+
+    def _publish(
+        self,
+        t_s: float,
+        r: Array,
+        mass_kg: float,
+        tether_n: float,
+        contact_torque_B: Array | None,
+        contact_force_W: Array | None,
+    ) -> WrenchEstimate:
         self._running_s += self.dt
         a = self._fluct
         self._mean += a * (r - self._mean)
@@ -227,6 +283,38 @@ class WrenchObserver:
         return est
 
 
+def _native_hands(est: HandForceEstimator, native: bool | None) -> Any:
+    if native is False:
+        return None
+    from samavatar.control import native as nm
+
+    if not nm.available():
+        if native:
+            raise nm.BuildError("the native hand-force estimate is not available here")
+        return None
+    d = np.concatenate(
+        [est.masses, est.com_local.ravel(), est._mass_beyond, est.K, est.F.ravel(), [est.p.hand_localise_min_n]]
+    )
+    return nm.NativeHands(est.mass_model.arm_frame_slots, d)
+
+
+def _native_observer(obs: WrenchObserver, native: bool | None) -> Any:
+    if native is False:
+        return None
+    from samavatar.control import native as nm
+
+    if not nm.available():
+        if native:
+            raise nm.BuildError("the native observer is not available here")
+        return None
+    nat = nm.NativeObserver()
+    nat.inp[32:35] = obs.l_B
+    nat.inp[35] = obs.g
+    nat.inp[36] = obs.dt
+    nat.inp[37:43] = obs.K
+    return nat
+
+
 @dataclass
 class HandForces:
     """Both palms' estimated contact forces (what the surface does to the hand)."""
@@ -245,7 +333,12 @@ class HandForceEstimator:
     law's, where the stack passes it: one forward kinematics per tick serves both)."""
 
     def __init__(
-        self, robot: RobotParams, params: EstimationParams, dt: float, mass_model: MassModel | None = None
+        self,
+        robot: RobotParams,
+        params: EstimationParams,
+        dt: float,
+        mass_model: MassModel | None = None,
+        native: bool | None = None,
     ) -> None:
         self.p = params
         self.mass_model = mass_model if mass_model is not None else MassModel(robot)
@@ -259,6 +352,11 @@ class HandForceEstimator:
         self.alpha = 1.0 - math.exp(-dt * params.hand_force_bandwidth_rad_s)
         self.estimate = HandForces()
         self._f: list[Array | None] = [None, None]
+        self._native = _native_hands(self, native)
+
+    @property
+    def native(self) -> bool:
+        return self._native is not None
 
     def contact_candidates(self, closure: Array) -> Array:
         """(2, 4, 3): where a contact may act, in each palm frame: the grasp point, then the
@@ -284,6 +382,26 @@ class HandForceEstimator:
         where f is taken to act, in {B} (2, 3). Without ``closure`` (or with localisation off)
         the force is taken at the grasp point; with it, at the candidate that explains the joint
         torques best (once the grasp point's force reaches ``hand_localise_min_n``)."""
+        if closure is None or not self.p.hand_localise_contact:
+            local = np.zeros((2, 1, 3))
+            local[:, 0, 2] = self.p.hand_contact_z_m
+        else:
+            local = self.contact_candidates(closure)
+        nat = self._native
+        if (
+            nat is not None
+            and self.mass_model.native
+            and nat.static_forces(self.mass_model.frames(q_lb), q_lb, q_motors, g_B, local)
+        ):
+            o = nat.out
+            return o[0:6].reshape(2, 3).copy(), o[6:8].copy(), o[8:14].reshape(2, 3).copy()
+        return self.static_forces_reference(q_lb, q_motors, g_B, local)
+
+    def static_forces_reference(
+        self, q_lb: Array, q_motors: Array, g_B: Array, local: Array
+    ) -> tuple[Array, Array, Array]:
+        """``static_forces`` in numpy on the candidate points ``local`` (2, K, 3): the readable
+        reference of onboard.c's sam_hands_static."""
         T = self.mass_model.frames(q_lb)[self.mass_model.arm_frame_slots]  # (2, 6, 4, 4)
         z, o = T[:, :-1, :3, 2], T[:, :-1, :3, 3]
         p_links = np.einsum("skij,kj->ski", T[:, 1:, :3, :3], self.com_local) + T[:, 1:, :3, 3]
@@ -293,11 +411,6 @@ class HandForceEstimator:
         S = np.cumsum((self.masses[:, None] * p_links)[:, ::-1], axis=1)[:, ::-1]
         G = np.einsum("sij,sij->si", z, cross_rows(S - self._mass_beyond[:, None] * o, g_B))
         b = tau + G  # (2, 5): = -J_v^T f
-        if closure is None or not self.p.hand_localise_contact:
-            local = np.zeros((2, 1, 3))
-            local[:, 0, 2] = self.p.hand_contact_z_m
-        else:
-            local = self.contact_candidates(closure)
         palm = T[:, -1]
         points = np.einsum("sij,skj->ski", palm[:, :3, :3], local) + palm[:, None, :3, 3]  # (2, K, 3)
         C = cross_rows(z[:, None], points[:, :, None, :] - o[:, None])  # (2, K, 5, 3): columns of J_v

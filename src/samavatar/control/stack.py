@@ -47,11 +47,14 @@ class OnboardStack:
         mode: BaseMode = "proposed",
         params: ControlParams = DEFAULT_CONTROL,
         arm_task: ArmTask = "position",
+        native: bool | None = None,
     ) -> None:
+        """``native``: the numerics in C (samavatar.control.native) where they build (None),
+        always (True: an error where they do not) or never (False: the numpy reference)."""
         robot = model.robot
         self.params = params
         self.dt = 1.0 / params.supervisor.control_rate_hz
-        self.base = BaseController(model, mode, params.base, params.estimation.command_delay_s)
+        self.base = BaseController(model, mode, params.base, params.estimation.command_delay_s, native)
         self.observer = WrenchObserver(
             params.estimation,
             self.dt,
@@ -60,14 +63,15 @@ class OnboardStack:
             robot.airframe.rotor_time_constant_s,
             robot.tether_attach_height_m,
             robot.g,
+            native,
         )
         # the hand forces every k-th tick (at most the control rate)
         self._hand_every = max(1, round(params.supervisor.control_rate_hz / params.estimation.hand_force_rate_hz))
         self._hand_ticks = self._hand_every - 1  # the first tick reads them
         self.hand_forces = HandForceEstimator(
-            robot, params.estimation, self.dt * self._hand_every, self.base.mass_model
+            robot, params.estimation, self.dt * self._hand_every, self.base.mass_model, native
         )
-        self.arms = [ArmClik(robot, params.clik, self.dt, arm_task) for _ in range(2)]
+        self.arms = [ArmClik(robot, params.clik, self.dt, arm_task, native) for _ in range(2)]
         self.head = HeadIK(robot)
         self.hands = HandCommand(params.planner.max_closure_rate_1_s)
         self.planner = Planner(robot, params.planner)
@@ -99,6 +103,12 @@ class OnboardStack:
         self._tether_lp: float | None = None
         self.mounts = [mount_transform(robot.left_arm_mount), mount_transform(robot.right_arm_mount)]
         self._mounts_inv = [np.linalg.inv(T) for T in self.mounts]
+
+    @property
+    def native(self) -> bool:
+        """Whether the numerics run in C (the CLIK, the mass model, both estimators)."""
+        parts = (*self.arms, self.base.mass_model, self.observer, self.hand_forces)
+        return all(p.native for p in parts)
 
     def start(self, state: RobotState, fly: bool = True) -> None:
         """Take the current state as the starting references (and arm, unless ``fly`` is False)."""

@@ -33,19 +33,16 @@ raises instead of flying without its inner loops.
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import math
 import os
-import shutil
-import subprocess
 import sys
-import sysconfig
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
+
+from samavatar.cbuild import BuildError, compile_library
 
 if TYPE_CHECKING:
     from samavatar.sim.simulator import Simulator
@@ -236,67 +233,20 @@ _FAILED: str | None = None
 _CALLBACK: Any = None
 
 
-def cache_dir() -> Path:
-    root = os.environ.get("SAMAVATAR_CACHE") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.join(Path.home(), ".cache"), "samavatar"
-    )
-    return Path(root) / "native"
-
-
-def _compiler() -> str:
-    for cand in (os.environ.get("CC"), (sysconfig.get_config_var("CC") or "").split(" ")[0], "cc", "gcc"):
-        if cand and shutil.which(cand):
-            return str(shutil.which(cand))
-    raise NativeUnavailableError("no C compiler (cc) found: install gcc, or set CC")
-
-
 def build() -> Path:
     """Compile ``inner.c`` (once per source, MuJoCo and numpy version) and return the library."""
-    src = Path(__file__).with_name("inner.c").read_text()
-    header = c_header()
     mj_inc = Path(mujoco.__file__).parent / "include"
     np_root = Path(np.__file__).parent
-    np_inc = Path(np.get_include())
     npyrandom = np_root / "random" / "lib" / "libnpyrandom.a"
-    npymath = np_root / "_core" / "lib"
     for path, what in ((mj_inc / "mujoco" / "mujoco.h", "MuJoCo's headers"), (npyrandom, "numpy's libnpyrandom")):
         if not path.exists():
             raise NativeUnavailableError(f"{what} not found at {path}")
-    key = hashlib.sha256(
-        "\0".join([header, src, mujoco.__version__, np.__version__, sys.platform]).encode()
-    ).hexdigest()[:16]
-    out = cache_dir() / f"inner-{key}.so"
-    if out.exists():
-        return out
-    cc = _compiler()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=out.parent) as tmp:
-        (Path(tmp) / "sam_inner.h").write_text(header)
-        (Path(tmp) / "inner.c").write_text(src)
-        so = Path(tmp) / "inner.so"
-        cmd = [
-            cc,
-            "-O2",
-            "-std=c11",
-            "-fPIC",
-            "-shared",
-            "-ffp-contract=off",  # no fused multiply-adds: the same rounding as numpy's
-            f"-I{tmp}",
-            f"-I{mj_inc}",
-            f"-I{np_inc}",
-            str(Path(tmp) / "inner.c"),
-            str(npyrandom),
-            f"-L{npymath}",
-            "-lnpymath",
-            "-lm",
-            "-o",
-            str(so),
-        ]
-        res = subprocess.run(cmd, capture_output=True, text=True, check=False)
-        if res.returncode != 0:
-            raise NativeUnavailableError(f"{Path(cc).name} failed: {res.stderr.strip()[:400]}")
-        os.replace(so, out)  # atomic: another process may be building the same library
-    return out
+    files = {"sam_inner.h": c_header(), "inner.c": Path(__file__).with_name("inner.c").read_text()}
+    args = [f"-I{mj_inc}", f"-I{np.get_include()}", str(npyrandom), f"-L{np_root / '_core' / 'lib'}", "-lnpymath"]
+    try:
+        return compile_library("inner", files, "inner.c", args, [mujoco.__version__, np.__version__])
+    except BuildError as exc:
+        raise NativeUnavailableError(str(exc)) from None
 
 
 def library() -> ctypes.CDLL:

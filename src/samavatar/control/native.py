@@ -1,0 +1,221 @@
+"""The onboard stack's numerics in C: the arm's CLIK and the whole-body mass properties.
+
+``onboard.c`` does, on fixed-size arrays, what :meth:`samavatar.control.arm.ArmClik.velocity`
+and :class:`samavatar.mass.MassModel` (``frames``, ``evaluate``) do in numpy: those stay the
+readable reference, and ``tests/test_onboard_native.py`` holds the two equal (within 1e-12:
+the solves are the same LU with partial pivoting, the smallest singular value a Jacobi
+iteration instead of LAPACK's SVD). Where the reference would take its rare SVD path (a
+closed-form solve that is singular, fewer free joints than task rows) the C function says so
+and the reference runs for that call.
+
+The library is compiled on first use (plain C and libm; :mod:`samavatar.cbuild`) and cached;
+``python -m samavatar.control.native`` builds it. Without a compiler the stack says so once on
+stderr and runs the numpy reference; ``SAMAVATAR_NATIVE=0`` asks for the reference.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from samavatar.cbuild import BuildError, compile_library
+
+P = ctypes.c_void_p
+CLIK_CONSTS = 264
+
+_LIB: ctypes.CDLL | None = None
+_FAILED: str | None = None
+_SAID = False
+
+
+def build() -> Path:
+    """Compile ``onboard.c`` (once per source) and return the library's path."""
+    src = Path(__file__).with_name("onboard.c").read_text()
+    return compile_library("onboard", {"onboard.c": src}, "onboard.c", [], [])
+
+
+def library() -> ctypes.CDLL:
+    """The loaded library (BuildError with the reason where it cannot be built or loaded)."""
+    global _LIB, _FAILED
+    if _LIB is not None:
+        return _LIB
+    if _FAILED is not None:
+        raise BuildError(_FAILED)
+    try:
+        lib = ctypes.CDLL(str(build()))
+    except (OSError, BuildError) as exc:
+        _FAILED = str(exc)
+        raise BuildError(_FAILED) from None
+    lib.sam_clik_new.argtypes = [P]
+    lib.sam_clik_new.restype = P
+    lib.sam_mass_new.argtypes = [P, P]
+    lib.sam_mass_new.restype = P
+    lib.sam_free.argtypes = [P]
+    lib.sam_free.restype = None
+    lib.sam_clik_velocity.argtypes = [P, P, P, P, ctypes.c_int, P, P]
+    lib.sam_clik_velocity.restype = ctypes.c_int
+    lib.sam_mass_frame_count.argtypes = [P]
+    lib.sam_mass_frame_count.restype = ctypes.c_int
+    lib.sam_mass_frames.argtypes = [P, P, P]
+    lib.sam_mass_frames.restype = None
+    lib.sam_mass_evaluate.argtypes = [P, P, P]
+    lib.sam_mass_evaluate.restype = None
+    lib.sam_hands_new.argtypes = [P, P]
+    lib.sam_hands_new.restype = P
+    lib.sam_hands_static.argtypes = [P, P, P, P, P, P, ctypes.c_int, P]
+    lib.sam_hands_static.restype = ctypes.c_int
+    lib.sam_observer_step.argtypes = [P, P, P]
+    lib.sam_observer_step.restype = ctypes.c_int
+    _LIB = lib
+    return lib
+
+
+def available(verbose: bool = True) -> bool:
+    """Whether the C numerics can run here; says why not once per process (stderr)."""
+    global _SAID
+    if os.environ.get("SAMAVATAR_NATIVE", "1") == "0":
+        return False
+    try:
+        library()
+        return True
+    except BuildError as exc:
+        if verbose and not _SAID:
+            _SAID = True
+            sys.stderr.write(f"samavatar: native onboard numerics unavailable ({exc}); running the numpy reference\n")
+        return False
+
+
+class _Handle:
+    """A C object made once (its constants copied in), freed with its owner."""
+
+    def __init__(self, lib: ctypes.CDLL, ptr: int | None) -> None:
+        if not ptr:
+            raise BuildError("the native library refused the model's sizes")
+        self._lib, self.ptr = lib, ptr
+
+    def __del__(self) -> None:
+        lib = getattr(self, "_lib", None)
+        if lib is not None:
+            lib.sam_free(self.ptr)
+
+
+def _addr(a: np.ndarray) -> int:
+    return int(a.ctypes.data)
+
+
+class NativeClik:
+    """One arm's CLIK velocity in C. Inputs and outputs live in preallocated arrays (their
+    addresses taken once): a call copies q, x_d, R_d in and reads dq and the diagnostics out."""
+
+    def __init__(self, consts: np.ndarray) -> None:
+        lib = library()
+        c = np.ascontiguousarray(consts, dtype=np.float64)
+        if c.shape != (CLIK_CONSTS,):
+            raise ValueError(f"CLIK constants must have shape ({CLIK_CONSTS},), got {c.shape}")
+        self._h = _Handle(lib, lib.sam_clik_new(_addr(c)))
+        self._fn = lib.sam_clik_velocity
+        self.q, self.x_d, self.R_d = np.zeros(5), np.zeros(3), np.zeros((3, 3))
+        self.dq, self.diag = np.zeros(5), np.zeros(3)
+        self._args = (self._h.ptr, *(_addr(a) for a in (self.q, self.x_d, self.R_d)))
+        self._out = (_addr(self.dq), _addr(self.diag))
+
+    def velocity(self, q: np.ndarray, x_d: np.ndarray, R_d: Any, pose: bool) -> bool:
+        """Fill ``dq`` and ``diag`` (sigma_min, w1, damping); False: run the reference."""
+        self.q[:] = q
+        self.x_d[:] = x_d
+        if pose:
+            self.R_d[:] = R_d
+        h, a, b, c = self._args
+        return self._fn(h, a, b, c, 1 if pose else 0, *self._out) == 0
+
+
+class NativeMass:
+    """A mass model's frames and mass properties in C (constants from the Python model)."""
+
+    def __init__(self, ints: np.ndarray, doubles: np.ndarray) -> None:
+        lib = library()
+        i = np.ascontiguousarray(ints, dtype=np.intc)
+        d = np.ascontiguousarray(doubles, dtype=np.float64)
+        self._h = _Handle(lib, lib.sam_mass_new(_addr(i), _addr(d)))
+        self.n_frames = int(lib.sam_mass_frame_count(self._h.ptr))
+        self._frames_fn, self._eval_fn = lib.sam_mass_frames, lib.sam_mass_evaluate
+        self.q = np.zeros(int(i[1]))
+        self.out = np.zeros(21)
+        self._q_addr, self._out_addr = _addr(self.q), _addr(self.out)
+
+    def frames(self, q: np.ndarray) -> np.ndarray:
+        """A new (n_frames, 4, 4) array of the frames at q."""
+        self.q[:] = q
+        F = np.empty((self.n_frames, 4, 4))
+        self._frames_fn(self._h.ptr, self._q_addr, _addr(F))
+        return F
+
+    def evaluate(self, F: np.ndarray) -> np.ndarray:
+        """(21,): CoM (3), inertia about O' (9), about the CoM (9), row major, on frames F."""
+        self._eval_fn(self._h.ptr, _addr(F), self._out_addr)
+        return self.out
+
+
+class NativeHands:
+    """HandForceEstimator.static_forces in C, on the mass model's frames."""
+
+    def __init__(self, slots: np.ndarray, doubles: np.ndarray) -> None:
+        lib = library()
+        i = np.ascontiguousarray(slots, dtype=np.intc)
+        d = np.ascontiguousarray(doubles, dtype=np.float64)
+        if i.shape != (2, 6) or d.shape != (61,):
+            raise ValueError(f"hand-force constants must be (2, 6) ints and 61 doubles, got {i.shape}, {d.shape}")
+        self._h = _Handle(lib, lib.sam_hands_new(_addr(i), _addr(d)))
+        self._fn = lib.sam_hands_static
+        self.q, self.qm, self.g = np.zeros(12), np.zeros(14), np.zeros(3)
+        self.local = np.zeros((2, 4, 3))
+        self.out = np.zeros(14)
+        self._addrs = (_addr(self.q), _addr(self.qm), _addr(self.g), _addr(self.local))
+        self._out = _addr(self.out)
+
+    def static_forces(self, F: np.ndarray, q: np.ndarray, qm: np.ndarray, g: np.ndarray, local: np.ndarray) -> bool:
+        """Fill ``out``: f (2 x 3), sigma (2), points (2 x 3); False: run the reference."""
+        nk = local.shape[1]
+        self.q[:] = q
+        self.qm[: qm.shape[0]] = qm
+        self.g[:] = g
+        self.local.reshape(-1)[: 2 * nk * 3] = local.reshape(-1)  # (2, nk, 3), packed
+        return self._fn(self._h.ptr, _addr(F), *self._addrs, nk, self._out) == 0
+
+
+class NativeObserver:
+    """WrenchObserver's lumped model and residual in C: ``inp`` (43) in, ``state`` (55) kept."""
+
+    def __init__(self) -> None:
+        lib = library()
+        self._fn = lib.sam_observer_step
+        self.inp, self.state, self.r = np.zeros(43), np.zeros(55), np.zeros(6)
+        self._addrs = (_addr(self.inp), _addr(self.state), _addr(self.r))
+
+    def reset(self) -> None:
+        self.state[:] = 0.0
+
+    def step(self) -> bool:
+        """One tick on ``inp``; True: ``r`` holds the new residual (False: the first tick)."""
+        return self._fn(*self._addrs) == 0
+
+
+def main() -> int:
+    """``python -m samavatar.control.native``: build the library (or say why not)."""
+    if os.environ.get("SAMAVATAR_NATIVE", "1") == "0":
+        print("native onboard numerics: off (SAMAVATAR_NATIVE=0)")
+        return 0
+    try:
+        print(f"native onboard numerics: {build()}")
+    except BuildError as exc:
+        print(f"native onboard numerics unavailable ({exc}): the stack runs the numpy reference", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,697 @@
+/* The onboard stack's numerics in C: the arm's CLIK and the whole-body mass properties.
+ *
+ * samavatar.control.native loads this file's library; the Python code in arm.py (ArmClik's
+ * velocity) and mass.py (MassModel's frames and evaluate) is the readable reference, and
+ * tests/test_onboard_native.py holds both equal. The maths follows the reference step by step
+ * (the same products, in the same order, no fused multiply-adds) on fixed-size arrays; where the
+ * reference would take its rare SVD path (a closed-form solve that is singular, a task with
+ * more rows than free joints) the function returns 1 and the caller runs the reference.
+ *
+ * Plain C99 and libm: no allocation after the handles are made, no I/O, no global state. */
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ------------------------------------------------------------------ small linear algebra */
+
+/* C (4x4) = A (4x4) B (4x4), row major */
+static void mat4_mul(const double *A, const double *B, double *C) {
+  for (int i = 0; i < 4; i++)
+    for (int j = 0; j < 4; j++) {
+      double s = 0.0;
+      for (int k = 0; k < 4; k++) s += A[4 * i + k] * B[4 * k + j];
+      C[4 * i + j] = s;
+    }
+}
+
+/* DH link transform A = K0 + cos(theta) Kc + sin(theta) Ks (each 4x4) */
+static void dh(const double *K0, const double *Kc, const double *Ks, double theta, double *A) {
+  double c = cos(theta), s = sin(theta);
+  for (int k = 0; k < 16; k++) A[k] = K0[k] + c * Kc[k] + s * Ks[k];
+}
+
+/* Solve A X = B for X, A (3x3) by LU with partial pivoting, B and X (3 x n), row major.
+ * Returns 1 when a pivot is zero or within rounding of it (under 1e-12 of A's largest entry):
+ * there numpy's answer is its rounding (or a LinAlgError), and the caller runs the reference. */
+static int solve3(const double *A_in, const double *B, int n, double *X) {
+  double A[9], top = 0.0;
+  int p[3] = {0, 1, 2};
+  memcpy(A, A_in, sizeof A);
+  for (int k = 0; k < 9; k++)
+    if (fabs(A[k]) > top) top = fabs(A[k]);
+  for (int j = 0; j < 3; j++) {
+    int best = j;
+    for (int i = j + 1; i < 3; i++)
+      if (fabs(A[3 * i + j]) > fabs(A[3 * best + j])) best = i;
+    if (!(fabs(A[3 * best + j]) > 1e-12 * top)) return 1;
+    if (best != j) {
+      for (int k = 0; k < 3; k++) {
+        double t = A[3 * j + k];
+        A[3 * j + k] = A[3 * best + k];
+        A[3 * best + k] = t;
+      }
+      int t = p[j];
+      p[j] = p[best];
+      p[best] = t;
+    }
+    for (int i = j + 1; i < 3; i++) {
+      double l = A[3 * i + j] / A[3 * j + j];
+      A[3 * i + j] = l;
+      for (int k = j + 1; k < 3; k++) A[3 * i + k] -= l * A[3 * j + k];
+    }
+  }
+  for (int c = 0; c < n; c++) {
+    double y[3];
+    for (int i = 0; i < 3; i++) {
+      double s = B[n * p[i] + c];
+      for (int k = 0; k < i; k++) s -= A[3 * i + k] * y[k];
+      y[i] = s;
+    }
+    for (int i = 2; i >= 0; i--) {
+      double s = y[i];
+      for (int k = i + 1; k < 3; k++) s -= A[3 * i + k] * X[n * k + c];
+      X[n * i + c] = s / A[3 * i + i];
+    }
+  }
+  return 0;
+}
+
+/* Singular values of a 3 x n matrix (n <= 8), by one-sided Jacobi on its rows; the smallest. */
+static double sigma_min_3xn(const double *J, int n) {
+  double R[3][8];
+  for (int i = 0; i < 3; i++)
+    for (int k = 0; k < n; k++) R[i][k] = J[n * i + k];
+  for (int sweep = 0; sweep < 60; sweep++) {
+    int rotated = 0;
+    for (int a = 0; a < 2; a++)
+      for (int b = a + 1; b < 3; b++) {
+        double aa = 0.0, bb = 0.0, ab = 0.0;
+        for (int k = 0; k < n; k++) {
+          aa += R[a][k] * R[a][k];
+          bb += R[b][k] * R[b][k];
+          ab += R[a][k] * R[b][k];
+        }
+        if (fabs(ab) <= 1e-15 * sqrt(aa * bb) || ab == 0.0) continue;
+        rotated = 1;
+        double zeta = (bb - aa) / (2.0 * ab);
+        double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+        double c = 1.0 / sqrt(1.0 + t * t), s = c * t;
+        for (int k = 0; k < n; k++) {
+          double x = R[a][k], y = R[b][k];
+          R[a][k] = c * x - s * y;
+          R[b][k] = s * x + c * y;
+        }
+      }
+    if (!rotated) break;
+  }
+  double best = INFINITY;
+  for (int i = 0; i < 3; i++) {
+    double s = 0.0;
+    for (int k = 0; k < n; k++) s += R[i][k] * R[i][k];
+    s = sqrt(s);
+    if (s < best) best = s;
+  }
+  return best;
+}
+
+/* The closed form of arm.py's weighted_pinv for a 3 x n task (n >= 3; damping > 0 when n == 3):
+ * P (n x 3) = (solve(J W^-1 J^T + damping^2 I, J W^-1))^T. Returns 1 where the reference would
+ * take its SVD path. */
+static int wpinv3(const double *J, int n, const double *w_inv, double damping, double *P) {
+  if (n < 3 || (n == 3 && !(damping > 0.0))) return 1;
+  double JW[3 * 8], A[9], X[3 * 8];
+  for (int i = 0; i < 3; i++)
+    for (int k = 0; k < n; k++) JW[n * i + k] = J[n * i + k] * w_inv[k];
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) {
+      double s = 0.0;
+      for (int k = 0; k < n; k++) s += JW[n * i + k] * J[n * j + k];
+      A[3 * i + j] = s;
+    }
+  double d2 = damping * damping;
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) A[3 * i + j] += d2 * (i == j ? 1.0 : 0.0);
+  if (solve3(A, JW, n, X)) return 1;
+  for (int i = 0; i < 3; i++)
+    for (int k = 0; k < n; k++) {
+      if (!isfinite(X[n * i + k])) return 1;
+      P[3 * k + i] = X[n * i + k];
+    }
+  return 0;
+}
+
+/* ------------------------------------------------------------------------------ the CLIK */
+
+#define DQ_EPS 1e-12 /* arm.py's DQ_EPS */
+
+typedef struct {
+  double theta0[5], K0[5][16], Kc[5][16], Ks[5][16];
+  double q_min[5], q_max[5];
+  double k_position, k_orientation, sigma_blend, w1_far, w1_singular, sigma_damp, damping_max;
+  double limit_margin, max_joint_speed;
+} sam_clik;
+
+/* consts: theta0 (5), K0, Kc, Ks (5 x 16 each), q_min (5), q_max (5), then the nine gains in the
+ * struct's order: 264 doubles. */
+void *sam_clik_new(const double *c) {
+  sam_clik *h = calloc(1, sizeof *h);
+  if (!h) return NULL;
+  memcpy(h->theta0, c, 5 * sizeof(double));
+  memcpy(h->K0, c + 5, 80 * sizeof(double));
+  memcpy(h->Kc, c + 85, 80 * sizeof(double));
+  memcpy(h->Ks, c + 165, 80 * sizeof(double));
+  memcpy(h->q_min, c + 245, 5 * sizeof(double));
+  memcpy(h->q_max, c + 250, 5 * sizeof(double));
+  const double *g = c + 255;
+  h->k_position = g[0];
+  h->k_orientation = g[1];
+  h->sigma_blend = g[2];
+  h->w1_far = g[3];
+  h->w1_singular = g[4];
+  h->sigma_damp = g[5];
+  h->damping_max = g[6];
+  h->limit_margin = g[7];
+  h->max_joint_speed = g[8];
+  return h;
+}
+
+void sam_free(void *h) { free(h); }
+
+/* dq (n) of the task-priority solve (arm.py's ArmClik._prioritised) on the active columns. */
+static int prioritised(const sam_clik *h, const double *J, int n, const double *w_inv, double lam, const double *e,
+                       double *dq) {
+  double Jp[3 * 5], Jo[3 * 5], P[5 * 3], N[5 * 5], JoN[3 * 5], P2[5 * 3], NP2[5 * 3], ones[5], r[3], dq1[5];
+  for (int i = 0; i < 3; i++)
+    for (int k = 0; k < n; k++) {
+      Jp[n * i + k] = J[n * i + k];
+      Jo[n * i + k] = J[n * (i + 3) + k];
+    }
+  if (wpinv3(Jp, n, w_inv, lam, P)) return 1;
+  for (int k = 0; k < n; k++) {
+    double s = 0.0;
+    for (int i = 0; i < 3; i++) s += P[3 * k + i] * e[i];
+    dq1[k] = s;
+  }
+  for (int a = 0; a < n; a++)
+    for (int b = 0; b < n; b++) {
+      double s = 0.0;
+      for (int i = 0; i < 3; i++) s += P[3 * a + i] * Jp[n * i + b];
+      N[n * a + b] = -s;
+    }
+  for (int a = 0; a < n; a++) N[n * a + a] += 1.0;
+  for (int i = 0; i < 3; i++)
+    for (int b = 0; b < n; b++) {
+      double s = 0.0;
+      for (int k = 0; k < n; k++) s += Jo[n * i + k] * N[n * k + b];
+      JoN[n * i + b] = s;
+    }
+  for (int k = 0; k < n; k++) ones[k] = 1.0;
+  if (wpinv3(JoN, n, ones, h->damping_max, P2)) return 1;
+  for (int i = 0; i < 3; i++) {
+    double s = 0.0;
+    for (int k = 0; k < n; k++) s += Jo[n * i + k] * dq1[k];
+    r[i] = e[3 + i] - s;
+  }
+  for (int a = 0; a < n; a++)
+    for (int i = 0; i < 3; i++) {
+      double s = 0.0;
+      for (int k = 0; k < n; k++) s += N[n * a + k] * P2[3 * k + i];
+      NP2[3 * a + i] = s;
+    }
+  for (int a = 0; a < n; a++) {
+    double s = 0.0;
+    for (int i = 0; i < 3; i++) s += NP2[3 * a + i] * r[i];
+    dq[a] = dq1[a] + s;
+  }
+  return 0;
+}
+
+/* ArmClik.velocity: q (5), x_d (3), R_d (3x3, row major; read when pose), pose (0 or 1).
+ * Writes dq (5) and diag = (sigma_min, w1, damping). Returns 0, or 1: run the reference. */
+int sam_clik_velocity(const void *handle, const double *q, const double *xd, const double *Rd, int pose, double *dq,
+                      double *diag) {
+  const sam_clik *h = handle;
+  double T[6][16], A[16];
+  memset(T[0], 0, sizeof T[0]);
+  T[0][0] = T[0][5] = T[0][10] = T[0][15] = 1.0;
+  for (int i = 0; i < 5; i++) {
+    dh(h->K0[i], h->Kc[i], h->Ks[i], h->theta0[i] + q[i], A);
+    mat4_mul(T[i], A, T[i + 1]);
+  }
+  const double *Te = T[5];
+  /* the geometric Jacobian, rows [linear; angular], columns z_i x (p_n - p_i); z_i */
+  double J[6 * 5];
+  for (int i = 0; i < 5; i++) {
+    double z[3] = {T[i][2], T[i][6], T[i][10]};
+    double d[3] = {Te[3] - T[i][3], Te[7] - T[i][7], Te[11] - T[i][11]};
+    J[5 * 0 + i] = z[1] * d[2] - z[2] * d[1];
+    J[5 * 1 + i] = z[2] * d[0] - z[0] * d[2];
+    J[5 * 2 + i] = z[0] * d[1] - z[1] * d[0];
+    J[5 * 3 + i] = z[0];
+    J[5 * 4 + i] = z[1];
+    J[5 * 5 + i] = z[2];
+  }
+  double e[6];
+  e[0] = h->k_position * (xd[0] - Te[3]);
+  e[1] = h->k_position * (xd[1] - Te[7]);
+  e[2] = h->k_position * (xd[2] - Te[11]);
+  double sigma = sigma_min_3xn(J, 5);
+  if (pose) {
+    /* 0.5 sum_i r_i x r_di over the columns r_i of R and r_di of R_d */
+    double o[3] = {0.0, 0.0, 0.0};
+    for (int c = 0; c < 3; c++) {
+      double a0 = Te[c], a1 = Te[4 + c], a2 = Te[8 + c];
+      double b0 = Rd[c], b1 = Rd[3 + c], b2 = Rd[6 + c];
+      o[0] += a1 * b2 - a2 * b1;
+      o[1] += a2 * b0 - a0 * b2;
+      o[2] += a0 * b1 - a1 * b0;
+    }
+    for (int i = 0; i < 3; i++) e[3 + i] = h->k_orientation * (0.5 * o[i]);
+  }
+  double w1 = h->w1_far;
+  if (sigma < h->sigma_blend) {
+    double s = (sigma > 0.0 ? sigma : 0.0) / h->sigma_blend;
+    w1 = h->w1_singular + (h->w1_far - h->w1_singular) * s;
+  }
+  double lam = 0.0;
+  if (sigma < h->sigma_damp) {
+    double r = sigma / h->sigma_damp;
+    lam = h->damping_max * sqrt(1.0 - r * r);
+  }
+  diag[0] = sigma;
+  diag[1] = w1;
+  diag[2] = lam;
+  double w_inv[5] = {1.0 / w1, 1.0, 1.0, 1.0, 1.0};
+  int active[5] = {1, 1, 1, 1, 1};
+  int rows = pose ? 6 : 3;
+  for (int k = 0; k < 5; k++) dq[k] = 0.0;
+  for (int it = 0; it < 5; it++) {
+    int idx[5], n = 0;
+    for (int k = 0; k < 5; k++)
+      if (active[k]) idx[n++] = k;
+    double Ja[6 * 5], wa[5], sol[5];
+    for (int i = 0; i < rows; i++)
+      for (int a = 0; a < n; a++) Ja[n * i + a] = J[5 * i + idx[a]];
+    for (int a = 0; a < n; a++) wa[a] = w_inv[idx[a]];
+    if (pose) {
+      if (prioritised(h, Ja, n, wa, lam, e, sol)) return 1;
+    } else {
+      double P[5 * 3];
+      if (wpinv3(Ja, n, wa, lam, P)) return 1;
+      for (int a = 0; a < n; a++) {
+        double s = 0.0;
+        for (int i = 0; i < 3; i++) s += P[3 * a + i] * e[i];
+        sol[a] = s;
+      }
+    }
+    for (int k = 0; k < 5; k++) dq[k] = 0.0;
+    for (int a = 0; a < n; a++) dq[idx[a]] = sol[a];
+    double m = h->limit_margin;
+    int any = 0;
+    for (int k = 0; k < 5; k++) {
+      int blocked = active[k] && ((q[k] <= h->q_min[k] + m && dq[k] < -DQ_EPS) || (q[k] >= h->q_max[k] - m && dq[k] > DQ_EPS));
+      if (blocked) {
+        active[k] = 0;
+        any = 1;
+      }
+    }
+    if (!any) break;
+    int left = 0;
+    for (int k = 0; k < 5; k++) left += active[k];
+    if (!left) {
+      for (int k = 0; k < 5; k++) dq[k] = 0.0;
+      return 0;
+    }
+  }
+  double top = 0.0;
+  for (int k = 0; k < 5; k++)
+    if (fabs(dq[k]) > top) top = fabs(dq[k]);
+  if (top > h->max_joint_speed)
+    for (int k = 0; k < 5; k++) dq[k] *= h->max_joint_speed / top;
+  for (int k = 0; k < 5; k++)
+    if (!isfinite(dq[k])) return 1;
+  return 0;
+}
+
+/* --------------------------------------------------------------- whole-body mass properties */
+
+#define MAX_BODIES 32
+#define MAX_JOINTS 16
+
+typedef struct {
+  int n_bodies, n_joints, n_frames, n_chains;
+  int chain_slot[4], chain_joint[4], chain_n[4];
+  double mount[4][16];
+  double theta0[MAX_JOINTS], K0[MAX_JOINTS][16], Kc[MAX_JOINTS][16], Ks[MAX_JOINTS][16];
+  int frame_index[MAX_BODIES];
+  double mass[MAX_BODIES], com_local[MAX_BODIES][3], Ic[MAX_BODIES][9], total;
+} sam_mass;
+
+/* ints: n_bodies, n_joints, n_chains, then per chain (slot, joint, n), then frame_index
+ * (n_bodies). doubles: mounts (n_chains x 16), theta0 (n_joints), K0, Kc, Ks (n_joints x 16
+ * each), masses (n_bodies), com_local (n_bodies x 3), central inertias (n_bodies x 9), total. */
+void *sam_mass_new(const int *ints, const double *d) {
+  int nb = ints[0], nj = ints[1], nc = ints[2];
+  if (nb < 1 || nb > MAX_BODIES || nj < 0 || nj > MAX_JOINTS || nc < 0 || nc > 4) return NULL;
+  sam_mass *h = calloc(1, sizeof *h);
+  if (!h) return NULL;
+  h->n_bodies = nb;
+  h->n_joints = nj;
+  h->n_chains = nc;
+  int slots = 1;
+  for (int c = 0; c < nc; c++) {
+    h->chain_slot[c] = ints[3 + 3 * c];
+    h->chain_joint[c] = ints[4 + 3 * c];
+    h->chain_n[c] = ints[5 + 3 * c];
+    slots += h->chain_n[c] + 1;
+  }
+  h->n_frames = slots;
+  for (int b = 0; b < nb; b++) h->frame_index[b] = ints[3 + 3 * nc + b];
+  const double *p = d;
+  memcpy(h->mount, p, (size_t)nc * 16 * sizeof(double));
+  p += nc * 16;
+  memcpy(h->theta0, p, (size_t)nj * sizeof(double));
+  p += nj;
+  memcpy(h->K0, p, (size_t)nj * 16 * sizeof(double));
+  p += nj * 16;
+  memcpy(h->Kc, p, (size_t)nj * 16 * sizeof(double));
+  p += nj * 16;
+  memcpy(h->Ks, p, (size_t)nj * 16 * sizeof(double));
+  p += nj * 16;
+  memcpy(h->mass, p, (size_t)nb * sizeof(double));
+  p += nb;
+  memcpy(h->com_local, p, (size_t)nb * 3 * sizeof(double));
+  p += nb * 3;
+  memcpy(h->Ic, p, (size_t)nb * 9 * sizeof(double));
+  p += nb * 9;
+  h->total = p[0];
+  return h;
+}
+
+int sam_mass_frame_count(const void *handle) { return ((const sam_mass *)handle)->n_frames; }
+
+/* MassModel.frames: F (n_frames x 16): identity, then each chain's frames 0..n in {B}. */
+void sam_mass_frames(const void *handle, const double *q, double *F) {
+  const sam_mass *h = handle;
+  memset(F, 0, 16 * sizeof(double));
+  F[0] = F[5] = F[10] = F[15] = 1.0;
+  double A[16];
+  for (int c = 0; c < h->n_chains; c++) {
+    int slot = h->chain_slot[c], j0 = h->chain_joint[c];
+    memcpy(F + 16 * slot, h->mount[c], 16 * sizeof(double));
+    for (int i = 0; i < h->chain_n[c]; i++) {
+      int j = j0 + i;
+      dh(h->K0[j], h->Kc[j], h->Ks[j], h->theta0[j] + q[j], A);
+      mat4_mul(F + 16 * (slot + i), A, F + 16 * (slot + i + 1));
+    }
+  }
+}
+
+/* MassModel.evaluate on frames F: out = com (3), inertia about O' (9), about the CoM (9). */
+void sam_mass_evaluate(const void *handle, const double *F, double *out) {
+  const sam_mass *h = handle;
+  double c[3] = {0.0, 0.0, 0.0}, I[9] = {0}, S[9] = {0}, mpp = 0.0;
+  for (int b = 0; b < h->n_bodies; b++) {
+    const double *T = F + 16 * h->frame_index[b];
+    double R[9] = {T[0], T[1], T[2], T[4], T[5], T[6], T[8], T[9], T[10]};
+    double p[3];
+    for (int i = 0; i < 3; i++)
+      p[i] = R[3 * i] * h->com_local[b][0] + R[3 * i + 1] * h->com_local[b][1] + R[3 * i + 2] * h->com_local[b][2] +
+             T[4 * i + 3];
+    double mp[3] = {h->mass[b] * p[0], h->mass[b] * p[1], h->mass[b] * p[2]};
+    for (int i = 0; i < 3; i++) c[i] += mp[i];
+    mpp += mp[0] * p[0] + mp[1] * p[1] + mp[2] * p[2];
+    /* R Ic R^T */
+    double RI[9];
+    for (int i = 0; i < 3; i++)
+      for (int j = 0; j < 3; j++) {
+        double s = 0.0;
+        for (int k = 0; k < 3; k++) s += R[3 * i + k] * h->Ic[b][3 * k + j];
+        RI[3 * i + j] = s;
+      }
+    for (int i = 0; i < 3; i++)
+      for (int j = 0; j < 3; j++) {
+        double s = 0.0;
+        for (int k = 0; k < 3; k++) s += RI[3 * i + k] * R[3 * j + k];
+        I[3 * i + j] += s;
+        S[3 * i + j] += mp[i] * p[j];
+      }
+  }
+  for (int i = 0; i < 3; i++) c[i] /= h->total;
+  double IO[9], cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) IO[3 * i + j] = I[3 * i + j] + ((i == j ? mpp : 0.0) - S[3 * i + j]);
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) {
+      double sym = 0.5 * (IO[3 * i + j] + IO[3 * j + i]);
+      out[3 + 3 * i + j] = sym;
+    }
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++)
+      out[12 + 3 * i + j] = out[3 + 3 * i + j] - h->total * ((i == j ? cc : 0.0) - c[i] * c[j]);
+  out[0] = c[0];
+  out[1] = c[1];
+  out[2] = c[2];
+}
+
+/* --------------------------------------------------------------- the hands' contact forces */
+
+/* Eigenvalues of a symmetric 3x3 matrix by cyclic Jacobi rotations; the smallest. */
+static double eig_min_sym3(const double *S) {
+  double A[3][3];
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) A[i][j] = S[3 * i + j];
+  for (int sweep = 0; sweep < 50; sweep++) {
+    double off = fabs(A[0][1]) + fabs(A[0][2]) + fabs(A[1][2]);
+    double diag = fabs(A[0][0]) + fabs(A[1][1]) + fabs(A[2][2]);
+    if (off <= 1e-18 * diag || off == 0.0) break;
+    for (int p = 0; p < 2; p++)
+      for (int q = p + 1; q < 3; q++) {
+        if (A[p][q] == 0.0) continue;
+        double theta = (A[q][q] - A[p][p]) / (2.0 * A[p][q]);
+        double t = (theta >= 0.0 ? 1.0 : -1.0) / (fabs(theta) + sqrt(theta * theta + 1.0));
+        double c = 1.0 / sqrt(t * t + 1.0), s = t * c;
+        for (int k = 0; k < 3; k++) { /* A = G^T A G, columns then rows */
+          double akp = A[k][p], akq = A[k][q];
+          A[k][p] = c * akp - s * akq;
+          A[k][q] = s * akp + c * akq;
+        }
+        for (int k = 0; k < 3; k++) {
+          double apk = A[p][k], aqk = A[q][k];
+          A[p][k] = c * apk - s * aqk;
+          A[q][k] = s * apk + c * aqk;
+        }
+      }
+  }
+  double m = A[0][0];
+  if (A[1][1] < m) m = A[1][1];
+  if (A[2][2] < m) m = A[2][2];
+  return m;
+}
+
+typedef struct {
+  int slots[2][6];               /* each arm's frames 0..5 in the mass model's frame array */
+  double mass[5], com_local[5][3], mass_beyond[5], K[5], F[5][6];
+  double min_n;                  /* hand_localise_min_n */
+} sam_hands;
+
+/* ints: slots (2 x 6). doubles: masses (5), com_local (5 x 3), mass_beyond (5), K (5),
+ * F (5 x 6), min_n: 61 doubles. */
+void *sam_hands_new(const int *ints, const double *d) {
+  sam_hands *h = calloc(1, sizeof *h);
+  if (!h) return NULL;
+  memcpy(h->slots, ints, sizeof h->slots);
+  memcpy(h->mass, d, 5 * sizeof(double));
+  memcpy(h->com_local, d + 5, 15 * sizeof(double));
+  memcpy(h->mass_beyond, d + 20, 5 * sizeof(double));
+  memcpy(h->K, d + 25, 5 * sizeof(double));
+  memcpy(h->F, d + 30, 30 * sizeof(double));
+  h->min_n = d[60];
+  return h;
+}
+
+/* HandForceEstimator.static_forces on the mass model's frames F: q_lb (12), q_m (>= 12), g_B (3),
+ * local (2 x nk x 3: the candidate points in each palm frame, nk <= 4; nk > 1: localise).
+ * out: f (2 x 3), sigma (2), points (2 x 3). Returns 1 where a solve is singular. */
+int sam_hands_static(const void *handle, const double *Fr, const double *q_lb, const double *qm, const double *g,
+                     const double *local, int nk, double *out) {
+  const sam_hands *h = handle;
+  if (nk < 1 || nk > 4) return 1;
+  for (int s = 0; s < 2; s++) {
+    const double *T[6];
+    for (int k = 0; k < 6; k++) T[k] = Fr + 16 * h->slots[s][k];
+    double z[5][3], o[5][3], pl[5][3], b[5];
+    for (int j = 0; j < 5; j++)
+      for (int i = 0; i < 3; i++) {
+        z[j][i] = T[j][4 * i + 2];
+        o[j][i] = T[j][4 * i + 3];
+      }
+    for (int k = 0; k < 5; k++) {
+      const double *A = T[k + 1];
+      for (int i = 0; i < 3; i++)
+        pl[k][i] = A[4 * i] * h->com_local[k][0] + A[4 * i + 1] * h->com_local[k][1] +
+                   A[4 * i + 2] * h->com_local[k][2] + A[4 * i + 3];
+    }
+    /* tau = K (F q_m - q_a); S_j = sum_k>=j m_k p_k; G_j = z_j . ((S_j - M_j o_j) x g) */
+    double S[3] = {0.0, 0.0, 0.0}, Sj[5][3];
+    for (int k = 4; k >= 0; k--) {
+      for (int i = 0; i < 3; i++) S[i] += h->mass[k] * pl[k][i];
+      for (int i = 0; i < 3; i++) Sj[k][i] = S[i];
+    }
+    for (int j = 0; j < 5; j++) {
+      double fq = 0.0;
+      for (int m = 0; m < 6; m++) fq += qm[6 * s + m] * h->F[j][m];
+      double tau = h->K[j] * (fq - q_lb[5 * s + j]);
+      double a[3];
+      for (int i = 0; i < 3; i++) a[i] = Sj[j][i] - h->mass_beyond[j] * o[j][i];
+      double x[3] = {a[1] * g[2] - a[2] * g[1], a[2] * g[0] - a[0] * g[2], a[0] * g[1] - a[1] * g[0]};
+      b[j] = tau + (z[j][0] * x[0] + z[j][1] * x[1] + z[j][2] * x[2]);
+    }
+    const double *palm = T[5];
+    double best_cost = INFINITY, f_best[3] = {0}, p_best[3] = {0}, JJ_best[9] = {0};
+    double f0sq = 0.0;
+    int best = 0;
+    for (int c = 0; c < nk; c++) {
+      const double *l = local + 3 * (nk * s + c);
+      double pt[3], C[5][3], JJ[9], rhs[3], f[3];
+      for (int i = 0; i < 3; i++) pt[i] = palm[4 * i] * l[0] + palm[4 * i + 1] * l[1] + palm[4 * i + 2] * l[2] + palm[4 * i + 3];
+      for (int j = 0; j < 5; j++) {
+        double d[3] = {pt[0] - o[j][0], pt[1] - o[j][1], pt[2] - o[j][2]};
+        C[j][0] = z[j][1] * d[2] - z[j][2] * d[1];
+        C[j][1] = z[j][2] * d[0] - z[j][0] * d[2];
+        C[j][2] = z[j][0] * d[1] - z[j][1] * d[0];
+      }
+      for (int i = 0; i < 3; i++) {
+        for (int k = 0; k < 3; k++) {
+          double acc = 0.0;
+          for (int j = 0; j < 5; j++) acc += C[j][i] * C[j][k];
+          JJ[3 * i + k] = acc;
+        }
+        double acc = 0.0;
+        for (int j = 0; j < 5; j++) acc += C[j][i] * b[j];
+        rhs[i] = acc;
+      }
+      double A[9];
+      for (int k = 0; k < 9; k++) A[k] = JJ[k] + (k % 4 == 0 ? 1e-6 : 0.0);
+      if (solve3(A, rhs, 1, f)) return 1;
+      for (int i = 0; i < 3; i++) f[i] = -f[i];
+      double cost = 0.0;
+      for (int j = 0; j < 5; j++) {
+        double r = C[j][0] * f[0] + C[j][1] * f[1] + C[j][2] * f[2] + b[j];
+        cost += r * r;
+      }
+      if (c == 0) {
+        f0sq = f[0] * f[0] + f[1] * f[1] + f[2] * f[2];
+        memcpy(f_best, f, sizeof f);
+        memcpy(p_best, pt, sizeof pt);
+        memcpy(JJ_best, JJ, sizeof JJ);
+      }
+      if (nk > 1 && f0sq >= h->min_n * h->min_n && cost < best_cost) {
+        best_cost = cost;
+        best = c;
+        memcpy(f_best, f, sizeof f);
+        memcpy(p_best, pt, sizeof pt);
+        memcpy(JJ_best, JJ, sizeof JJ);
+      }
+    }
+    (void)best;
+    double ev = eig_min_sym3(JJ_best);
+    for (int i = 0; i < 3; i++) {
+      out[3 * s + i] = f_best[i];
+      out[8 + 3 * s + i] = p_best[i];
+    }
+    out[6 + s] = sqrt(ev > 0.0 ? ev : 0.0);
+  }
+  return 0;
+}
+
+/* ------------------------------------------------------------- the wrench observer's core */
+
+/* WrenchObserver.update's lumped model and residual, one tick. in: R (9), v_W (3), w_B (3), m,
+ * c (3), I (9), tether, thrust [N], moment (2), l_B (3), g, dt, K (6): 43 doubles. st: has_p0,
+ * p0 (6), acc (6), prev_M (36), r (6): 55 doubles, updated. out: the new r (6). Returns 1 on the
+ * first tick (p0 taken, no residual yet), 0 otherwise. */
+int sam_observer_step(const double *in, double *st, double *out) {
+  const double *R = in, *v = in + 9, *w = in + 12, *c = in + 16, *I = in + 19;
+  double m = in[15], tether = in[28], thrust = in[29], l3 = in[34], g = in[35], dt = in[36];
+  const double *mom2 = in + 30, *K = in + 37; /* in[32], in[33]: l_B's x and y, zero */
+  /* M = [m I, -m R S(c); m S(c) R^T, I_B] */
+  double Sc[9] = {0.0, -c[2], c[1], c[2], 0.0, -c[0], -c[1], c[0], 0.0};
+  double M[36] = {0};
+  for (int i = 0; i < 3; i++) M[6 * i + i] = m;
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) {
+      double a = 0.0, b = 0.0; /* (-m R) S(c) and (m S(c)) R^T, as numpy evaluates them */
+      for (int k = 0; k < 3; k++) {
+        a += (-m * R[3 * i + k]) * Sc[3 * k + j];
+        b += (m * Sc[3 * i + k]) * R[3 * j + k];
+      }
+      M[6 * i + 3 + j] = a;
+      M[6 * (3 + i) + j] = b;
+      M[6 * (3 + i) + 3 + j] = I[3 * i + j];
+    }
+  double nu[6] = {v[0], v[1], v[2], w[0], w[1], w[2]}, mom[6];
+  for (int i = 0; i < 6; i++) {
+    double a = 0.0;
+    for (int k = 0; k < 6; k++) a += M[6 * i + k] * nu[k];
+    mom[i] = a;
+  }
+  double up[3] = {R[6], R[7], R[8]};
+  double W[6];
+  for (int i = 0; i < 3; i++) W[i] = thrust * R[3 * i + 2];
+  W[2] += tether - m * g;
+  /* tau = moment (x, y) + l x (T up) - c x (m g up), l = (0, 0, l3) */
+  double tu[3] = {tether * up[0], tether * up[1], tether * up[2]};
+  double gu[3] = {m * g * up[0], m * g * up[1], m * g * up[2]};
+  double lx[3] = {-l3 * tu[1], l3 * tu[0], 0.0};
+  double cx[3] = {c[1] * gu[2] - c[2] * gu[1], c[2] * gu[0] - c[0] * gu[2], c[0] * gu[1] - c[1] * gu[0]};
+  W[3] = mom2[0] + (lx[0] - cx[0]);
+  W[4] = mom2[1] + (lx[1] - cx[1]);
+  W[5] = 0.0 + (lx[2] - cx[2]);
+  /* bias = [m R S(w) S(w) c; S(w) I w] */
+  double Sw[9] = {0.0, -w[2], w[1], w[2], 0.0, -w[0], -w[1], w[0], 0.0};
+  double RSw[9], RSwSw[9], SwI[9], bias[6];
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) {
+      double a = 0.0;
+      for (int k = 0; k < 3; k++) a += (m * R[3 * i + k]) * Sw[3 * k + j];
+      RSw[3 * i + j] = a;
+    }
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) {
+      double a = 0.0;
+      for (int k = 0; k < 3; k++) a += RSw[3 * i + k] * Sw[3 * k + j];
+      RSwSw[3 * i + j] = a;
+    }
+  for (int i = 0; i < 3; i++) {
+    double a = 0.0;
+    for (int k = 0; k < 3; k++) a += RSwSw[3 * i + k] * c[k];
+    bias[i] = a;
+    for (int j = 0; j < 3; j++) {
+      double b = 0.0;
+      for (int k = 0; k < 3; k++) b += Sw[3 * i + k] * I[3 * k + j];
+      SwI[3 * i + j] = b;
+    }
+  }
+  for (int i = 0; i < 3; i++) {
+    double a = 0.0;
+    for (int k = 0; k < 3; k++) a += SwI[3 * i + k] * w[k];
+    bias[3 + i] = a;
+  }
+  double *p0 = st + 1, *acc = st + 7, *prevM = st + 13, *r = st + 49;
+  if (st[0] == 0.0) {
+    st[0] = 1.0;
+    memcpy(p0, mom, sizeof mom);
+    memcpy(prevM, M, sizeof M);
+    return 1;
+  }
+  for (int i = 0; i < 6; i++) {
+    double dm = 0.0;
+    for (int k = 0; k < 6; k++) dm += (M[6 * i + k] - prevM[6 * i + k]) * nu[k];
+    acc[i] += (W[i] - bias[i] + r[i]) * dt + dm;
+  }
+  memcpy(prevM, M, sizeof M);
+  for (int i = 0; i < 6; i++) out[i] = K[i] * (mom[i] - p0[i] - acc[i]);
+  return 0;
+}

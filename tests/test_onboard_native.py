@@ -1,0 +1,236 @@
+"""The onboard stack's numerics in C (samavatar.control.native) against their numpy reference:
+the CLIK's velocity, the mass model's frames and properties, the hands' static forces, the
+wrench observer, and the whole stack over a flight; the reference taking over where C refuses,
+and a clear word where C cannot be built."""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from samavatar.control import native
+from samavatar.control.arm import ArmClik
+from samavatar.control.base import ControllerModel
+from samavatar.control.estimation import HandForceEstimator
+from samavatar.control.planner import OperatorIntent
+from samavatar.control.stack import OnboardStack
+from samavatar.interfaces import Command, RobotState
+from samavatar.mass import MassModel
+from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT
+from samavatar.sim.simulator import Simulator
+from samavatar.tendons import tendon_pinv
+
+if not native.available(verbose=False):
+    if os.environ.get("CI"):  # CI installs a compiler: C numerics that do not build are a failure there
+        pytest.fail("the native onboard numerics do not build here", pytrace=False)
+    pytest.skip("the native onboard numerics do not build here (no C compiler?)", allow_module_level=True)
+
+# The two paths do the same products in the same order; they differ where LAPACK's LU and SVD
+# round differently from the fixed-size C solves (1e-15 of a well-posed solve). Near a
+# singularity a solve amplifies that: 1e-10 [rad/s] bounds it over the configurations below.
+TOL = 1e-10
+
+LO = np.array(list(DEFAULT_ROBOT.arm.chain.q_min_rad) * 2 + list(DEFAULT_ROBOT.head.chain.q_min_rad))
+HI = np.array(list(DEFAULT_ROBOT.arm.chain.q_max_rad) * 2 + list(DEFAULT_ROBOT.head.chain.q_max_rad))
+
+
+def _arm_configurations(rng: np.random.Generator, n: int) -> list[np.ndarray]:
+    """Inside the range, a third with one joint at a limit, some on the straight-arm singularity."""
+    arm = ArmClik(native=False)
+    out = []
+    for k in range(n):
+        q = rng.uniform(arm.q_min, arm.q_max)
+        if k % 3 == 1:
+            j = int(rng.integers(5))
+            q[j] = arm.q_min[j] if rng.random() < 0.5 else arm.q_max[j]
+        if k % 10 == 9:
+            q[1:4] = 0.0  # straight and hanging: sigma_min -> 0, the weight and the damping act
+        out.append(np.clip(q, arm.q_min, arm.q_max))
+    return out
+
+
+@pytest.mark.parametrize("task", ["position", "pose"])
+def test_the_clik_velocity_in_c_equals_the_reference(task: str) -> None:
+    rng = np.random.default_rng(7)
+    ref, nat = ArmClik(task=task, native=False), ArmClik(task=task, native=True)  # type: ignore[arg-type]
+    assert nat.native and not ref.native
+    refused, damped, blocked = 0, 0, 0
+    for q in _arm_configurations(rng, 600):
+        ref.reset(q)
+        nat.reset(q)
+        x = ref.palm() + rng.normal(0.0, 0.05, 3)
+        R = Rotation.random(random_state=int(rng.integers(2**31))).as_matrix()
+        a = ref.velocity_reference(x, R)
+        assert nat._native is not None
+        if not nat._native.velocity(nat.q, x, R, task == "pose"):
+            refused += 1  # C says the reference must answer this one: the public call does
+            np.testing.assert_array_equal(nat.velocity(x, R), a)
+            continue
+        b = nat.velocity(x, R)
+        assert np.abs(a - b).max() < TOL, (q, a, b)
+        assert abs(nat.last_sigma_min - ref.last_sigma_min) < 1e-12
+        assert abs(nat.last_w1 - ref.last_w1) < 1e-9 and abs(nat.last_damping - ref.last_damping) < 1e-9
+        damped += ref.last_damping > 0.0
+        blocked += bool(np.any(a == 0.0))
+    # the cases this covers: damped solves near the singularity, joints taken off at limits, and
+    # the C code answering all but the ill-posed few (a solve whose pivot is within rounding of 0)
+    assert damped >= 20 and blocked >= 50 and refused <= 60, (damped, blocked, refused)
+
+
+def test_a_task_left_to_too_few_joints_is_answered_by_the_reference() -> None:
+    """q1 at its limit pushing out, the wrist roll useless for the position: the 3 x 4 solve is
+    singular to rounding (the three columns that move the palm lie in a plane). C refuses it;
+    the reference's answer (its own rounding) is what the arm gets."""
+    q = np.array([-1.0471975, 1.01921236, -0.65193348, 0.10257097, -2.81375956])
+    x = np.array([-0.28099751, -0.12353617, 0.30109282])
+    ref, nat = ArmClik(native=False), ArmClik(native=True)
+    ref.reset(q)
+    nat.reset(q)
+    assert nat._native is not None and not nat._native.velocity(nat.q, x, None, False)
+    np.testing.assert_array_equal(nat.velocity(x), ref.velocity(x))
+
+
+def test_the_mass_model_in_c_equals_the_reference() -> None:
+    rng = np.random.default_rng(3)
+    robots = (DEFAULT_ROBOT, DEFAULT_ROBOT.without_rod())
+    for robot in robots:
+        ref, nat = MassModel(robot, native=False), MassModel(robot, native=True)
+        assert nat.native and not ref.native
+        for _ in range(200):
+            q = rng.uniform(LO, HI)
+            np.testing.assert_allclose(nat.frames(q), ref.frames(q), rtol=0, atol=1e-14)
+            a, b = ref.evaluate(q), nat.evaluate(q)
+            assert a.mass_kg == b.mass_kg
+            for x, y in ((a.com_B, b.com_B), (a.inertia_O_B, b.inertia_O_B), (a.inertia_com_B, b.inertia_com_B)):
+                np.testing.assert_allclose(y, x, rtol=0, atol=1e-13)
+            np.testing.assert_array_equal(b.inertia_O_B, b.inertia_O_B.T)  # symmetric, as the reference makes it
+
+
+def test_the_hands_static_forces_in_c_equal_the_reference() -> None:
+    rng = np.random.default_rng(5)
+    p = DEFAULT_CONTROL.estimation
+    ref = HandForceEstimator(DEFAULT_ROBOT, p, 0.02, MassModel(native=False), native=False)
+    nat = HandForceEstimator(DEFAULT_ROBOT, p, 0.02, MassModel(native=True), native=True)
+    F_pinv = tendon_pinv(DEFAULT_ROBOT.arm.tendons.ratio)
+    localised = 0
+    for k in range(300):
+        q = rng.uniform(LO, HI)
+        qm = np.concatenate([np.zeros(12), q[10:]])
+        for side in range(2):  # motors that hold the joints, then a twist of the bands: forces of tens of N
+            qm[6 * side : 6 * side + 6] = F_pinv @ q[5 * side : 5 * side + 5]
+        qm[:12] += rng.normal(0.0, 0.02, 12)
+        g_B = Rotation.random(random_state=k).as_matrix().T @ np.array([0.0, 0.0, -9.81])
+        closure = rng.uniform(0.0, 1.0, 2) if k % 2 else None
+        a = ref.static_forces(q, qm, g_B, closure)
+        b = nat.static_forces(q, qm, g_B, closure)
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_allclose(y, x, rtol=1e-9, atol=1e-9)
+        grasp = ref.static_forces(q, qm, g_B, None)[2]
+        localised += closure is not None and bool(np.any(np.abs(a[2] - grasp) > 1e-6))
+    assert localised >= 10  # forces taken at a fingertip, not only at the grasp point
+
+
+def _recorded_flight(n: int = 500) -> tuple[ControllerModel, list[tuple[RobotState, OperatorIntent]]]:
+    """A closed-loop flight on the paper-rig scene with a teleoperation-like intent: both palms
+    moving on the pose task, a climb and a turn, the head and both hands."""
+    from samavatar.sim.realism import load_world
+
+    sim = Simulator("rig", seed=0, spec=load_world("paper-rig"))
+    model = ControllerModel.nominal(sim.cad, sim.cad_tether_force_n)
+    stack = OnboardStack(model, "whole-body", arm_task="pose", native=False)
+    st = sim.state()
+    stack.start(st)
+    p0 = np.array([stack._palm_B(0), stack._palm_B(1)])
+    R0 = np.array([stack.palm_orientation_B(0), stack.palm_orientation_B(1)])
+    out = []
+    for _ in range(n):
+        t = st.t_s
+        a = 0.5 - 0.5 * math.cos(min(t, 4.0) * math.pi / 2.0)
+        targets = p0 + a * np.array([[0.08, 0.05 * math.sin(t), 0.10], [0.08, -0.05 * math.sin(t), 0.10]])
+        intent = OperatorIntent(
+            t,
+            0.02 * math.sin(0.5 * t),
+            0.05 * math.cos(0.3 * t),
+            targets,
+            np.array([0.2 * math.sin(t), 0.1]),
+            np.array([a, 0.5 * a]),
+            None,
+            R0,
+        )
+        out.append((st, intent))
+        st = sim.step(stack.tick(st, intent))
+    return model, out
+
+
+def _trace(cmd: Command, stack: OnboardStack) -> np.ndarray:
+    ap, e, h = cmd.autopilot, stack.base.estimate, stack.hand_forces.estimate
+    assert cmd.left_arm_motors_rad is not None and cmd.right_arm_motors_rad is not None
+    assert cmd.head_rad is not None and cmd.hand_closure is not None and e is not None
+    return np.concatenate(
+        [
+            [ap.thrust_fraction, ap.roll, ap.pitch, ap.yaw_rate],
+            cmd.left_arm_motors_rad,
+            cmd.right_arm_motors_rad,
+            cmd.head_rad,
+            cmd.hand_closure,
+            e.force_W,
+            e.torque_B,
+            [e.lift_n, float(e.valid)],
+            h.force_B.ravel(),
+            h.palm_B.ravel(),
+        ]
+    )
+
+
+def test_the_whole_stack_in_c_flies_the_same_commands_as_the_reference() -> None:
+    """Both stacks fed the same recorded states and intents: every command and estimate within TOL."""
+    model, flight = _recorded_flight()
+    traces = {}
+    for nat in (False, True):
+        stack = OnboardStack(model, "whole-body", arm_task="pose", native=nat)
+        assert stack.native == nat
+        stack.start(flight[0][0])
+        traces[nat] = np.array([_trace(stack.tick(st, it), stack) for st, it in flight])
+        assert stack.tick_errors == 0 and stack.supervisor.mode == "flying"
+    a, b = traces[False], traces[True]
+    assert a[-1, 27] == 1.0  # the observer is valid by the end: its residual was compared too
+    assert np.abs(a[:, 16:18]).max() > 0.05 and np.abs(a[:, 28:34]).max() > 0.5  # the head turned, the hands pushed
+    assert float((np.abs(a - b) / (1.0 + np.abs(a))).max()) < TOL
+
+
+def test_without_a_compiler_the_stack_says_so_once_and_runs_the_reference(tmp_path: Path) -> None:
+    code = (
+        "from samavatar.control.base import ControllerModel\n"
+        "from samavatar.control.stack import OnboardStack\n"
+        "from samavatar.params import DEFAULT_ROBOT\n"
+        "m = ControllerModel.nominal(DEFAULT_ROBOT, 100.0)\n"
+        "a = OnboardStack(m, arm_task='pose'); b = OnboardStack(m)\n"
+        "print(a.native, b.native)\n"
+        "from samavatar.cbuild import BuildError\n"
+        "try:\n    OnboardStack(m, native=True)\nexcept BuildError as e:\n    print('refused:', e)\n"
+    )
+    env = {**os.environ, "CC": "/nonexistent/cc", "PATH": str(tmp_path), "SAMAVATAR_CACHE": str(tmp_path / "c")}
+    env.pop("SAMAVATAR_NATIVE", None)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120, check=True)
+    assert r.stdout.splitlines()[0] == "False False"
+    assert r.stdout.splitlines()[1].startswith("refused: ")
+    assert r.stderr.count("native onboard numerics unavailable (no C compiler (cc) found") == 1
+
+
+def test_samavatar_native_0_runs_the_onboard_reference() -> None:
+    code = (
+        "from samavatar.control.base import ControllerModel\n"
+        "from samavatar.control.stack import OnboardStack\n"
+        "from samavatar.params import DEFAULT_ROBOT\n"
+        "print(OnboardStack(ControllerModel.nominal(DEFAULT_ROBOT, 100.0)).native)\n"
+    )
+    env = {**os.environ, "SAMAVATAR_NATIVE": "0"}
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120, check=True)
+    assert r.stdout.strip() == "False" and r.stderr == ""
