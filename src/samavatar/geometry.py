@@ -14,12 +14,18 @@ from numpy.typing import ArrayLike, NDArray
 Array = NDArray[np.float64]
 
 
+def all_finite(x: Array) -> bool:
+    """Whether every entry of a float array is finite: its sum is (a few times faster than
+    ``np.isfinite(x).all()`` on small arrays); a sum that overflows gets the full check."""
+    return math.isfinite(float(x.sum())) or bool(np.isfinite(x).all())
+
+
 def as_vector(name: str, value: ArrayLike, n: int) -> Array:
     """``value`` as a finite float vector of length ``n``, or a ValueError naming ``name``."""
     v = np.asarray(value, dtype=np.float64)
     if v.shape != (n,):
         raise ValueError(f"{name} must have shape ({n},), got {v.shape}")
-    if not np.all(np.isfinite(v)):
+    if not all_finite(v):
         raise ValueError(f"{name} must be finite, got {v}")
     return v
 

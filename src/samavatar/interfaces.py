@@ -71,9 +71,19 @@ class RobotState:
 
     @property
     def R_WB(self) -> Array:
+        """The rotation of ``quat_WB`` (a new array each call; computed once per quaternion value:
+        the onboard tick asks for it several times)."""
         from samavatar.geometry import rotation_from_quat
 
-        return rotation_from_quat(self.quat_WB)
+        q = self.quat_WB
+        key = q.tobytes() if type(q) is np.ndarray else None
+        cached = self.__dict__.get("_R_WB")
+        if key is not None and cached is not None and cached[0] == key:
+            return cached[1].copy()
+        R = rotation_from_quat(q)
+        if key is not None:
+            self.__dict__["_R_WB"] = (key, R.copy())
+        return R
 
 
 def zeros_state(t_s: float = 0.0) -> RobotState:

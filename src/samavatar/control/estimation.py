@@ -48,7 +48,7 @@ from typing import Any
 
 import numpy as np
 
-from samavatar.geometry import Array, cross_rows, skew
+from samavatar.geometry import Array, all_finite, cross_rows, skew
 from samavatar.interfaces import AutopilotCommand
 from samavatar.mass import MassModel
 from samavatar.params import EstimationParams, RobotParams
@@ -197,7 +197,7 @@ class WrenchObserver:
                 return self.estimate
             r = nat.r.copy()
             nat.state[49:55] = r  # the residual fed back (the reference's self._r), if kept
-            if not np.all(np.isfinite(r)):
+            if not all_finite(r):
                 self.reset()
                 return self.estimate
         else:
@@ -240,7 +240,7 @@ class WrenchObserver:
         self._acc += (W - bias + self._r) * self.dt + (M - self._prev_M) @ nu
         self._prev_M = M
         r: Array = self.K * (mom - self._p0 - self._acc)
-        if not np.all(np.isfinite(r)):
+        if not all_finite(r):
             self.reset()
             return None
         self._r = r
@@ -266,7 +266,8 @@ class WrenchObserver:
         self._tether_lp += (1.0 - math.exp(-self.dt * float(self.K[2]))) * (tether_n - self._tether_lp)
         mg = mass_kg * self.g
         settled = self._running_s >= 3.0 / float(self.K.min())
-        bounded = bool(np.all(np.abs(r[:3]) <= self.p.max_force_n) and np.all(np.abs(r[3:5]) <= self.p.max_torque_nm))
+        ar = np.abs(r)  # r is finite here
+        bounded = float(ar[:3].max()) <= self.p.max_force_n and float(ar[3:5].max()) <= self.p.max_torque_nm
         est = self.estimate
         est.t_s = t_s
         est.force_W = r[:3].copy()
@@ -442,7 +443,8 @@ class HandForceEstimator:
         out = np.zeros(3)
         for side in range(2):
             if e.valid[side]:
-                out += cross_rows(e.palm_B[side], e.force_B[side])
+                (px, py, pz), (fx, fy, fz) = e.palm_B[side].tolist(), e.force_B[side].tolist()
+                out += (py * fz - pz * fy, pz * fx - px * fz, px * fy - py * fx)
         return out
 
     def update(
@@ -459,13 +461,15 @@ class HandForceEstimator:
         est = self.estimate
         est.t_s = t_s
         g_B = R_WB.T @ np.array([0.0, 0.0, -self.g])
-        q = np.where(np.isfinite(q_lb), q_lb, 0.0)  # an arm that is not ok is not read below
-        qm = np.where(np.isfinite(q_motors), q_motors, 0.0)
-        cl = None if closure is None else np.where(np.isfinite(closure), closure, 0.0)
+        def zeroed(x: Array) -> Array:  # an arm that is not ok is not read below
+            return x if all_finite(x) else np.where(np.isfinite(x), x, 0.0)
+
+        q, qm = zeroed(q_lb), zeroed(q_motors)
+        cl = None if closure is None else zeroed(closure)
         f_B, sigma, palm = self.static_forces(q, qm, g_B, cl)
         for side in range(2):
             est.palm_B[side] = palm[side]
-            if not arms_ok[side] or not np.all(np.isfinite(f_B[side])):
+            if not arms_ok[side] or not all_finite(f_B[side]):
                 self._f[side] = None
                 est.valid[side] = False
                 continue

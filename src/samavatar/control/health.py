@@ -189,7 +189,7 @@ class HealthMonitor:
         self._rotor_stuck = _Run(p.rotor_ticks)
         self._rotor_weak = _Run(2 * p.rotor_ticks)
         # each rotor's throttle through the motor's lag: what its thrust should be by now
-        self._rotor_cmd_lag: Array | None = None
+        self._rotor_cmd_lag: list[float] | None = None
         self._rotor_t: float | None = None
         self._slack = _Run(p.tether_ticks)
         self._overload = _Run(p.tether_ticks)
@@ -361,12 +361,13 @@ class HealthMonitor:
             # ... and it is still not moving now: the counterweight's guide sticks (Coulomb
             # friction holds it until the rope force has changed by up to twice the friction), so
             # a free rope can look rigid for a window and then break away; a jam stays put.
-            recent = [zz for tt, _, zz, _ in self._z_hist if tt >= t_s - p.tether_rigid_recent_s]
+            # (the height at the start of that recent span is looked up only when the rest holds)
+            since = t_s - p.tether_rigid_recent_s
             rigid = (
                 t_s - t0 >= 0.9 * p.tether_rigid_window_s
                 and abs(d_ref) > p.tether_rigid_ref_m
                 and abs(z - z0) < p.tether_rigid_motion_m
-                and abs(z - recent[0]) < p.tether_rigid_recent_m
+                and abs(z - next(zz for tt, _, zz, _ in self._z_hist if tt >= since)) < p.tether_rigid_recent_m
                 and d_f * d_ref < 0.0
                 and abs(d_f) > p.tether_rigid_force_n
             )
@@ -512,33 +513,34 @@ class HealthMonitor:
         # throttle gives, or a spin-up reads as a weak rotor (out of an e-stop: a step to hover and
         # one 50 Hz command later a correction keep the speed under 0.8 of sqrt(throttle) for more
         # than the check's 6 ticks: the e-stop test's flaky rotor_degraded_0 / _5)
-        cmd = np.clip(cmd, 0.0, 1.0)
+        # per rotor in plain floats (six of them: faster than numpy's per-call cost here)
+        sp = speed.tolist()
+        cm = [min(max(c, 0.0), 1.0) for c in cmd.tolist()]
         tau = self.robot.airframe.rotor_time_constant_s
         if self._rotor_cmd_lag is None or self._rotor_t is None:
-            self._rotor_cmd_lag = cmd.copy()
+            self._rotor_cmd_lag = list(cm)
         elif t_s > self._rotor_t:
             a = 1.0 - math.exp(-min(t_s - self._rotor_t, 1.0) / tau)
-            self._rotor_cmd_lag = self._rotor_cmd_lag + a * (cmd - self._rotor_cmd_lag)
+            self._rotor_cmd_lag = [lag + a * (c - lag) for lag, c in zip(self._rotor_cmd_lag, cm, strict=True)]
         self._rotor_t = t_s
-        expected = np.sqrt(self._rotor_cmd_lag)  # thrust ~ speed^2
-        loaded = expected > math.sqrt(p.rotor_min_median)
-        ratio = np.where(loaded, speed / np.maximum(expected, 1e-9), 1.0)
-        out = loaded & (ratio < p.rotor_out_ratio)
-        weak = loaded & (ratio < 0.8) & ~out
-        stuck = (speed > p.rotor_stuck_speed) & (speed > expected + p.rotor_stuck_margin)
-        if self._rotor_out(bool(out.any())):
-            for k in np.flatnonzero(out):
-                self._raise(
-                    t_s, f"rotor_out_{k}", f"rotor {k} at {speed[k]:.2f} of full speed, throttle {cmd[k]:.2f}", now
-                )
-            h.rotors_out = int(out.sum())
-        if self._rotor_weak(bool(weak.any())):
-            for k in np.flatnonzero(weak):
+        expected = [math.sqrt(lag) for lag in self._rotor_cmd_lag]  # thrust ~ speed^2
+        floor = math.sqrt(p.rotor_min_median)
+        loaded = [e > floor for e in expected]
+        ratio = [s / max(e, 1e-9) if ld else 1.0 for s, e, ld in zip(sp, expected, loaded, strict=True)]
+        out = [ld and r < p.rotor_out_ratio for ld, r in zip(loaded, ratio, strict=True)]
+        weak = [ld and r < 0.8 and not o for ld, r, o in zip(loaded, ratio, out, strict=True)]
+        stuck = [s > p.rotor_stuck_speed and s > e + p.rotor_stuck_margin for s, e in zip(sp, expected, strict=True)]
+        if self._rotor_out(any(out)):
+            for k in (k for k in range(n) if out[k]):
+                self._raise(t_s, f"rotor_out_{k}", f"rotor {k} at {sp[k]:.2f} of full speed, throttle {cm[k]:.2f}", now)
+            h.rotors_out = sum(out)
+        if self._rotor_weak(any(weak)):
+            for k in (k for k in range(n) if weak[k]):
                 self._raise(t_s, f"rotor_degraded_{k}", f"rotor {k} gives {ratio[k]:.2f} of its throttle", now)
-        if self._rotor_stuck(bool(stuck.any())):
-            for k in np.flatnonzero(stuck):
-                self._raise(t_s, f"rotor_stuck_{k}", f"rotor {k} at full speed, throttle {cmd[k]:.2f}", now)
-            h.rotors_stuck = int(stuck.sum())
+        if self._rotor_stuck(any(stuck)):
+            for k in (k for k in range(n) if stuck[k]):
+                self._raise(t_s, f"rotor_stuck_{k}", f"rotor {k} at full speed, throttle {cm[k]:.2f}", now)
+            h.rotors_stuck = sum(stuck)
 
     def _check_tether(self, state: RobotState, h: Health, now: dict[str, float], t_s: float) -> None:
         p = self.p

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from samavatar.geometry import Array
+from samavatar.geometry import Array, all_finite
 from samavatar.kinematics import mount_transform
 from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT, PlannerParams, RobotParams
 
@@ -74,7 +74,7 @@ class Planner:
         """Keep a palm target inside the arm's reach (a sphere about its shoulder)."""
         shoulder = self.mounts[side][:3, 3]
         d = target_B - shoulder
-        n = float(np.linalg.norm(d))
+        n = math.sqrt(float(d @ d))
         if n > self.reach:
             d *= self.reach / n
         return shoulder + d
@@ -88,29 +88,30 @@ class Planner:
         hands = r.hand_targets_B.copy()
         if intent.hand_targets_B is not None:
             tgt = np.asarray(intent.hand_targets_B, dtype=float)
-            if tgt.shape == (2, 3) and np.all(np.isfinite(tgt)):
+            if tgt.shape == (2, 3) and all_finite(tgt):
                 step = p.max_hand_speed_m_s * dt_s
                 for side in range(2):
                     goal = self.clip_to_workspace(side, tgt[side])
-                    self.clamped[side] = float(np.linalg.norm(goal - tgt[side])) > 1e-6
+                    off = goal - tgt[side]
+                    self.clamped[side] = math.sqrt(float(off @ off)) > 1e-6
                     d = goal - hands[side]
-                    n = float(np.linalg.norm(d))
+                    n = math.sqrt(float(d @ d))
                     hands[side] = goal if n <= step else hands[side] + d * (step / n)
         head = r.head_yaw_pitch_rad.copy()
         if intent.head_yaw_pitch_rad is not None:
             h = np.asarray(intent.head_yaw_pitch_rad, dtype=float)
-            if h.shape == (2,) and np.all(np.isfinite(h)):
+            if h.shape == (2,) and all_finite(h):
                 step = p.max_head_rate_rad_s * dt_s
-                head += np.clip(h - head, -step, step)
+                head += np.minimum(np.maximum(h - head, -step), step)
         joints = None
         if intent.arm_joint_targets is not None:
             j = np.asarray(intent.arm_joint_targets, dtype=float)
-            if j.shape == (10,) and np.all(np.isfinite(j)):
+            if j.shape == (10,) and all_finite(j):
                 joints = j
         orient = None
         if intent.hand_orientations_B is not None:
             o = np.asarray(intent.hand_orientations_B, dtype=float)
-            if o.shape == (2, 3, 3) and np.all(np.isfinite(o)):
+            if o.shape == (2, 3, 3) and all_finite(o):
                 orient = o
         self.ref = References(z, psi, yaw_rate, hands, joints, head, intent.hand_closure, orient)
         return self.ref
