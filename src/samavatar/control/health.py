@@ -334,7 +334,7 @@ class HealthMonitor:
             else:
                 self._hand_stuck_at[side] = None
         if closure is not None:
-            safe.hand_closure = np.clip(closure, 0.0, 1.0)
+            safe.hand_closure = np.minimum(np.maximum(closure, 0.0), 1.0)  # np.clip, at a third of its cost
             self._last_closure = closure.copy()
 
         # ---- rotors (ESC telemetry)
@@ -394,7 +394,7 @@ class HealthMonitor:
         if ahrs is not None and mocap_ok:
             off = ahrs[:2] - safe.euler_rad[:2]
             off = (off + math.pi) % (2.0 * math.pi) - math.pi
-            if self._ahrs(float(np.max(np.abs(off))) > p.ahrs_max_offset_rad):
+            if self._ahrs(max(abs(float(off[0])), abs(float(off[1]))) > p.ahrs_max_offset_rad):
                 self._ahrs_offset += 0.2 * (off - self._ahrs_offset)
                 self._raise(t_s, "ahrs_bias", f"AHRS off by {np.degrees(off).round(1).tolist()} deg", now)
             else:
@@ -447,8 +447,7 @@ class HealthMonitor:
         if q is None:
             bad[:] = True
         else:
-            with np.errstate(invalid="ignore"):
-                bad |= ~np.isfinite(q) | (q < self.q_lo) | (q > self.q_hi)
+            bad |= ~np.isfinite(q) | (q < self.q_lo) | (q > self.q_hi)  # (check() ignores the NaN warnings)
             if self._last_qlb is not None and motor_side is not None and self._last_motor_side is not None:
                 same = q == self._last_qlb
                 self._enc_runs = np.where(same, self._enc_runs + 1, 0)
@@ -494,8 +493,9 @@ class HealthMonitor:
         if qm is not None and refs is not None:
             moved = np.abs(qm[:12] - self._last_motors) if self._last_motors is not None else np.full(12, np.inf)
             stalled = (np.abs(refs - qm[:12]) > p.motor_stall_error_rad) & (moved < 1e-5)
+            flags = stalled.tolist()
             for side, name in enumerate(("left", "right")):
-                stuck = bool(stalled[6 * side : 6 * side + 6].any())
+                stuck = any(flags[6 * side : 6 * side + 6])
                 if self._stall[side](stuck):
                     h.arms_ok[side] = False
                     self._raise(t_s, f"motor_stalled_{name}", "an arm motor does not follow its reference", now)
