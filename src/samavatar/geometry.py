@@ -15,9 +15,12 @@ Array = NDArray[np.float64]
 
 
 def all_finite(x: Array) -> bool:
-    """Whether every entry of a float array is finite: its sum is (a few times faster than
-    ``np.isfinite(x).all()`` on small arrays); a sum that overflows gets the full check."""
-    return math.isfinite(float(x.sum())) or bool(np.isfinite(x).all())
+    """Whether every entry of a float array is finite: for a small one, whether the sum of its
+    entries as Python floats is (several times faster than ``np.isfinite(x).all()``); a sum that
+    overflows gets the full check."""
+    if x.size <= 64:
+        return math.isfinite(sum(x.ravel().tolist())) or bool(np.isfinite(x).all())
+    return bool(np.isfinite(x).all())
 
 
 def as_vector(name: str, value: ArrayLike, n: int) -> Array:

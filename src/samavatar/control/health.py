@@ -59,13 +59,14 @@ def vector(value: object, n: int) -> Array | None:
     """``value`` as a finite float vector of length n, or None."""
     if value is None:
         return None
-    # the usual case, fast: a finite sum means every entry is finite (an overflowing sum of
-    # finite entries falls through to the full check)
+    # the usual case, fast: a finite sum (of Python floats: numpy's sum costs more on a few
+    # entries) means every entry is finite (an overflowing sum of finite entries falls through
+    # to the full check)
     if (
         type(value) is np.ndarray
         and value.shape == (n,)
         and value.dtype == np.float64
-        and math.isfinite(float(value.sum()))
+        and math.isfinite(sum(value.tolist()))
     ):
         return value
     try:
