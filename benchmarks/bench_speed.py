@@ -113,6 +113,7 @@ def main() -> None:
     from samavatar.cli import hold_controller_for
     from samavatar.experiments.validation import Flight, fly
     from samavatar.parallel import run_many
+    from samavatar.params import DEFAULT_SIM
     from samavatar.sim.loop import SIGNALS, run, tick_row
     from samavatar.sim.realism import load_world
     from samavatar.sim.simulator import Simulator
@@ -125,7 +126,7 @@ def main() -> None:
     # (samavatar.sim.native) and, beside them, the Python reference. This machine's speed drifts
     # by tens of percent within a minute: each ratio is taken over 1 s of each, side by side,
     # and the median over 9 such rounds is reported
-    sims = {"native": Simulator("rig"), "reference": Simulator("rig", native=False)}
+    sims = {"native": Simulator("rig", sim=DEFAULT_SIM), "reference": Simulator("rig", sim=DEFAULT_SIM, native=False)}
     out["native"] = sims["native"].native
     bare: list[float] = []
     ratio: dict[str, list[float]] = {k: [] for k in sims}

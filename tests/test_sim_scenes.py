@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from samavatar.interfaces import AutopilotCommand, Command
-from samavatar.params import DEFAULT_ROBOT
+from samavatar.params import DEFAULT_ROBOT, DEFAULT_SIM
 from samavatar.sim.loop import read_log, run
 from samavatar.sim.simulator import Simulator
 from samavatar.tendons import motors_from_joints
@@ -76,9 +76,38 @@ def test_log_round_trips_through_mcap(tmp_path) -> None:  # type: ignore[no-unty
 
 
 def test_control_period_is_a_whole_number_of_steps() -> None:
-    sim = Simulator("rig")
+    sim = Simulator("rig", sim=DEFAULT_SIM)
     assert sim.k_control * sim.dt == pytest.approx(sim.control_dt)
     assert sim.k_control == 10 and sim.k_ap == 4 and sim.k_bus == 5
+
+
+def test_each_scene_steps_at_the_step_chosen_for_it() -> None:
+    """Every scene at 1 ms (samavatar.sim.simulator.SCENE_STEP_S gives the evidence; the guard
+    of the rig's choice is the test below); an explicit SimParams wins."""
+    from dataclasses import replace
+
+    from samavatar.sim.simulator import physics_step_s
+    from samavatar.tasks.scenes import build
+
+    assert Simulator("rig").dt == Simulator("crane").dt == Simulator("free").dt == 0.001
+    layout = build("power", 0)
+    assert physics_step_s("rig", layout.props_xml, layout.extra_xml) == 0.001
+    assert Simulator("rig", sim=replace(DEFAULT_SIM, physics_dt_s=0.002)).dt == 0.002
+
+
+def test_the_rig_keeps_1_ms_its_upper_stop_contact_does_not_hold_at_2_ms() -> None:
+    """The guard of the rig's 1 ms step: validate --fast's first proposed flight reaches the rig's
+    padded upper stop inside the record at 2 ms (the rope force jumps by ~50 N, the counterweight's
+    peak acceleration passes the paper's 0.7 m/s^2), while at 1 ms it holds under the bound.
+    The day a 2 ms step holds this contact too, this test fails and the rig may take 2 ms."""
+    from samavatar.experiments.validation import Flight, flight_seeds, fly
+    from samavatar.sim.realism import load_world
+
+    world = load_world("paper-rig")
+    seed = flight_seeds(0, "proposed", 2)[0]
+    a, b = (fly(Flight("proposed", seed, 0.25, world, physics_dt_s=dt)) for dt in (0.001, 0.002))
+    assert a["max_counterweight_accel_m_s2"] < 0.7 < b["max_counterweight_accel_m_s2"]
+    assert b["theta_deg"] == pytest.approx(a["theta_deg"], rel=0.05)  # the RMS figures still agree
 
 
 def test_bad_commands_are_rejected_and_the_run_goes_on() -> None:

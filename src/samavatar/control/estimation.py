@@ -461,6 +461,7 @@ class HandForceEstimator:
         est = self.estimate
         est.t_s = t_s
         g_B = R_WB.T @ np.array([0.0, 0.0, -self.g])
+
         def zeroed(x: Array) -> Array:  # an arm that is not ok is not read below
             return x if all_finite(x) else np.where(np.isfinite(x), x, 0.0)
 

@@ -175,7 +175,9 @@ class Flight:
     com_scale: float = 1.0  # model-error sweep: its c(q)
     log_path: Path | None = None
     keep_log: bool = False
-    physics_dt_s: float = DEFAULT_SIM.physics_dt_s  # the simulator's step (benchmarks/bench_step.py compares)
+    # the simulator's step [s]; None: the rig's (samavatar.sim.simulator.SCENE_STEP_S: 1 ms, and
+    # why; benchmarks/bench_step.py compares 1 and 2 ms)
+    physics_dt_s: float | None = None
 
 
 def com_error_B(world: WorldSpec) -> Array:
@@ -197,15 +199,13 @@ def run_controller(
     log_path: Path | None = None,
     progress: bool = False,
     live: Any = None,
-    physics_dt_s: float = DEFAULT_SIM.physics_dt_s,
+    physics_dt_s: float | None = None,
 ) -> tuple[RunLog, float, Array]:
     """One validation flight in the rig scene; returns its log, its wall time and the position
     reference (the rig axis at the nominal height; z: the altitude reference). ``live``: a live
     view (:class:`samavatar.sim.live.FoxgloveLive`) that follows the flight in real time."""
-    params = DEFAULT_SIM
-    if physics_dt_s != DEFAULT_SIM.physics_dt_s:
-        params = replace(DEFAULT_SIM, physics_dt_s=physics_dt_s)
-    sim = Simulator("rig", seed=seed, spec=world, sim=params)
+    params = None if physics_dt_s is None else replace(DEFAULT_SIM, physics_dt_s=physics_dt_s)
+    sim = Simulator("rig", seed=seed, spec=world, sim=params)  # None: the rig's step
     if model is None:
         model = ControllerModel.nominal(sim.cad, sim.cad_tether_force_n)
     stack = OnboardStack(model, mode, control)

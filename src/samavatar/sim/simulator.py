@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 from collections import Counter, deque
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import mujoco
@@ -162,13 +162,34 @@ class Truth:
     q_lb: Array
 
 
+# The physics step each scene is simulated at, chosen from evidence (issue 16, item 3).
+# - rig: 1 ms. At 2 ms the validation's RMS figures hold (benchmarks/bench_step.py: seeds 0-4,
+#   three controllers, every figure within 0.2 % seed for seed, whole-body p_y 1 %), but the
+#   contact with the rig's padded upper stop does not: in one of validate --fast's six flights
+#   (proposed, its first seed) the robot reaches the stop 0.4 s into the record at 2 ms, the rope
+#   force jumps 160 -> 214 N and the counterweight's peak acceleration is 1.63 m/s^2 (1 ms: 0.26,
+#   the paper's bound 0.7); tests/test_sim_scenes.py keeps that flight as the guard.
+# - the rig with a task's props, crane, free: 1 ms. The tasks' grasps and pushes are contact
+#   throughout and their outcomes change seed by seed at 2 ms; crane and free have no evidence
+#   gathered at 2 ms.
+SCENE_STEP_S: dict[str, float] = {"rig": 0.001, "crane": 0.001, "free": 0.001}
+
+
+def physics_step_s(scene: str, props_xml: str = "", extra_xml: str = "") -> float:
+    """The physics step a scene is simulated at by default [s] (see SCENE_STEP_S's reasons)."""
+    step = SCENE_STEP_S.get(scene, DEFAULT_SIM.physics_dt_s)
+    if props_xml.strip() or extra_xml.strip():  # contact with props: never coarser than the default
+        step = min(step, DEFAULT_SIM.physics_dt_s)
+    return step
+
+
 class Simulator:
     def __init__(
         self,
         scene: SceneName = "rig",
         *,
         robot: RobotParams | None = None,
-        sim: SimParams = DEFAULT_SIM,
+        sim: SimParams | None = None,
         generator: GeneratorKind | None = None,
         seed: int = 0,
         suspension: SuspensionTrajectory | None = None,
@@ -180,7 +201,11 @@ class Simulator:
     ) -> None:
         """``native``: run the inner loops in C inside the physics step (:mod:`samavatar.sim.native`);
         None: where it can be built (``SAMAVATAR_NATIVE=0`` says no), True: or raise, False: the
-        Python reference."""
+        Python reference. ``sim``: the simulator's figures; None: :data:`DEFAULT_SIM` at the
+        scene's physics step (:func:`physics_step_s`)."""
+        if sim is None:
+            step = physics_step_s(scene, props_xml, extra_xml)
+            sim = DEFAULT_SIM if step == DEFAULT_SIM.physics_dt_s else replace(DEFAULT_SIM, physics_dt_s=step)
         self.spec = spec
         cad = robot if robot is not None else design_robot(scene)
         n_rotors = cad.airframe.n_rotors
