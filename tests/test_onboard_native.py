@@ -81,7 +81,7 @@ def test_the_clik_velocity_in_c_equals_the_reference(task: str) -> None:
         blocked += bool(np.any(a == 0.0))
     # the cases this covers: damped solves near the singularity, joints taken off at limits, and
     # the C code answering all but the ill-posed few (a solve whose pivot is within rounding of 0)
-    assert damped >= 20 and blocked >= 50 and refused <= 60, (damped, blocked, refused)
+    assert damped >= 20 and blocked >= 50 and refused <= 40, (damped, blocked, refused)
 
 
 def test_a_task_left_to_too_few_joints_is_answered_by_the_reference() -> None:
@@ -95,6 +95,29 @@ def test_a_task_left_to_too_few_joints_is_answered_by_the_reference() -> None:
     nat.reset(q)
     assert nat._native is not None and not nat._native.velocity(nat.q, x, None, False)
     np.testing.assert_array_equal(nat.velocity(x), ref.velocity(x))
+
+
+def test_an_arm_stretched_against_two_limits_is_solved_in_c() -> None:
+    """q2 at its upper and q3 at its lower limit, both pushed outwards (an arm reaching out, as in
+    the power task): three joints are left, the wrist roll among them, so the 3 x 3 position
+    Jacobian has rank 2 and the reference takes its SVD path (the lost direction dropped). C does
+    the same (one-sided Jacobi) instead of handing the call back."""
+    q = np.array([-7.54007915e-04, 1.55417122e00, -1.55620386e00, 2.95389887e-01, 6.84180133e-04])
+    rng = np.random.default_rng(11)
+    ref, nat = ArmClik(task="pose", native=False), ArmClik(task="pose", native=True)
+    ref.reset(q)
+    nat.reset(q)
+    both = 0
+    for _ in range(200):
+        x = ref.palm() + rng.normal(0.0, 0.05, 3)
+        R = ref.chain.forward(q)[:3, :3] @ Rotation.from_rotvec(rng.normal(0.0, 0.2, 3)).as_matrix()
+        a = ref.velocity_reference(x, R)
+        if a[1] != 0.0 or a[2] != 0.0:
+            continue  # a target these two joints can move toward
+        both += 1
+        assert nat._native is not None and nat._native.velocity(nat.q, x, R, True)
+        assert np.abs(nat.velocity(x, R) - a).max() < TOL
+    assert both >= 20
 
 
 def test_the_mass_model_in_c_equals_the_reference() -> None:

@@ -115,11 +115,69 @@ static double sigma_min_3xn(const double *J, int n) {
   return best;
 }
 
-/* The closed form of arm.py's weighted_pinv for a 3 x n task (n >= 3; damping > 0 when n == 3):
- * P (n x 3) = (solve(J W^-1 J^T + damping^2 I, J W^-1))^T. Returns 1 where the reference would
- * take its SVD path. */
+/* arm.py's weighted_pinv's SVD path for a 3 x n task (n <= 5): with A = J W^-1/2 and its SVD
+ * U S V^T, P (n x 3) = W^-1/2 V diag(s / (s^2 + damping^2)) U^T over the singular values above
+ * 1e-9 (the rest dropped, as the reference does). The SVD by one-sided Jacobi rotations of A's
+ * columns: A V = B with orthogonal columns, s_j = |B_j|, U_j = B_j / s_j. Returns 1 if the
+ * rotations do not converge. */
+static int svd_pinv3(const double *J, int n, const double *w_inv, double damping, double *P) {
+  double B[3][5], V[5][5], wh[5];
+  for (int j = 0; j < n; j++) wh[j] = sqrt(w_inv[j]);
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < n; j++) B[i][j] = J[n * i + j] * wh[j];
+  for (int a = 0; a < n; a++)
+    for (int b = 0; b < n; b++) V[a][b] = a == b ? 1.0 : 0.0;
+  int converged = 0;
+  for (int sweep = 0; sweep < 60 && !converged; sweep++) {
+    converged = 1;
+    for (int p = 0; p < n - 1; p++)
+      for (int q = p + 1; q < n; q++) {
+        double al = 0.0, be = 0.0, ga = 0.0;
+        for (int i = 0; i < 3; i++) {
+          al += B[i][p] * B[i][p];
+          be += B[i][q] * B[i][q];
+          ga += B[i][p] * B[i][q];
+        }
+        if (ga == 0.0 || fabs(ga) <= 1e-15 * sqrt(al * be)) continue;
+        converged = 0;
+        double zeta = (be - al) / (2.0 * ga);
+        double t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+        double c = 1.0 / sqrt(1.0 + t * t), sn = c * t;
+        for (int i = 0; i < 3; i++) {
+          double x = B[i][p], y = B[i][q];
+          B[i][p] = c * x - sn * y;
+          B[i][q] = sn * x + c * y;
+        }
+        for (int i = 0; i < n; i++) {
+          double x = V[i][p], y = V[i][q];
+          V[i][p] = c * x - sn * y;
+          V[i][q] = sn * x + c * y;
+        }
+      }
+  }
+  if (!converged) return 1;
+  double g[5];
+  for (int j = 0; j < n; j++) {
+    double s2 = 0.0;
+    for (int i = 0; i < 3; i++) s2 += B[i][j] * B[i][j];
+    double sv = sqrt(s2);
+    g[j] = sv > 1e-9 ? (sv / (sv * sv + damping * damping)) / sv : 0.0; /* gain / s: U_j = B_j / s */
+  }
+  for (int k = 0; k < n; k++)
+    for (int i = 0; i < 3; i++) {
+      double acc = 0.0;
+      for (int j = 0; j < n; j++) acc += (wh[k] * V[k][j]) * g[j] * B[i][j];
+      P[3 * k + i] = acc;
+    }
+  return 0;
+}
+
+/* arm.py's weighted_pinv for a 3 x n task: the closed form P (n x 3) =
+ * (solve(J W^-1 J^T + damping^2 I, J W^-1))^T where the reference uses it (n > 3, or n == 3 with
+ * damping), else the SVD path. Returns 1 where the closed form's solve is singular to rounding
+ * (the reference then answers with that solve's rounding, which C cannot reproduce). */
 static int wpinv3(const double *J, int n, const double *w_inv, double damping, double *P) {
-  if (n < 3 || (n == 3 && !(damping > 0.0))) return 1;
+  if (n < 3 || (n == 3 && !(damping > 0.0))) return svd_pinv3(J, n, w_inv, damping, P);
   double JW[3 * 8], A[9], X[3 * 8];
   for (int i = 0; i < 3; i++)
     for (int k = 0; k < n; k++) JW[n * i + k] = J[n * i + k] * w_inv[k];
