@@ -212,12 +212,20 @@ def _trace(cmd: Command, stack: OnboardStack) -> np.ndarray:
     )
 
 
-def test_the_whole_stack_in_c_flies_the_same_commands_as_the_reference() -> None:
+@pytest.fixture(scope="module")
+def recorded() -> tuple[ControllerModel, list[tuple[RobotState, OperatorIntent]]]:
+    return _recorded_flight()
+
+
+@pytest.mark.parametrize("mode", ["whole-body", "proposed"])
+def test_the_whole_stack_in_c_flies_the_same_commands_as_the_reference(
+    mode: str, recorded: tuple[ControllerModel, list[tuple[RobotState, OperatorIntent]]]
+) -> None:
     """Both stacks fed the same recorded states and intents: every command and estimate within TOL."""
-    model, flight = _recorded_flight()
+    model, flight = recorded
     traces = {}
     for nat in (False, True):
-        stack = OnboardStack(model, "whole-body", arm_task="pose", native=nat)
+        stack = OnboardStack(model, mode, arm_task="pose", native=nat)  # type: ignore[arg-type]
         assert stack.native == nat
         stack.start(flight[0][0])
         traces[nat] = np.array([_trace(stack.tick(st, it), stack) for st, it in flight])

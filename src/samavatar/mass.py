@@ -124,6 +124,10 @@ class MassModel:
             return F
         return self._frames_reference(q)
 
+    def remember_frames(self, q_lb: Array, F: Array) -> None:
+        """Keep frames computed elsewhere at q_lb (the C attitude law's) as the next call's memo."""
+        self._memo = (np.array(q_lb, dtype=float), F)
+
     def _frames_reference(self, q: Array) -> Array:
         theta = self._theta0 + q
         A = self._K0 + np.cos(theta)[:, None, None] * self._Kc + np.sin(theta)[:, None, None] * self._Ks

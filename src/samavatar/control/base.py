@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -150,6 +150,7 @@ class BaseController:
         self._hold_until = -math.inf
         self.at_rig_wall = False
         self.last_cancelled_B = np.zeros(2)
+        self._native = _native_attitude(self)  # the attitude law in C, beside the mass model's
 
     # -------------------------------------------------------------- altitude / yaw
 
@@ -179,6 +180,33 @@ class BaseController:
 
     def attitude_rates(self, state: RobotState, ref: BaseReferences) -> tuple[float, float]:
         """(roll rate, pitch rate) commands of eq. (DJI_control b)."""
+        nat = self._native
+        if nat is None:
+            return self.attitude_rates_reference(state, ref)
+        cancel = (0.0, 0.0)
+        if self.mode == "whole-body" and self.estimate is not None and self.estimate.valid:
+            cancel = tuple(self._cancelled_torque(state).tolist())
+        x = nat.inp
+        x[0:12] = state.q_lb
+        x[12:21] = state.R_WB.reshape(9)
+        x[21:23] = state.euler_rad[:2]
+        x[23:26] = state.w_B
+        x[26], x[27] = ref.roll_rad, ref.pitch_rad
+        x[42:44] = self.moment_ff_B
+        x[44:46] = cancel
+        F = nat.run()
+        F.flags.writeable = False
+        self.mass_model.remember_frames(state.q_lb, F)  # the hand-force estimate of this tick shares them
+        o = nat.out
+        self.last_feedforward_B = o[3:6].copy()
+        self.last_com_B = o[6:9].copy()
+        self.last_inertia_B = o[9:18].reshape(3, 3).copy()
+        if o[2] != 0.0:
+            self.saturated = True
+        return float(o[0]), float(o[1])
+
+    def attitude_rates_reference(self, state: RobotState, ref: BaseReferences) -> tuple[float, float]:
+        """``attitude_rates`` in numpy: the readable reference of onboard.c's sam_attitude."""
         c, I = self.com_and_inertia(state.q_lb)
         R = state.R_WB
         e3_B = R.T[:, 2] if self.p.exact_gravity_direction else np.array([0.0, 0.0, 1.0])
@@ -242,3 +270,25 @@ class BaseController:
             return AutopilotCommand(frac, ref.roll_rad, ref.pitch_rad, yaw_rate, "angle")
         roll_rate, pitch_rate = self.attitude_rates(state, ref)
         return AutopilotCommand(frac, roll_rate, pitch_rate, yaw_rate, "rate")
+
+
+def _native_attitude(base: BaseController) -> Any:
+    """The attitude law in C on the mass model's C twin (None where the mass model runs numpy)."""
+    nm = base.mass_model._native
+    if nm is None:
+        return None
+    from samavatar.control import native
+
+    nat = native.NativeAttitude(nm)
+    x, m, p = nat.inp, base.model, base.p
+    x[28] = m.com_scale
+    x[29:32] = base._com_offset
+    x[32] = m.mass_scale
+    x[33] = base.mass_kg
+    x[34] = m.robot.g
+    x[35] = 1.0 if p.exact_gravity_direction else 0.0
+    x[36:38] = base._K2
+    x[38:40] = base._B2
+    x[40:42] = base._b
+    x[46] = p.max_tilt_rate_cmd_rad_s
+    return nat

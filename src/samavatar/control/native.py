@@ -69,6 +69,8 @@ def library() -> ctypes.CDLL:
     lib.sam_hands_new.restype = P
     lib.sam_hands_static.argtypes = [P, P, P, P, P, P, ctypes.c_int, P]
     lib.sam_hands_static.restype = ctypes.c_int
+    lib.sam_attitude.argtypes = [P, P, P, P]
+    lib.sam_attitude.restype = None
     lib.sam_observer_step.argtypes = [P, P, P]
     lib.sam_observer_step.restype = ctypes.c_int
     _LIB = lib
@@ -159,6 +161,22 @@ class NativeMass:
         """(21,): CoM (3), inertia about O' (9), about the CoM (9), row major, on frames F."""
         self._eval_fn(self._h.ptr, _addr(F), self._out_addr)
         return self.out
+
+
+class NativeAttitude:
+    """BaseController.attitude_rates in C on a mass model's handle: ``inp`` (47) in, ``out`` (18)
+    and the frames at q_lb (a new read-only array, the mass model's memo) back."""
+
+    def __init__(self, mass: NativeMass) -> None:
+        lib = library()
+        self._fn, self._mass = lib.sam_attitude, mass
+        self.inp, self.out = np.zeros(47), np.zeros(18)
+        self._addrs = (_addr(self.inp), _addr(self.out))
+
+    def run(self) -> np.ndarray:
+        F = np.empty((self._mass.n_frames, 4, 4))
+        self._fn(self._mass._h.ptr, self._addrs[0], _addr(F), self._addrs[1])
+        return F
 
 
 class NativeHands:

@@ -753,3 +753,59 @@ int sam_observer_step(const double *in, double *st, double *out) {
   for (int i = 0; i < 6; i++) out[i] = K[i] * (mom[i] - p0[i] - acc[i]);
   return 0;
 }
+
+/* ------------------------------------------------------------------ the base attitude law */
+
+/* BaseController.attitude_rates (eq. DJI_control b) on a mass model's handle. in (47): q_lb (12),
+ * R_WB (9, row major), roll, pitch (the measured angles), w_B (3), roll_ref, pitch_ref,
+ * com_scale, com_offset (3), mass_scale, mass_kg, g, exact_gravity (0/1), K2 (2), B2 (2), b (2),
+ * moment_ff (2), cancel (2: the whole-body mode's torque taken off, else 0), limit.
+ * out (18): rates (2), saturated (0/1), ff (3), c (3), I (9); the frames at q_lb written to F
+ * (the mass model's, n_frames x 16). */
+void sam_attitude(const void *mass, const double *in, double *F, double *out) {
+  const double *q = in, *R = in + 12, *w = in + 23;
+  double phi = in[21], theta = in[22], roll_ref = in[26], pitch_ref = in[27], com_scale = in[28];
+  const double *off = in + 29;
+  double mass_scale = in[32], m = in[33], g = in[34];
+  int exact = in[35] != 0.0;
+  const double *K2 = in + 36, *B2 = in + 38, *b = in + 40, *mff = in + 42;
+  const double *cancel = in + 44;
+  double lim = in[46];
+  double mp[21];
+  sam_mass_frames(mass, q, F);
+  sam_mass_evaluate(mass, F, mp);
+  double c[3], I[9];
+  for (int i = 0; i < 3; i++) c[i] = mp[i] * com_scale + off[i];
+  for (int k = 0; k < 9; k++) I[k] = mp[3 + k] * mass_scale;
+  double e3[3] = {0.0, 0.0, 1.0};
+  if (exact) {
+    e3[0] = R[6];
+    e3[1] = R[7];
+    e3[2] = R[8];
+  }
+  double mg[3] = {m * g * e3[0], m * g * e3[1], m * g * e3[2]};
+  double ff[3] = {c[1] * mg[2] - c[2] * mg[1], c[2] * mg[0] - c[0] * mg[2], c[0] * mg[1] - c[1] * mg[0]};
+  double err[2] = {phi - roll_ref, theta - pitch_ref};
+  double pd[3];
+  pd[0] = -B2[0] * w[0] - K2[0] * err[0];
+  pd[1] = -B2[1] * w[1] - K2[1] * err[1];
+  pd[2] = 0.0;
+  double Md[3];
+  for (int i = 0; i < 3; i++) {
+    double s = 0.0;
+    for (int k = 0; k < 3; k++) s += I[3 * i + k] * pd[k];
+    Md[i] = ff[i] + s;
+  }
+  Md[0] += mff[0];
+  Md[1] += mff[1];
+  Md[0] -= cancel[0];
+  Md[1] -= cancel[1];
+  double rates[2] = {Md[0] / b[0] + w[0], Md[1] / b[1] + w[1]};
+  out[2] = (fabs(rates[0]) > lim || fabs(rates[1]) > lim) ? 1.0 : 0.0;
+  for (int i = 0; i < 2; i++) out[i] = rates[i] < -lim ? -lim : (rates[i] > lim ? lim : rates[i]);
+  for (int i = 0; i < 3; i++) {
+    out[3 + i] = ff[i];
+    out[6 + i] = c[i];
+  }
+  for (int k = 0; k < 9; k++) out[9 + k] = I[k];
+}
