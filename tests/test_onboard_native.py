@@ -208,6 +208,10 @@ def _trace(cmd: Command, stack: OnboardStack) -> np.ndarray:
             [e.lift_n, float(e.valid)],
             h.force_B.ravel(),
             h.palm_B.ravel(),
+            e.force_sd_W,
+            e.torque_sd_B,
+            e.com_error_B,
+            e.slow_torque_B,
         ]
     )
 

@@ -173,39 +173,78 @@ class WrenchObserver:
         if flown is None:
             return self.estimate
         thrust_cmd, rx, ry = flown
+        if self._native is not None:
+            return self._update_native(
+                t_s, R_WB, v_W, w_B, mass_kg, com_B, inertia_B, tether_n, flown, contact_torque_B, contact_force_W
+            )
         moment_cmd = self.b * (np.array([rx, ry]) - w_B[:2])
         if self._thrust is None or self._moment is None:
             self._thrust, self._moment = thrust_cmd, moment_cmd.copy()
         else:
             self._thrust += self.alpha * (thrust_cmd - self._thrust)
             self._moment += self.alpha * (moment_cmd - self._moment)
-
-        if self._native is not None:
-            nat = self._native
-            x = nat.inp
-            x[0:9] = R_WB.reshape(9)
-            x[9:12] = v_W
-            x[12:15] = w_B
-            x[15] = mass_kg
-            x[16:19] = com_B
-            x[19:28] = inertia_B.reshape(9)
-            x[28] = tether_n
-            x[29] = self._thrust
-            x[30:32] = self._moment
-            self._started = True
-            if not nat.step():
-                return self.estimate
-            r = nat.r.copy()
-            nat.state[49:55] = r  # the residual fed back (the reference's self._r), if kept
-            if not all_finite(r):
-                self.reset()
-                return self.estimate
-        else:
-            r_ref = self._residual_reference(R_WB, v_W, w_B, mass_kg, com_B, inertia_B, tether_n)
-            if r_ref is None:
-                return self.estimate
-            r = r_ref
+        r = self._residual_reference(R_WB, v_W, w_B, mass_kg, com_B, inertia_B, tether_n)
+        if r is None:
+            return self.estimate
         return self._publish(t_s, r, mass_kg, tether_n, contact_torque_B, contact_force_W)
+
+    def _update_native(
+        self,
+        t_s: float,
+        R_WB: Array,
+        v_W: Array,
+        w_B: Array,
+        mass_kg: float,
+        com_B: Array,
+        inertia_B: Array,
+        tether_n: float,
+        flown: tuple[float, float, float],
+        contact_torque_B: Array | None,
+        contact_force_W: Array | None,
+    ) -> WrenchEstimate:
+        """The rest of ``update`` in C (onboard.c's sam_observer_step; the numpy code below it,
+        ``_residual_reference`` and ``_publish``, is its reference)."""
+        nat = self._native
+        x = nat.inp
+        x[0:9] = R_WB.reshape(9)
+        x[9:12] = v_W
+        x[12:15] = w_B
+        x[15] = mass_kg
+        x[16:19] = com_B
+        x[19:28] = inertia_B.reshape(9)
+        x[28] = tether_n
+        x[29:32] = flown
+        if contact_torque_B is None:
+            x[52] = 0.0
+        else:
+            x[49:52] = contact_torque_B
+            x[52] = 1.0
+        self._started = True
+        code = nat.step()
+        if code == 1:  # the first tick: its momentum is p0
+            return self.estimate
+        if code == 2:  # not finite: start again
+            self.reset()
+            return self.estimate
+        o = nat.out
+        r = o[0:6]
+        mg = mass_kg * self.g
+        settled = float(o[16]) >= 3.0 / float(self.K.min())
+        ar = np.abs(r)
+        bounded = float(ar[:3].max()) <= self.p.max_force_n and float(ar[3:5].max()) <= self.p.max_torque_nm
+        est = self.estimate
+        est.t_s = t_s
+        est.force_W = r[:3].copy()
+        est.torque_B = r[3:].copy()
+        est.force_sd_W, est.torque_sd_B = o[6:9].copy(), o[9:12].copy()
+        slow = o[12:15]
+        est.com_error_B = np.array([float(slow[1]) / mg, -float(slow[0]) / mg, 0.0])
+        est.lift_n = float(o[15]) + float(r[2])
+        est.slow_torque_B = slow.copy()
+        est.hands_torque_B = np.zeros(3) if contact_torque_B is None else np.array(contact_torque_B, dtype=float)
+        est.hands_force_W = np.zeros(3) if contact_force_W is None else np.array(contact_force_W, dtype=float)
+        est.valid = settled and bounded
+        return est
 
     def _residual_reference(
         self, R_WB: Array, v_W: Array, w_B: Array, mass_kg: float, com_B: Array, inertia_B: Array, tether_n: float
@@ -309,10 +348,16 @@ def _native_observer(obs: WrenchObserver, native: bool | None) -> Any:
             raise nm.BuildError("the native observer is not available here")
         return None
     nat = nm.NativeObserver()
-    nat.inp[32:35] = obs.l_B
-    nat.inp[35] = obs.g
-    nat.inp[36] = obs.dt
-    nat.inp[37:43] = obs.K
+    x = nat.inp
+    x[32:35] = obs.l_B
+    x[35] = obs.g
+    x[36] = obs.dt
+    x[37:43] = obs.K
+    x[43:45] = obs.b
+    x[45] = obs.alpha
+    x[46] = obs._fluct
+    x[47] = obs._slow
+    x[48] = 1.0 - math.exp(-obs.dt * float(obs.K[2]))
     return nat
 
 

@@ -207,20 +207,20 @@ class NativeHands:
 
 
 class NativeObserver:
-    """WrenchObserver's lumped model and residual in C: ``inp`` (43) in, ``state`` (55) kept."""
+    """WrenchObserver's tick in C: ``inp`` (53) in, ``state`` (77) kept, ``out`` (20) back."""
 
     def __init__(self) -> None:
         lib = library()
         self._fn = lib.sam_observer_step
-        self.inp, self.state, self.r = np.zeros(43), np.zeros(55), np.zeros(6)
-        self._addrs = (_addr(self.inp), _addr(self.state), _addr(self.r))
+        self.inp, self.state, self.out = np.zeros(53), np.zeros(77), np.zeros(20)
+        self._addrs = (_addr(self.inp), _addr(self.state), _addr(self.out))
 
     def reset(self) -> None:
         self.state[:] = 0.0
 
-    def step(self) -> bool:
-        """One tick on ``inp``; True: ``r`` holds the new residual (False: the first tick)."""
-        return self._fn(*self._addrs) == 0
+    def step(self) -> int:
+        """One tick on ``inp``: 0, ``out`` holds the estimate; 1, the first tick; 2, not finite."""
+        return int(self._fn(*self._addrs))
 
 
 def main() -> int:

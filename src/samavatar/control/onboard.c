@@ -666,14 +666,33 @@ int sam_hands_static(const void *handle, const double *Fr, const double *q_lb, c
 
 /* ------------------------------------------------------------- the wrench observer's core */
 
-/* WrenchObserver.update's lumped model and residual, one tick. in: R (9), v_W (3), w_B (3), m,
- * c (3), I (9), tether, thrust [N], moment (2), l_B (3), g, dt, K (6): 43 doubles. st: has_p0,
- * p0 (6), acc (6), prev_M (36), r (6): 55 doubles, updated. out: the new r (6). Returns 1 on the
- * first tick (p0 taken, no residual yet), 0 otherwise. */
+/* WrenchObserver.update, one tick after its command queue (estimation.py: the rotors' lag, the
+ * lumped model and residual, _publish's filters). in (53): R (9), v_W (3), w_B (3), m, c (3),
+ * I (9), tether, the flown command (thrust [N], roll rate, pitch rate), l_B (3), g, dt, K (6),
+ * b (2), alpha (the rotors' lag per tick), fluct, slow, the tether filter's coefficient, the hands'
+ * torque (3), has_hands (0/1). st (77): has_p0, p0 (6), acc (6), prev_M (36), r (6), has_lag,
+ * thrust, moment (2), mean (6), var (6), slow torque (3), has_tlp, tether_lp, running_s; updated.
+ * out (20): r (6), its sd (6), slow torque (3), tether_lp, running_s. Returns 1 on the first tick
+ * (p0 taken, nothing published), 2 if the residual is not finite (the caller resets), 0 else. */
 int sam_observer_step(const double *in, double *st, double *out) {
   const double *R = in, *v = in + 9, *w = in + 12, *c = in + 16, *I = in + 19;
-  double m = in[15], tether = in[28], thrust = in[29], l3 = in[34], g = in[35], dt = in[36];
-  const double *mom2 = in + 30, *K = in + 37; /* in[32], in[33]: l_B's x and y, zero */
+  double m = in[15], tether = in[28], l3 = in[34], g = in[35], dt = in[36];
+  const double *K = in + 37, *bgain = in + 43; /* in[32], in[33]: l_B's x and y, zero */
+  double alpha = in[45];
+  /* the rotors' lag on the flown command: M = b (w_d - w) */
+  double *lag = st + 55, *mom2 = st + 57;
+  double mc[2] = {bgain[0] * (in[30] - w[0]), bgain[1] * (in[31] - w[1])};
+  if (lag[0] == 0.0) {
+    lag[0] = 1.0;
+    lag[1] = in[29];
+    mom2[0] = mc[0];
+    mom2[1] = mc[1];
+  } else {
+    lag[1] += alpha * (in[29] - lag[1]);
+    mom2[0] += alpha * (mc[0] - mom2[0]);
+    mom2[1] += alpha * (mc[1] - mom2[1]);
+  }
+  double thrust = lag[1];
   /* M = [m I, -m R S(c); m S(c) R^T, I_B] */
   double Sc[9] = {0.0, -c[2], c[1], c[2], 0.0, -c[0], -c[1], c[0], 0.0};
   double M[36] = {0};
@@ -750,7 +769,39 @@ int sam_observer_step(const double *in, double *st, double *out) {
     acc[i] += (W[i] - bias[i] + r[i]) * dt + dm;
   }
   memcpy(prevM, M, sizeof M);
-  for (int i = 0; i < 6; i++) out[i] = K[i] * (mom[i] - p0[i] - acc[i]);
+  double rn[6];
+  for (int i = 0; i < 6; i++) {
+    rn[i] = K[i] * (mom[i] - p0[i] - acc[i]);
+    if (!isfinite(rn[i])) return 2;
+  }
+  memcpy(r, rn, sizeof rn);
+  /* _publish: the fluctuation, the slow torque, the tether's filter */
+  double *mean = st + 59, *var = st + 65, *slow = st + 71, *tlp = st + 74, *running = st + 76;
+  double a = in[46], ks = in[47], kt = in[48];
+  const double *hands = in + 49;
+  int has_hands = in[52] != 0.0;
+  running[0] += dt;
+  for (int i = 0; i < 6; i++) {
+    mean[i] += a * (rn[i] - mean[i]);
+    double d = rn[i] - mean[i];
+    var[i] += a * (d * d - var[i]);
+  }
+  for (int i = 0; i < 3; i++) {
+    double rest = has_hands ? rn[3 + i] - hands[i] : rn[3 + i];
+    slow[i] += ks * (rest - slow[i]);
+  }
+  if (tlp[0] == 0.0) {
+    tlp[0] = 1.0;
+    tlp[1] = tether;
+  }
+  tlp[1] += kt * (tether - tlp[1]);
+  for (int i = 0; i < 6; i++) {
+    out[i] = rn[i];
+    out[6 + i] = sqrt(var[i] > 0.0 ? var[i] : 0.0);
+  }
+  for (int i = 0; i < 3; i++) out[12 + i] = slow[i];
+  out[15] = tlp[1];
+  out[16] = running[0];
   return 0;
 }
 
