@@ -13,19 +13,23 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from samavatar.control import native
 from samavatar.control.arm import ArmClik
 from samavatar.control.base import ControllerModel
 from samavatar.control.estimation import HandForceEstimator
+from samavatar.control.health import Health, HealthMonitor
 from samavatar.control.planner import OperatorIntent
 from samavatar.control.stack import OnboardStack
-from samavatar.interfaces import Command, RobotState
+from samavatar.interfaces import Command, RobotState, zeros_state
 from samavatar.mass import MassModel
-from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT
+from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT, POSES
 from samavatar.sim.simulator import Simulator
 from samavatar.tendons import tendon_pinv
+from tests.test_health import hostile_state
 
 if not native.available(verbose=False):
     if os.environ.get("CI"):  # CI installs a compiler: C numerics that do not build are a failure there
@@ -269,3 +273,65 @@ def test_samavatar_native_0_runs_the_onboard_reference() -> None:
     env = {**os.environ, "SAMAVATAR_NATIVE": "0"}
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120, check=True)
     assert r.stdout.strip() == "False" and r.stderr == ""
+
+
+def _health_view(h: Health) -> tuple[object, ...]:
+    s = h.state
+    return (
+        sorted(h.active),
+        list(h.arms_ok),
+        h.head_ok,
+        s.q_lb.tolist(),
+        s.dq_lb.tolist(),
+        s.q_motors_rad.tolist(),
+    )
+
+
+def test_the_joint_checks_in_c_name_the_same_faults_as_the_reference() -> None:
+    """Two monitors, one with the joints' numbers in C, fed the same readings: an encoder stuck
+    while its motors move, a NaN joint, one out of its range, a stalled arm motor, a head reading
+    gone, then good again; the same faults, the same safe joints, tick by tick."""
+    from samavatar.tendons import motors_from_joints
+
+    mons = [HealthMonitor(DEFAULT_ROBOT, 147.1, native=nat) for nat in (False, True)]
+    assert mons[1].native and not mons[0].native
+    home = np.array(POSES["home"], dtype=float)
+    refs = np.concatenate([motors_from_joints(home[:5]), motors_from_joints(home[5:10])])
+    seen: set[str] = set()
+    for k in range(120):
+        t = 0.01 * k
+        q = home + 0.05 * np.sin(0.1 * k + np.arange(12))
+        qm = np.concatenate([motors_from_joints(q[:5]), motors_from_joints(q[5:10]), q[10:12]])
+        r = np.concatenate([motors_from_joints(q[:5]), motors_from_joints(q[5:10])])
+        if 20 <= k < 35:
+            q[2] = home[2]  # the left elbow's encoder stuck, its motors moving
+        if k == 40:
+            q[6] = np.nan
+        if k == 50:
+            q[11] = 5.0  # the neck beyond its range
+        if 60 <= k < 75:
+            qm[7] = refs[7] - 0.04  # a right-arm motor stalled just beyond motor_stall_error_rad (0.03)
+            r[7] = refs[7]
+        views = []
+        for mon in mons:
+            s = zeros_state(t)
+            s.p_W = np.array([0.0, 0.0, 1.5])
+            s.q_lb, s.q_motors_rad, s.tether_tension_n = q.copy(), qm.copy(), 147.1
+            s.dq_lb = np.full(12, 0.01)
+            s.w_B = np.array([0.001, -0.002, 0.0005 + 1e-6 * k])
+            if k == 90:
+                s.q_motors_rad = None  # type: ignore[assignment]  # the motor readings gone: the Python path runs
+            views.append(_health_view(mon.check(s, r.copy(), np.zeros(2))))
+        assert views[0] == views[1], k
+        seen |= set(views[0][0])  # type: ignore[arg-type]
+    assert {"encoder_left", "encoder_right", "encoder_head", "motor_stalled_right"} <= seen, seen
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(hostile_state(), min_size=1, max_size=12))
+def test_hostile_readings_get_the_same_health_in_c_and_in_numpy(seq: list[RobotState]) -> None:
+    mons = [HealthMonitor(DEFAULT_ROBOT, 147.1, native=nat) for nat in (False, True)]
+    refs = np.zeros(12)
+    for s in seq:
+        a, b = (_health_view(m.check(s, refs, np.zeros(2))) for m in mons)
+        assert a == b

@@ -44,6 +44,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -154,7 +155,10 @@ class HealthMonitor:
         robot: RobotParams,
         tether_force_n: float,
         params: HealthParams = DEFAULT_CONTROL.health,
+        native: bool | None = False,
     ) -> None:
+        """``native``: the joints' numbers in C (samavatar.control.native): True, or None where it
+        builds (the onboard stack's choice); False, the default: numpy."""
         self.p = params
         self.robot = robot
         self.tether_force_n = float(tether_force_n)
@@ -169,7 +173,12 @@ class HealthMonitor:
         self.active: dict[str, float] = {}
         self.first_seen: dict[str, float] = {}
         self.events: list[tuple[float, str]] = []
+        self._native = _native_joints(self, native)
         self.reset()
+
+    @property
+    def native(self) -> bool:
+        return self._native is not None
 
     def reset(self) -> None:
         p = self.p
@@ -436,10 +445,26 @@ class HealthMonitor:
     def _check_joints(
         self, state: RobotState, h: Health, now: dict[str, float], t_s: float, motor_refs: Array | None
     ) -> None:
-        p, safe = self.p, h.state
+        p = self.p
         q = _raw(getattr(state, "q_lb", None), 12)  # per joint: one bad reading spoils only its part
         dq = vector(getattr(state, "dq_lb", None), 12)
         qm = vector(getattr(state, "q_motors_rad", None), 14)
+        refs = vector(motor_refs, 12)
+        nat = self._native
+        if (
+            nat is not None
+            and q is not None
+            and qm is not None
+            and refs is not None
+            and self._last_qlb is not None
+            and self._last_motor_side is not None
+            and self._last_motors is not None
+        ):  # the usual case, in C (onboard.c's sam_joints_check; the code below is its reference)
+            any_bad = nat.check(self, q, qm, refs)
+            o = nat.out
+            self._joint_parts(h, now, t_s, q, dq, qm, o[0:12] != 0.0, o[12:24], any_bad)
+            self._stalls(h, now, t_s, (o[24:36] != 0.0).tolist())
+            return
         # what the motors say the joints are (no load): F q_m for the arms, the neck motors directly
         motor_side = None
         if qm is not None:
@@ -456,17 +481,38 @@ class HealthMonitor:
                 bad |= (self._enc_runs >= p.encoder_stuck_ticks) & (self._enc_motion > p.encoder_stuck_motion_rad)
             self._last_qlb = q.copy()
         self._last_motor_side = motor_side.copy() if motor_side is not None else None
-        parts = (slice(0, 5), slice(5, 10), slice(10, 12))
-        motor_parts = (slice(0, 6), slice(6, 12), slice(12, 14))
-        any_bad = bool(bad.any()) or qm is None
+        self._joint_parts(h, now, t_s, q, dq, qm, bad, motor_side, bool(bad.any()) or qm is None)
+        # stalled arm motors: far from the reference and not moving
+        if qm is not None and refs is not None:
+            moved = np.abs(qm[:12] - self._last_motors) if self._last_motors is not None else np.full(12, np.inf)
+            stalled = (np.abs(refs - qm[:12]) > p.motor_stall_error_rad) & (moved < 1e-5)
+            self._stalls(h, now, t_s, stalled.tolist())
+        if qm is not None:
+            self._last_motors = qm[:12].copy()
+
+    def _joint_parts(
+        self,
+        h: Health,
+        now: dict[str, float],
+        t_s: float,
+        q: Array | None,
+        dq: Array | None,
+        qm: Array | None,
+        bad: Array,
+        motor_side: Array | None,
+        any_bad: bool,
+    ) -> None:
+        """The safe joints of each part (left arm, right arm, head), and a fault for a bad one."""
+        safe = h.state
         if not any_bad and q is not None and qm is not None:  # the usual case: copy and go on
             safe.q_lb[:] = q
             if dq is not None:
                 safe.dq_lb[:] = dq
             safe.q_motors_rad[:] = qm
+            return
+        parts = (slice(0, 5), slice(5, 10), slice(10, 12))
+        motor_parts = (slice(0, 6), slice(6, 12), slice(12, 14))
         for k, name in enumerate(PARTS):
-            if not any_bad:
-                break
             sl = parts[k]
             part_bad = bool(bad[sl].any()) or qm is None
             if part_bad:
@@ -489,19 +535,14 @@ class HealthMonitor:
                     safe.dq_lb[sl] = dq[sl]
             if qm is not None:
                 safe.q_motors_rad[motor_parts[k]] = qm[motor_parts[k]]
-        # stalled arm motors: far from the reference and not moving
-        refs = vector(motor_refs, 12)
-        if qm is not None and refs is not None:
-            moved = np.abs(qm[:12] - self._last_motors) if self._last_motors is not None else np.full(12, np.inf)
-            stalled = (np.abs(refs - qm[:12]) > p.motor_stall_error_rad) & (moved < 1e-5)
-            flags = stalled.tolist()
-            for side, name in enumerate(("left", "right")):
-                stuck = any(flags[6 * side : 6 * side + 6])
-                if self._stall[side](stuck):
-                    h.arms_ok[side] = False
-                    self._raise(t_s, f"motor_stalled_{name}", "an arm motor does not follow its reference", now)
-        if qm is not None:
-            self._last_motors = qm[:12].copy()
+
+    def _stalls(self, h: Health, now: dict[str, float], t_s: float, flags: list[bool]) -> None:
+        """An arm whose motor stays far from its reference without moving, some ticks in a row."""
+        for side, name in enumerate(("left", "right")):
+            stuck = any(flags[6 * side : 6 * side + 6])
+            if self._stall[side](stuck):
+                h.arms_ok[side] = False
+                self._raise(t_s, f"motor_stalled_{name}", "an arm motor does not follow its reference", now)
 
     def _check_rotors(self, state: RobotState, h: Health, now: dict[str, float], t_s: float) -> None:
         p = self.p
@@ -574,3 +615,24 @@ class HealthMonitor:
             elif self._overload(x > f_t + p.tether_overload_n):
                 self._raise(t_s, "tether_overload", f"rope force {x:.0f} N, nominal {f_t:.0f} N", now)
                 h.tether = "overload"
+
+
+def _native_joints(monitor: HealthMonitor, native: bool | None) -> Any:
+    if native is False:
+        return None
+    from samavatar.control import native as nm
+
+    if not nm.available():
+        if native:
+            raise nm.BuildError("the native joint check is not available here")
+        return None
+    p = monitor.p
+    consts = np.concatenate(
+        [
+            monitor.q_lo,
+            monitor.q_hi,
+            monitor.F.ravel(),
+            [p.encoder_stuck_ticks, p.encoder_stuck_motion_rad, p.motor_stall_error_rad],
+        ]
+    )
+    return nm.NativeJoints(consts)

@@ -69,6 +69,10 @@ def library() -> ctypes.CDLL:
     lib.sam_hands_new.restype = P
     lib.sam_hands_static.argtypes = [P, P, P, P, P, P, ctypes.c_int, P]
     lib.sam_hands_static.restype = ctypes.c_int
+    lib.sam_joints_new.argtypes = [P]
+    lib.sam_joints_new.restype = P
+    lib.sam_joints_check.argtypes = [P, P, P, P, P, P]
+    lib.sam_joints_check.restype = ctypes.c_int
     lib.sam_attitude.argtypes = [P, P, P, P]
     lib.sam_attitude.restype = None
     lib.sam_observer_step.argtypes = [P, P, P]
@@ -204,6 +208,38 @@ class NativeHands:
         self.g[:] = g
         self.local.reshape(-1)[: 2 * nk * 3] = local.reshape(-1)  # (2, nk, 3), packed
         return self._fn(self._h.ptr, _addr(F), *self._addrs, nk, self._out) == 0
+
+
+class NativeJoints:
+    """HealthMonitor._check_joints' numbers in C. The monitor's joint state (last readings, stuck
+    runs, last motors) lives in ``st``; the monitor's attributes are views of it after a call (its
+    Python path may rebind them: the next call copies them back in)."""
+
+    NAMES = ("_last_qlb", "_last_motor_side", "_enc_runs", "_enc_motion", "_last_motors")
+
+    def __init__(self, consts: np.ndarray) -> None:
+        lib = library()
+        c = np.ascontiguousarray(consts, dtype=np.float64)
+        if c.shape != (57,):
+            raise ValueError(f"joint-check constants must have shape (57,), got {c.shape}")
+        self._h = _Handle(lib, lib.sam_joints_new(_addr(c)))
+        self._fn = lib.sam_joints_check
+        self.q, self.qm, self.refs = np.zeros(12), np.zeros(14), np.zeros(12)
+        self.st, self.out = np.zeros(60), np.zeros(36)
+        self.views = [self.st[12 * k : 12 * k + 12] for k in range(5)]
+        self._addrs = tuple(_addr(a) for a in (self.q, self.qm, self.refs, self.st, self.out))
+
+    def check(self, monitor: Any, q: np.ndarray, qm: np.ndarray, refs: np.ndarray) -> bool:
+        """One tick's numbers; True: a joint is bad (``out``: bad, motor side, stalled)."""
+        for name, view in zip(self.NAMES, self.views, strict=True):
+            cur = getattr(monitor, name)
+            if cur is not view:
+                view[:] = cur
+                setattr(monitor, name, view)
+        self.q[:] = q
+        self.qm[:] = qm
+        self.refs[:] = refs
+        return bool(self._fn(self._h.ptr, *self._addrs))
 
 
 class NativeObserver:

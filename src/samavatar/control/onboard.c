@@ -860,3 +860,61 @@ void sam_attitude(const void *mass, const double *in, double *F, double *out) {
   }
   for (int k = 0; k < 9; k++) out[9 + k] = I[k];
 }
+
+/* ------------------------------------------------------------------- the joints' health */
+
+typedef struct {
+  double lo[12], hi[12], F[5][6];
+  double stuck_ticks, stuck_motion, stall_error;
+} sam_joints;
+
+/* doubles: lo (12), hi (12), F (5 x 6), stuck_ticks, stuck_motion, stall_error: 57. */
+void *sam_joints_new(const double *d) {
+  sam_joints *h = calloc(1, sizeof *h);
+  if (!h) return NULL;
+  memcpy(h->lo, d, 12 * sizeof(double));
+  memcpy(h->hi, d + 12, 12 * sizeof(double));
+  memcpy(h->F, d + 24, 30 * sizeof(double));
+  h->stuck_ticks = d[54];
+  h->stuck_motion = d[55];
+  h->stall_error = d[56];
+  return h;
+}
+
+/* HealthMonitor._check_joints' numbers in the usual case (every reading there, last tick's kept):
+ * q (12, may be non-finite), qm (14, finite), refs (12, finite). st (60): last q (12), last
+ * motor-side joints (12), stuck runs (12), motion while stuck (12), last arm motors (12); updated.
+ * out (36): bad (12, 0/1), the motor-side joints (F q_m of each arm, then the neck motors: 12),
+ * stalled (12, 0/1). Returns whether any joint is bad. */
+int sam_joints_check(const void *handle, const double *q, const double *qm, const double *refs, double *st,
+                     double *out) {
+  const sam_joints *h = handle;
+  double *last_q = st, *last_ms = st + 12, *runs = st + 24, *motion = st + 36, *last_m = st + 48;
+  double *bad = out, *ms = out + 12, *stalled = out + 24;
+  for (int s = 0; s < 2; s++)
+    for (int j = 0; j < 5; j++) {
+      double acc = 0.0;
+      for (int k = 0; k < 6; k++) acc += h->F[j][k] * qm[6 * s + k];
+      ms[5 * s + j] = acc;
+    }
+  ms[10] = qm[12];
+  ms[11] = qm[13];
+  int any = 0;
+  for (int i = 0; i < 12; i++) {
+    int b = !isfinite(q[i]) || q[i] < h->lo[i] || q[i] > h->hi[i];
+    int same = q[i] == last_q[i];
+    runs[i] = same ? runs[i] + 1.0 : 0.0;
+    motion[i] = same ? motion[i] + fabs(ms[i] - last_ms[i]) : 0.0;
+    b = b || (runs[i] >= h->stuck_ticks && motion[i] > h->stuck_motion);
+    bad[i] = b ? 1.0 : 0.0;
+    any |= b;
+    last_q[i] = q[i];
+  }
+  memcpy(last_ms, ms, 12 * sizeof(double));
+  for (int i = 0; i < 12; i++) {
+    double moved = fabs(qm[i] - last_m[i]);
+    stalled[i] = (fabs(refs[i] - qm[i]) > h->stall_error && moved < 1e-5) ? 1.0 : 0.0;
+    last_m[i] = qm[i];
+  }
+  return any;
+}

@@ -76,7 +76,7 @@ class OnboardStack:
         self.hands = HandCommand(params.planner.max_closure_rate_1_s)
         self.planner = Planner(robot, params.planner)
         self.supervisor = Supervisor(params.supervisor)
-        self.health = HealthMonitor(robot, model.tether_force_n, params.health)
+        self.health = HealthMonitor(robot, model.tether_force_n, params.health, native)
         self.model = model
         self._nominal_tether_n = model.tether_force_n  # before any tare
         self.n_rotors = robot.airframe.n_rotors
@@ -107,7 +107,7 @@ class OnboardStack:
     @property
     def native(self) -> bool:
         """Whether the numerics run in C (the CLIK, the mass model, both estimators)."""
-        parts = (*self.arms, self.base.mass_model, self.observer, self.hand_forces)
+        parts = (*self.arms, self.base.mass_model, self.observer, self.hand_forces, self.health)
         return all(p.native for p in parts)
 
     def start(self, state: RobotState, fly: bool = True) -> None:
