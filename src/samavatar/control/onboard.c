@@ -918,3 +918,41 @@ int sam_joints_check(const void *handle, const double *q, const double *qm, cons
   }
   return any;
 }
+
+/* ------------------------------------------------------------------- the rotors' health */
+
+/* HealthMonitor._check_rotors' numbers: n rotors (<= 8), speed and throttle (finite). in:
+ * speed (8), cmd (8), t_s, tau, floor (sqrt of rotor_min_median), out_ratio, stuck_speed,
+ * stuck_margin: 22. st: has_lag, rotor_t, lag (8): 10; updated. out: clipped throttle (8),
+ * ratio (8), out (8), weak (8), stuck (8): 40 (flags 0/1). Returns the flags' union as bits:
+ * 1 any out, 2 any weak, 4 any stuck. */
+int sam_rotors_check(int n, const double *in, double *st, double *out) {
+  if (n < 1 || n > 8) return -1;
+  const double *speed = in, *cmd = in + 8;
+  double t = in[16], tau = in[17], floor_ = in[18], out_ratio = in[19], stuck_speed = in[20], margin = in[21];
+  double *lag = st + 2, *cm = out, *ratio = out + 8, *fo = out + 16, *fw = out + 24, *fs = out + 32;
+  for (int k = 0; k < n; k++) cm[k] = cmd[k] < 0.0 ? 0.0 : (cmd[k] > 1.0 ? 1.0 : cmd[k]);
+  if (st[0] == 0.0) {
+    for (int k = 0; k < n; k++) lag[k] = cm[k];
+    st[0] = 1.0;
+  } else if (t > st[1]) {
+    double dt = t - st[1];
+    double a = 1.0 - exp(-(dt < 1.0 ? dt : 1.0) / tau);
+    for (int k = 0; k < n; k++) lag[k] = lag[k] + a * (cm[k] - lag[k]);
+  }
+  st[1] = t;
+  int bits = 0;
+  for (int k = 0; k < n; k++) {
+    double e = sqrt(lag[k]);
+    int loaded = e > floor_;
+    ratio[k] = loaded ? speed[k] / (e > 1e-9 ? e : 1e-9) : 1.0;
+    int o = loaded && ratio[k] < out_ratio;
+    int w = loaded && ratio[k] < 0.8 && !o;
+    int s = speed[k] > stuck_speed && speed[k] > e + margin;
+    fo[k] = o;
+    fw[k] = w;
+    fs[k] = s;
+    bits |= (o ? 1 : 0) | (w ? 2 : 0) | (s ? 4 : 0);
+  }
+  return bits;
+}
