@@ -18,6 +18,7 @@ import subprocess
 import sys
 import sysconfig
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 
@@ -62,3 +63,17 @@ def compile_library(stem: str, files: dict[str, str], main: str, args: list[str]
             raise BuildError(f"{Path(cc).name} failed: {res.stderr.strip()[:400]}")
         os.replace(so, out)  # atomic: another process may be building the same library
     return out
+
+
+def build_main(what: str, build: Callable[[], Path], errors: tuple[type[Exception], ...], instead: str) -> int:
+    """The ``python -m`` entry of a native part: build it and print where, or why not (stderr,
+    saying what runs ``instead``); off with ``SAMAVATAR_NATIVE=0``. Always 0: a machine without a
+    compiler still runs the reference."""
+    if os.environ.get("SAMAVATAR_NATIVE", "1") == "0":
+        print(f"{what}: off (SAMAVATAR_NATIVE=0)")
+        return 0
+    try:
+        print(f"{what}: {build()}")
+    except errors as exc:
+        print(f"{what} unavailable ({exc}): {instead}", file=sys.stderr)
+    return 0

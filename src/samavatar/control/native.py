@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from samavatar.cbuild import BuildError, compile_library
+from samavatar.cbuild import BuildError, build_main, compile_library
 
 P = ctypes.c_void_p
 CLIK_CONSTS = 264
@@ -289,14 +289,7 @@ class NativeObserver:
 
 def main() -> int:
     """``python -m samavatar.control.native``: build the library (or say why not)."""
-    if os.environ.get("SAMAVATAR_NATIVE", "1") == "0":
-        print("native onboard numerics: off (SAMAVATAR_NATIVE=0)")
-        return 0
-    try:
-        print(f"native onboard numerics: {build()}")
-    except BuildError as exc:
-        print(f"native onboard numerics unavailable ({exc}): the stack runs the numpy reference", file=sys.stderr)
-    return 0
+    return build_main("native onboard numerics", build, (BuildError,), "the stack runs the numpy reference")
 
 
 if __name__ == "__main__":

@@ -42,7 +42,7 @@ from typing import TYPE_CHECKING, Any
 import mujoco
 import numpy as np
 
-from samavatar.cbuild import BuildError, compile_library
+from samavatar.cbuild import BuildError, build_main, compile_library
 
 if TYPE_CHECKING:
     from samavatar.sim.simulator import Simulator
@@ -458,14 +458,7 @@ def _command_values(c: Any) -> tuple[float, ...]:
 
 def main() -> int:
     """``python -m samavatar.sim.native``: build the library (or say why not)."""
-    if os.environ.get("SAMAVATAR_NATIVE", "1") == "0":
-        print("native inner loops: off (SAMAVATAR_NATIVE=0)")
-        return 0
-    try:
-        print(f"native inner loops: {build()}")
-    except NativeUnavailableError as exc:
-        print(f"native inner loops unavailable ({exc}): the simulator runs the Python reference", file=sys.stderr)
-    return 0
+    return build_main("native inner loops", build, (NativeUnavailableError,), "the simulator runs the Python reference")
 
 
 if __name__ == "__main__":
