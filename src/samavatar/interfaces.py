@@ -79,7 +79,8 @@ class RobotState:
         key = q.tobytes() if type(q) is np.ndarray else None
         cached = self.__dict__.get("_R_WB")
         if key is not None and cached is not None and cached[0] == key:
-            return cached[1].copy()
+            out: Array = cached[1].copy()
+            return out
         R = rotation_from_quat(q)
         if key is not None:
             self.__dict__["_R_WB"] = (key, R.copy())

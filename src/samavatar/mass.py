@@ -118,7 +118,7 @@ class MassModel:
         if self._memo is not None and np.array_equal(self._memo[0], q):
             return self._memo[1]  # the base law and the hand-force estimate of one tick share them
         if self._native is not None:
-            F = self._native.frames(q)
+            F: Array = self._native.frames(q)
             F.flags.writeable = False
             self._memo = (q.copy(), F)
             return F

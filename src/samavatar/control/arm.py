@@ -28,6 +28,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
+from samavatar.cbuild import BuildError
 from samavatar.control import native as native_mod
 from samavatar.geometry import Array, as_vector, cross_rows
 from samavatar.kinematics import DHChain
@@ -98,7 +99,7 @@ class ArmClik:
         # the same velocity in C (samavatar.control.native); None: where it builds
         self._native = _native_clik(self) if native is not False else None
         if native and self._native is None:
-            raise native_mod.BuildError("the native CLIK is not available here")
+            raise BuildError("the native CLIK is not available here")
 
     @property
     def native(self) -> bool:

@@ -48,6 +48,7 @@ from typing import Any
 
 import numpy as np
 
+from samavatar.cbuild import BuildError
 from samavatar.geometry import Array, all_finite, cross_rows, skew
 from samavatar.interfaces import AutopilotCommand
 from samavatar.mass import MassModel
@@ -330,7 +331,7 @@ def _native_hands(est: HandForceEstimator, native: bool | None) -> Any:
 
     if not nm.available():
         if native:
-            raise nm.BuildError("the native hand-force estimate is not available here")
+            raise BuildError("the native hand-force estimate is not available here")
         return None
     d = np.concatenate(
         [est.masses, est.com_local.ravel(), est._mass_beyond, est.K, est.F.ravel(), [est.p.hand_localise_min_n]]
@@ -345,7 +346,7 @@ def _native_observer(obs: WrenchObserver, native: bool | None) -> Any:
 
     if not nm.available():
         if native:
-            raise nm.BuildError("the native observer is not available here")
+            raise BuildError("the native observer is not available here")
         return None
     nat = nm.NativeObserver()
     x = nat.inp

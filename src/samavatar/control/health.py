@@ -48,6 +48,7 @@ from typing import Any
 
 import numpy as np
 
+from samavatar.cbuild import BuildError
 from samavatar.geometry import Array
 from samavatar.interfaces import RobotState
 from samavatar.params import DEFAULT_CONTROL, HealthParams, RobotParams
@@ -650,7 +651,7 @@ def _native_joints(monitor: HealthMonitor, native: bool | None) -> Any:
 
     if not nm.available():
         if native:
-            raise nm.BuildError("the native joint check is not available here")
+            raise BuildError("the native joint check is not available here")
         return None
     p = monitor.p
     consts = np.concatenate(

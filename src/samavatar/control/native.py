@@ -139,7 +139,7 @@ class NativeClik:
         if pose:
             self.R_d[:] = R_d
         h, a, b, c = self._args
-        return self._fn(h, a, b, c, 1 if pose else 0, *self._out) == 0
+        return bool(self._fn(h, a, b, c, 1 if pose else 0, *self._out) == 0)
 
 
 class NativeMass:
@@ -209,7 +209,7 @@ class NativeHands:
         self.qm[: qm.shape[0]] = qm
         self.g[:] = g
         self.local.reshape(-1)[: 2 * nk * 3] = local.reshape(-1)  # (2, nk, 3), packed
-        return self._fn(self._h.ptr, _addr(F), *self._addrs, nk, self._out) == 0
+        return bool(self._fn(self._h.ptr, _addr(F), *self._addrs, nk, self._out) == 0)
 
 
 class NativeJoints:

@@ -107,8 +107,10 @@ class OnboardStack:
     @property
     def native(self) -> bool:
         """Whether the numerics run in C (the CLIK, the mass model, both estimators)."""
-        parts = (*self.arms, self.base.mass_model, self.observer, self.hand_forces, self.health)
-        return all(p.native for p in parts)
+        return all(
+            [*(a.native for a in self.arms), self.base.mass_model.native, self.observer.native]
+            + [self.hand_forces.native, self.health.native]
+        )
 
     def start(self, state: RobotState, fly: bool = True) -> None:
         """Take the current state as the starting references (and arm, unless ``fly`` is False)."""
