@@ -201,7 +201,7 @@ class ArmClik:
     def step(self, x_d: ArrayLike, R_d: ArrayLike | None = None) -> Array:
         """One control period: integrate dq_ad and return the new q_ad (5,)."""
         dq = self.velocity(x_d, R_d)
-        self.q = np.clip(self.q + dq * self.dt, self.q_min, self.q_max)
+        self.q = np.minimum(np.maximum(self.q + dq * self.dt, self.q_min), self.q_max)  # np.clip, cheaper
         return self.q.copy()
 
     def motors(self, q_ad: ArrayLike | None = None) -> Array:

@@ -26,7 +26,7 @@ class HeadIK:
 
     def joints(self, yaw_rad: float, pitch_rad: float) -> Array:
         q = np.array([-float(yaw_rad), float(pitch_rad) - self.tilt_offset])
-        out: Array = np.clip(q, self.q_min, self.q_max)
+        out: Array = np.minimum(np.maximum(q, self.q_min), self.q_max)  # np.clip, cheaper on two
         return out
 
     def view(self, q: Array) -> tuple[float, float]:

@@ -464,13 +464,13 @@ class OnboardStack:
             head = vector(cmd.head_rad, 2)
             if head is None:
                 bad.append("head_rad")
-            cmd.head_rad = None if head is None else np.clip(head, self.head.q_min, self.head.q_max)
+            cmd.head_rad = None if head is None else np.minimum(np.maximum(head, self.head.q_min), self.head.q_max)
         if cmd.hand_closure is not None:
             hands = vector(cmd.hand_closure, 2)
             if hands is None:
                 bad.append("hand_closure")
                 hands = self._last_closure.copy()
-            cmd.hand_closure = np.clip(hands, 0.0, 1.0)
+            cmd.hand_closure = np.minimum(np.maximum(hands, 0.0), 1.0)  # np.clip, cheaper on two
             self._last_closure = cmd.hand_closure.copy()
         if bad:
             self.blocked += 1

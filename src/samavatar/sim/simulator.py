@@ -30,7 +30,7 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike
 
-from samavatar.geometry import Array, euler_from_rotation
+from samavatar.geometry import Array, all_finite, euler_from_rotation
 from samavatar.interfaces import AutopilotCommand, Command, RobotState
 from samavatar.params import DEFAULT_SIM, POSES, RobotParams, SimParams
 from samavatar.sim.autopilot import DJIAutopilot
@@ -225,6 +225,8 @@ class Simulator:
         """The tether force the design gives (the controller's F_t); the plant's may differ."""
         self.scene = self.world.scene
         self.robot = self.world.robot
+        self._head_lo = np.array(self.robot.head.chain.q_min_rad, dtype=float)
+        self._head_hi = np.array(self.robot.head.chain.q_max_rad, dtype=float)
         self.sim = self.world.sim
         self.model = self.world.model
         self.data = mujoco.MjData(self.model)
@@ -550,7 +552,7 @@ class Simulator:
         if v.shape != (n,):
             self.rejections[f"{name}: shape {v.shape} is not ({n},)"] += 1
             return None
-        if not np.all(np.isfinite(v)):
+        if not all_finite(v):
             self.rejections[f"{name}: not finite"] += 1
             return None
         return v
@@ -566,13 +568,14 @@ class Simulator:
                 self.servos.ref[6 * side : 6 * side + 6] = v
         head = self._vector("head_rad", cmd.head_rad, 2)
         if head is not None:
-            lo, hi = self.robot.head.chain.q_min_rad, self.robot.head.chain.q_max_rad
-            self.servos.ref[12:14] = np.clip(head, lo, hi)
+            self.servos.ref[12:14] = np.minimum(np.maximum(head, self._head_lo), self._head_hi)  # np.clip
         hands = self._vector("hand_closure", cmd.hand_closure, 2)
         if hands is not None:
-            if np.any(hands < 0.0) or np.any(hands > 1.0):
+            lo, hi = float(hands.min()), float(hands.max())
+            if lo < 0.0 or hi > 1.0:
                 self.rejections["hand_closure: out of [0, 1]"] += 1
-            self._hand_target[:] = np.clip(hands, 0.0, 1.0)
+                hands = np.minimum(np.maximum(hands, 0.0), 1.0)
+            self._hand_target[:] = hands
 
     # ------------------------------------------------------------------ physics
 
