@@ -82,7 +82,7 @@ def vector(value: object, n: int) -> Array | None:
 
 def _euler_zyx(q: Array) -> Array:
     """Roll, pitch, yaw (ZYX) of a unit quaternion w x y z, in scalar maths (this runs every tick)."""
-    w, x, y, z = (float(v) for v in q)
+    w, x, y, z = q.tolist()
     return np.array(
         [
             math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)),
@@ -265,6 +265,7 @@ class HealthMonitor:
         valid_flag = getattr(state, "mocap_valid", False)
         age = number(getattr(state, "mocap_age_s", 0.0))
         mocap_ok = True
+        qn = math.sqrt(float(quat.dot(quat))) if quat is not None else 0.0  # |quat|, once
         if valid_flag is not True:
             self._raise(t_s, "mocap_dropped", "the motion-capture system lost the body", now)
             mocap_ok = False
@@ -272,7 +273,7 @@ class HealthMonitor:
             t is None
             or pos is None
             or quat is None
-            or abs(math.sqrt(float(quat @ quat)) - 1.0) > 0.05
+            or abs(qn - 1.0) > 0.05
             or not (self.ws_lo[0] <= pos[0] <= self.ws_hi[0])
             or not (self.ws_lo[1] <= pos[1] <= self.ws_hi[1])
             or not (self.ws_lo[2] <= pos[2] <= self.ws_hi[2])
@@ -287,12 +288,12 @@ class HealthMonitor:
             dt = max(t_s - self._good_t, 0.0)
             d = pos - good.p_W
             step = math.sqrt(float(d @ d))
-            turn = 2.0 * math.acos(min(1.0, abs(float(quat @ good.quat_WB)) / math.sqrt(float(quat @ quat))))
+            turn = 2.0 * math.acos(min(1.0, abs(float(quat.dot(good.quat_WB))) / qn))
             if step > p.mocap_jump_floor_m + p.mocap_max_speed_m_s * dt or turn > 0.05 + p.mocap_max_turn_rad_s * dt:
                 self._raise(t_s, "mocap_jump", f"moved {step * 100:.1f} cm / {math.degrees(turn):.1f} deg", now)
                 mocap_ok = False
         if mocap_ok and pos is not None and quat is not None:
-            q = quat / math.sqrt(float(quat @ quat))
+            q = quat / qn
             safe.p_W, safe.quat_WB = pos.copy(), q
             safe.euler_rad = _euler_zyx(q)
             safe.v_W = vel if vel is not None else np.zeros(3)
