@@ -164,11 +164,13 @@ class Truth:
 
 # The physics step each scene is simulated at, chosen from evidence (issue 16, item 3).
 # - rig: 1 ms. At 2 ms the validation's RMS figures hold (benchmarks/bench_step.py: seeds 0-4,
-#   three controllers, every figure within 0.2 % seed for seed, whole-body p_y 1 %), but the
-#   contact with the rig's padded upper stop does not: in one of validate --fast's six flights
-#   (proposed, its first seed) the robot reaches the stop 0.4 s into the record at 2 ms, the rope
-#   force jumps 160 -> 214 N and the counterweight's peak acceleration is 1.63 m/s^2 (1 ms: 0.26,
-#   the paper's bound 0.7); tests/test_sim_scenes.py keeps that flight as the guard.
+#   three controllers, every figure within 0.2 % seed for seed, whole-body p_y 1 %), but the climb
+#   to the rig's padded upper stop does not: in one of validate --fast's six flights (proposed, its
+#   first seed) the robot is 3 cm lower when the record starts (1.552 m against 1.584 m at 1 ms, 5-8 cm
+#   with 1-2 s less settling), reaches the stop 0.4 s into the record, the rope force jumps
+#   160 -> 214 N and the counterweight's peak acceleration is 1.63 m/s^2 (1 ms: 0.26, the paper's
+#   bound 0.7); tests/test_sim_scenes.py keeps that flight as the guard. (Not the rope's solref:
+#   0.008 s instead of 0.004 s changes nothing; the cause is not found yet.)
 # - the rig with a task's props, crane, free: 1 ms. The tasks' grasps and pushes are contact
 #   throughout and their outcomes change seed by seed at 2 ms; crane and free have no evidence
 #   gathered at 2 ms.
