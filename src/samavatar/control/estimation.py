@@ -48,7 +48,6 @@ from typing import Any
 
 import numpy as np
 
-from samavatar.cbuild import BuildError
 from samavatar.geometry import Array, all_finite, cross_rows, skew
 from samavatar.interfaces import AutopilotCommand
 from samavatar.mass import MassModel
@@ -325,13 +324,9 @@ class WrenchObserver:
 
 
 def _native_hands(est: HandForceEstimator, native: bool | None) -> Any:
-    if native is False:
-        return None
     from samavatar.control import native as nm
 
-    if not nm.available():
-        if native:
-            raise BuildError("the native hand-force estimate is not available here")
+    if not nm.wanted(native, "hand-force estimate"):
         return None
     d = np.concatenate(
         [est.masses, est.com_local.ravel(), est._mass_beyond, est.K, est.F.ravel(), [est.p.hand_localise_min_n]]
@@ -340,13 +335,9 @@ def _native_hands(est: HandForceEstimator, native: bool | None) -> Any:
 
 
 def _native_observer(obs: WrenchObserver, native: bool | None) -> Any:
-    if native is False:
-        return None
     from samavatar.control import native as nm
 
-    if not nm.available():
-        if native:
-            raise BuildError("the native observer is not available here")
+    if not nm.wanted(native, "observer"):
         return None
     nat = nm.NativeObserver()
     x = nat.inp

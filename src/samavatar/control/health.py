@@ -48,7 +48,6 @@ from typing import Any
 
 import numpy as np
 
-from samavatar.cbuild import BuildError
 from samavatar.geometry import Array
 from samavatar.interfaces import RobotState
 from samavatar.params import DEFAULT_CONTROL, HealthParams, RobotParams
@@ -646,13 +645,9 @@ class HealthMonitor:
 
 
 def _native_joints(monitor: HealthMonitor, native: bool | None) -> Any:
-    if native is False:
-        return None
     from samavatar.control import native as nm
 
-    if not nm.available():
-        if native:
-            raise BuildError("the native joint check is not available here")
+    if not nm.wanted(native, "joint check"):
         return None
     p = monitor.p
     consts = np.concatenate(

@@ -98,6 +98,18 @@ def available(verbose: bool = True) -> bool:
         return False
 
 
+def wanted(native: bool | None, what: str) -> bool:
+    """Whether a part runs in C: ``native`` False never; None where the library builds (said once
+    otherwise); True, or a BuildError naming ``what``."""
+    if native is False:
+        return False
+    if available():
+        return True
+    if native:
+        raise BuildError(f"the native {what} is not available here")
+    return False
+
+
 class _Handle:
     """A C object made once (its constants copied in), freed with its owner."""
 
