@@ -169,8 +169,11 @@ class Truth:
 #   first seed) the robot is 3 cm lower when the record starts (1.552 m against 1.584 m at 1 ms, 5-8 cm
 #   with 1-2 s less settling), reaches the stop 0.4 s into the record, the rope force jumps
 #   160 -> 214 N and the counterweight's peak acceleration is 1.63 m/s^2 (1 ms: 0.26, the paper's
-#   bound 0.7); tests/test_sim_scenes.py keeps that flight as the guard. (Not the rope's solref:
-#   0.008 s instead of 0.004 s changes nothing; the cause is not found yet.)
+#   bound 0.7); tests/test_sim_scenes.py keeps that flight as the guard. The cause is the rope: the
+#   paper-rig world's calibrated rope time constant (4 ms) is MuJoCo's floor for a 2 ms step (twice
+#   the step), where the rope acts softer; the same flight at 1 ms with an 8 ms rope gives what 2 ms
+#   gives (peak 1.64 m/s^2, theta 1.4168 deg against 1.4167), and with it the guide's stiction
+#   (2 N) holds the climb a while. A 2 ms step needs a rope model that holds at 2 ms first.
 # - the rig with a task's props, crane, free: 1 ms. The tasks' grasps and pushes are contact
 #   throughout and their outcomes change seed by seed at 2 ms; crane and free have no evidence
 #   gathered at 2 ms.
