@@ -95,11 +95,13 @@ def test_each_scene_steps_at_the_step_chosen_for_it() -> None:
     assert Simulator("rig", sim=replace(DEFAULT_SIM, physics_dt_s=0.002)).dt == 0.002
 
 
-def test_the_rig_keeps_1_ms_its_upper_stop_contact_does_not_hold_at_2_ms() -> None:
-    """The guard of the rig's 1 ms step: validate --fast's first proposed flight reaches the rig's
-    padded upper stop inside the record at 2 ms (the rope force jumps by ~50 N, the counterweight's
-    peak acceleration passes the paper's 0.7 m/s^2), while at 1 ms it holds under the bound.
-    The day a 2 ms step holds this contact too, this test fails and the rig may take 2 ms."""
+def test_the_rig_keeps_1_ms_its_climb_to_the_stop_changes_at_2_ms() -> None:
+    """The guard of the rig's 1 ms step: validate --fast's first proposed flight climbs to the rig's
+    padded upper stop more slowly at 2 ms (the calibrated rope's 4 ms time constant is MuJoCo's floor
+    there: SCENE_STEP_S) and hits it inside the record (the rope force jumps by ~50 N, the
+    counterweight's peak acceleration passes the paper's 0.7 m/s^2), while at 1 ms it stays under
+    the bound. The day a 2 ms step flies this flight as 1 ms does, this test fails and the rig may
+    take 2 ms."""
     from samavatar.experiments.validation import Flight, flight_seeds, fly
     from samavatar.sim.realism import load_world
 
