@@ -337,33 +337,3 @@ def test_hostile_readings_get_the_same_health_in_c_and_in_numpy(seq: list[RobotS
     for s in seq:
         a, b = (_health_view(m.check(s, refs, np.zeros(2))) for m in mons)
         assert a == b
-
-
-def test_the_rotor_checks_in_c_name_the_same_faults_as_the_reference() -> None:
-    """ESC telemetry through both monitors: a spin-up from rest, a rotor out, one weak, one stuck
-    at full speed, a gap in the telemetry, good again: the same faults and counts, tick by tick."""
-    mons = [HealthMonitor(DEFAULT_ROBOT, 147.1, native=nat) for nat in (False, True)]
-    seen: set[str] = set()
-    for k in range(160):
-        t = 0.01 * k
-        cmd = np.full(6, 0.45) + 0.02 * np.sin(0.2 * k + np.arange(6))
-        speed = np.sqrt(np.minimum(cmd, 0.02 * k))  # spinning up over the first half second
-        if 60 <= k < 80:
-            speed[1] = 0.1  # out
-        if 90 <= k < 110:
-            speed[3] *= 0.7  # weak
-        if 115 <= k < 130:
-            speed[5], cmd[5] = 1.0, 0.2  # stuck at full speed
-        views = []
-        for mon in mons:
-            s = zeros_state(t)
-            s.p_W = np.array([0.0, 0.0, 1.5])
-            s.q_lb = np.array(POSES["home"], dtype=float)
-            s.tether_tension_n = 147.1
-            s.rotor_speed_frac, s.rotor_cmd_frac = speed.copy(), cmd.copy()
-            if k == 140:
-                s.rotor_speed_frac = None  # no telemetry this tick
-            views.append(_health_view(mon.check(s)))
-        assert views[0] == views[1], k
-        seen |= set(views[0][0])  # type: ignore[arg-type]
-    assert {"rotor_out_1", "rotor_degraded_3", "rotor_stuck_5"} <= seen, seen

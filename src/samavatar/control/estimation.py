@@ -227,24 +227,9 @@ class WrenchObserver:
             self.reset()
             return self.estimate
         o = nat.out
-        r = o[0:6]
-        mg = mass_kg * self.g
-        settled = float(o[16]) >= 3.0 / float(self.K.min())
-        ar = np.abs(r)
-        bounded = float(ar[:3].max()) <= self.p.max_force_n and float(ar[3:5].max()) <= self.p.max_torque_nm
-        est = self.estimate
-        est.t_s = t_s
-        est.force_W = r[:3].copy()
-        est.torque_B = r[3:].copy()
-        est.force_sd_W, est.torque_sd_B = o[6:9].copy(), o[9:12].copy()
-        slow = o[12:15]
-        est.com_error_B = np.array([float(slow[1]) / mg, -float(slow[0]) / mg, 0.0])
-        est.lift_n = float(o[15]) + float(r[2])
-        est.slow_torque_B = slow.copy()
-        est.hands_torque_B = np.zeros(3) if contact_torque_B is None else np.array(contact_torque_B, dtype=float)
-        est.hands_force_W = np.zeros(3) if contact_force_W is None else np.array(contact_force_W, dtype=float)
-        est.valid = settled and bounded
-        return est
+        return self._estimate(
+            t_s, o[0:6], o[6:12], o[12:15], float(o[15]), float(o[16]), mass_kg, contact_torque_B, contact_force_W
+        )
 
     def _residual_reference(
         self, R_WB: Array, v_W: Array, w_B: Array, mass_kg: float, com_B: Array, inertia_B: Array, tether_n: float
@@ -303,20 +288,37 @@ class WrenchObserver:
         if self._tether_lp is None:
             self._tether_lp = tether_n
         self._tether_lp += (1.0 - math.exp(-self.dt * float(self.K[2]))) * (tether_n - self._tether_lp)
+        sd = np.sqrt(np.maximum(self._var, 0.0))
+        return self._estimate(
+            t_s, r, sd, self._slow_torque, self._tether_lp, self._running_s, mass_kg, contact_torque_B, contact_force_W
+        )
+
+    def _estimate(
+        self,
+        t_s: float,
+        r: Array,
+        sd: Array,
+        slow_torque: Array,
+        tether_lp: float,
+        running_s: float,
+        mass_kg: float,
+        contact_torque_B: Array | None,
+        contact_force_W: Array | None,
+    ) -> WrenchEstimate:
+        """The estimate of this tick from the residual (finite) and the filters' states."""
         mg = mass_kg * self.g
-        settled = self._running_s >= 3.0 / float(self.K.min())
-        ar = np.abs(r)  # r is finite here
+        settled = running_s >= 3.0 / float(self.K.min())
+        ar = np.abs(r)
         bounded = float(ar[:3].max()) <= self.p.max_force_n and float(ar[3:5].max()) <= self.p.max_torque_nm
         est = self.estimate
         est.t_s = t_s
         est.force_W = r[:3].copy()
         est.torque_B = r[3:].copy()
-        sd = np.sqrt(np.maximum(self._var, 0.0))
-        est.force_sd_W, est.torque_sd_B = sd[:3], sd[3:]
+        est.force_sd_W, est.torque_sd_B = sd[:3].copy(), sd[3:].copy()
         # a steady torque about x, y is what a CoM off the model by dc makes: up x dc m g
-        est.com_error_B = np.array([self._slow_torque[1] / mg, -self._slow_torque[0] / mg, 0.0])
-        est.lift_n = self._tether_lp + float(r[2])
-        est.slow_torque_B = self._slow_torque.copy()
+        est.com_error_B = np.array([float(slow_torque[1]) / mg, -float(slow_torque[0]) / mg, 0.0])
+        est.lift_n = tether_lp + float(r[2])
+        est.slow_torque_B = slow_torque.copy()
         est.hands_torque_B = np.zeros(3) if contact_torque_B is None else np.array(contact_torque_B, dtype=float)
         est.hands_force_W = np.zeros(3) if contact_force_W is None else np.array(contact_force_W, dtype=float)
         est.valid = settled and bounded
@@ -480,8 +482,7 @@ class HandForceEstimator:
         out = np.zeros(3)
         for side in range(2):
             if e.valid[side]:
-                (px, py, pz), (fx, fy, fz) = e.palm_B[side].tolist(), e.force_B[side].tolist()
-                out += (py * fz - pz * fy, pz * fx - px * fz, px * fy - py * fx)
+                out += cross_rows(e.palm_B[side], e.force_B[side])
         return out
 
     def update(

@@ -174,7 +174,6 @@ class HealthMonitor:
         self.first_seen: dict[str, float] = {}
         self.events: list[tuple[float, str]] = []
         self._native = _native_joints(self, native)
-        self._native_rotors = _native_rotors(self) if self._native is not None else None
         self.reset()
 
     @property
@@ -557,10 +556,6 @@ class HealthMonitor:
         # throttle gives, or a spin-up reads as a weak rotor (out of an e-stop: a step to hover and
         # one 50 Hz command later a correction keep the speed under 0.8 of sqrt(throttle) for more
         # than the check's 6 ticks: the e-stop test's flaky rotor_degraded_0 / _5)
-        nat = self._native_rotors
-        if nat is not None and n <= 8:  # in C (onboard.c's sam_rotors_check; the code below is its reference)
-            self._rotors_native(nat, h, now, t_s, n, speed, cmd)
-            return
         # per rotor in plain floats (six of them: faster than numpy's per-call cost here)
         sp = speed.tolist()
         cm = [min(max(c, 0.0), 1.0) for c in cmd.tolist()]
@@ -589,27 +584,6 @@ class HealthMonitor:
             for k in (k for k in range(n) if stuck[k]):
                 self._raise(t_s, f"rotor_stuck_{k}", f"rotor {k} at full speed, throttle {cm[k]:.2f}", now)
             h.rotors_stuck = sum(stuck)
-
-    def _rotors_native(
-        self, nat: Any, h: Health, now: dict[str, float], t_s: float, n: int, speed: Array, cmd: Array
-    ) -> None:
-        bits, o = nat.check(self, n, speed, cmd, t_s)
-        if self._rotor_out(bool(bits & 1)):
-            out = o[16 : 16 + n].tolist()
-            for k in (k for k in range(n) if out[k]):
-                self._raise(
-                    t_s, f"rotor_out_{k}", f"rotor {k} at {float(speed[k]):.2f} of full speed, throttle {o[k]:.2f}", now
-                )
-            h.rotors_out = int(sum(out))
-        if self._rotor_weak(bool(bits & 2)):
-            weak = o[24 : 24 + n].tolist()
-            for k in (k for k in range(n) if weak[k]):
-                self._raise(t_s, f"rotor_degraded_{k}", f"rotor {k} gives {o[8 + k]:.2f} of its throttle", now)
-        if self._rotor_stuck(bool(bits & 4)):
-            stuck = o[32 : 32 + n].tolist()
-            for k in (k for k in range(n) if stuck[k]):
-                self._raise(t_s, f"rotor_stuck_{k}", f"rotor {k} at full speed, throttle {o[k]:.2f}", now)
-            h.rotors_stuck = int(sum(stuck))
 
     def _check_tether(self, state: RobotState, h: Health, now: dict[str, float], t_s: float) -> None:
         p = self.p
@@ -659,17 +633,3 @@ def _native_joints(monitor: HealthMonitor, native: bool | None) -> Any:
         ]
     )
     return nm.NativeJoints(consts)
-
-
-def _native_rotors(monitor: HealthMonitor) -> Any:
-    from samavatar.control import native as nm
-
-    p = monitor.p
-    nat = nm.NativeRotors()
-    x = nat.inp
-    x[17] = monitor.robot.airframe.rotor_time_constant_s
-    x[18] = math.sqrt(p.rotor_min_median)
-    x[19] = p.rotor_out_ratio
-    x[20] = p.rotor_stuck_speed
-    x[21] = p.rotor_stuck_margin
-    return nat

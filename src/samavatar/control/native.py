@@ -73,8 +73,6 @@ def library() -> ctypes.CDLL:
     lib.sam_joints_new.restype = P
     lib.sam_joints_check.argtypes = [P, P, P, P, P, P]
     lib.sam_joints_check.restype = ctypes.c_int
-    lib.sam_rotors_check.argtypes = [ctypes.c_int, P, P, P]
-    lib.sam_rotors_check.restype = ctypes.c_int
     lib.sam_attitude.argtypes = [P, P, P, P]
     lib.sam_attitude.restype = None
     lib.sam_observer_step.argtypes = [P, P, P]
@@ -254,32 +252,6 @@ class NativeJoints:
         self.qm[:] = qm
         self.refs[:] = refs
         return bool(self._fn(self._h.ptr, *self._addrs))
-
-
-class NativeRotors:
-    """HealthMonitor._check_rotors' numbers in C; the monitor's lagged throttles are handed in
-    and back (a list, as its Python path keeps them)."""
-
-    def __init__(self) -> None:
-        lib = library()
-        self._fn = lib.sam_rotors_check
-        self.inp, self.st, self.out = np.zeros(22), np.zeros(10), np.zeros(40)
-        self._addrs = (_addr(self.inp), _addr(self.st), _addr(self.out))
-
-    def check(self, monitor: Any, n: int, speed: np.ndarray, cmd: np.ndarray, t_s: float) -> tuple[int, np.ndarray]:
-        x, st = self.inp, self.st
-        x[:n] = speed
-        x[8 : 8 + n] = cmd
-        x[16] = t_s
-        lag, t0 = monitor._rotor_cmd_lag, monitor._rotor_t
-        if lag is None or t0 is None or len(lag) != n:
-            st[0] = 0.0
-        else:
-            st[0], st[1] = 1.0, t0
-            st[2 : 2 + n] = lag
-        bits = int(self._fn(n, *self._addrs))
-        monitor._rotor_cmd_lag, monitor._rotor_t = st[2 : 2 + n].tolist(), t_s
-        return bits, self.out
 
 
 class NativeObserver:
