@@ -114,7 +114,7 @@ def main() -> None:
     from samavatar.experiments.validation import Flight, fly
     from samavatar.parallel import run_many
     from samavatar.params import DEFAULT_SIM
-    from samavatar.sim.loop import SIGNALS, run, tick_row
+    from samavatar.sim.loop import ROW_WIDTH, fill_row, run
     from samavatar.sim.realism import load_world
     from samavatar.sim.simulator import Simulator
     from samavatar.tasks.runner import run_task
@@ -154,7 +154,7 @@ def main() -> None:
     parts: dict[str, list[float]] = {k: [] for k in ("controller", "apply_command", "advance", "state", "log_row")}
     bare10: list[float] = []
     spare = mujoco.MjData(sim.model)
-    buf = {k: np.zeros((2000, w)) if w > 1 else np.zeros(2000) for k, w in SIGNALS.items()}
+    buf = np.zeros((2000, ROW_WIDTH))
     st = sim.state()
     clock = time.perf_counter
     for i in range(2000):
@@ -168,8 +168,7 @@ def main() -> None:
         t3 = clock()
         st = sim.state()
         t4 = clock()
-        for k, v in tick_row(sim, st).items():
-            buf[k][i] = v
+        fill_row(sim, st, None, buf, i)
         t5 = clock()
         for k, a, b in zip(parts, (t0, t1, t2, t3, t4), (t1, t2, t3, t4, t5), strict=True):
             parts[k].append(b - a)

@@ -74,6 +74,7 @@ def _sensed(st: RobotState) -> np.ndarray:
 def _same_draws(a: Simulator, b: Simulator) -> None:
     assert a.rng.bit_generator.state == b.rng.bit_generator.state
     assert a._rng_world.bit_generator.state == b._rng_world.bit_generator.state
+    assert a._rng_telemetry.bit_generator.state == b._rng_telemetry.bit_generator.state
 
 
 def test_the_validation_sequence_flies_the_same_in_c_and_in_python() -> None:
@@ -178,10 +179,93 @@ def test_a_long_advance_keeps_every_sample_and_release() -> None:
         sim.apply_command(_command(sim, 0, 1, sim.servos.ref.copy()))
         sim.advance(1000)  # 1 s: 120 mocap samples, 50 SDK releases
     a, b = sims[False], sims[True]
-    assert b.native_periods > 1 and len(a.mocap._buffer) == len(b.mocap._buffer) == 64  # the buffer's depth
+    assert b.native_periods > 1 and len(a.mocap.samples()) == len(b.mocap.samples()) == 64  # the buffer's depth
     assert _gap(_truth(a), _truth(b)) < TOL
-    assert all(_gap(x[2], y[2]) < TOL and x[0] == y[0] for x, y in zip(a.mocap._buffer, b.mocap._buffer, strict=True))
+    pairs = zip(a.mocap.samples(), b.mocap.samples(), strict=True)
+    assert all(_gap(x[2], y[2]) < TOL and x[0] == y[0] for x, y in pairs)
     _same_draws(a, b)
+
+
+@pytest.mark.parametrize(
+    "sensors",
+    [{"joint_encoder_noise_rad": 1e-3, "gyro_noise_rad_s": 0.0}, {"tether_load_cell_noise_n": 0.0}],
+    ids=["noisy encoders, a noise-free gyro", "a noise-free load cell"],
+)
+def test_the_sensors_read_in_c_draw_what_python_draws(sensors: dict[str, float]) -> None:
+    """Simulator.state in C (sam_sense: the motion capture's buffer and filter, the noise) with
+    the noises switched on and off that the default figures leave as they are (no world: a
+    world's spec brings its own sensor figures): the same sensed values, every generator drawn
+    alike."""
+    figures = replace(DEFAULT_SIM, sensors=replace(DEFAULT_SIM.sensors, **sensors))
+    out: dict[bool, list[np.ndarray]] = {True: [], False: []}
+    sims = {}
+    for nat in (False, True):
+        sims[nat] = Simulator("rig", seed=5, sim=figures, native=nat)
+        assert sims[nat].sim.sensors == figures.sensors
+        _drive(sims[nat], 150, out[nat])
+    assert _gap(out[False], out[True]) < TOL
+    _same_draws(sims[False], sims[True])
+    rows, nt = np.array(out[True]), len(_truth(sims[True]))
+    err = rows[:, nt + 20 : nt + 32] - rows[:, 16:28]  # the encoders against the true joints
+    if sensors.get("joint_encoder_noise_rad"):
+        assert 0.7e-3 < err.std() < 1.3e-3
+    else:
+        assert not err.any()
+
+
+def test_sensor_faults_in_c_read_what_python_reads() -> None:
+    """The tracker frozen, then jumping; the gyro stuck; an encoder stuck then NaN: the state's
+    faults act on what C read (its motion-capture buffer too) as on what Python read."""
+    out: dict[bool, list[np.ndarray]] = {True: [], False: []}
+    for nat in (False, True):
+        sim = Simulator("rig", seed=7, spec=load_world("paper-rig"), native=nat)
+        for f in ("mocap_frozen@0.3+0.2", "mocap_jump@0.7+0.1", "gyro_stuck@0.4+0.3", "encoder_stuck:3@0.2+0.5"):
+            sim.inject(f)
+        home, rows = sim.servos.ref.copy(), out[nat]
+        for i in range(120):
+            st = sim.step(_command(sim, i, 120, home))
+            rows.append(np.concatenate([_truth(sim), _sensed(st)]))
+        assert sim.native == nat and (sim.native_periods > 100 if nat else sim.native_periods == 0)
+    a, b = np.array(out[False]), np.array(out[True])
+    assert _gap(a, b) < TOL
+    nt = len(_truth(sim))
+    p = b[:, nt + 4 : nt + 7]  # the sensed position (after the truth and t, tension, age, valid)
+    assert np.abs(p[31:48] - p[30]).max() == 0.0  # frozen: the same pose, tick after tick
+    assert p[72, 0] - p[66, 0] > 0.05  # the jump (0.1 m along x)
+
+
+def test_the_log_row_in_c_is_tick_row() -> None:
+    """run()'s log row (fill_row: the truth written in C) against tick_row's, signal by signal,
+    with the onboard stack's estimates, native and reference: the same numbers (the radial
+    distance to the last bit: libm's hypot against Python's)."""
+    from samavatar.sim.loop import ROW_WIDTH, SIGNALS, fill_row, row_signals, tick_row
+
+    world = load_world("paper-rig")
+    seq = Sequence(0.25)
+    for nat in (True, False):
+        sim = Simulator("rig", seed=3, spec=world, native=nat)
+        stack = OnboardStack(ControllerModel.nominal(sim.cad, sim.cad_tether_force_n), "proposed")
+        st = sim.state()
+        stack.start(st)
+        buf = np.full((200, ROW_WIDTH), np.nan)
+        for i in range(200):
+            intent = OperatorIntent(st.t_s, arm_joint_targets=seq.joints(max(st.t_s - 1.0, 0.0)))
+            st = sim.step(stack.tick(st, intent))
+            want = tick_row(sim, st, stack)
+            fill_row(sim, st, stack, buf, i)
+            got = row_signals(buf[i])
+            assert list(got) == list(SIGNALS)
+            for k, w in SIGNALS.items():
+                x = np.asarray(want.get(k, np.zeros(w)), dtype=float)
+                if k == "radial_m":
+                    assert got[k] == pytest.approx(float(x), rel=1e-15, abs=1e-300)
+                else:
+                    assert np.array_equal(np.asarray(got[k]), x), (nat, i, k)
+        assert not np.isnan(buf).any()  # every column written
+        fill_row(sim, st, None, buf, 0)  # without a stack: no estimates
+        assert not buf[0, -21:].any()
+        with pytest.raises(IndexError):
+            fill_row(sim, st, None, buf, 200)
 
 
 def _with_rates(dt: float = 0.001, inner_hz: float = 250.0, bus_hz: float = 200.0) -> SimParams:

@@ -44,6 +44,7 @@ class HoldController:
         self.psi_ref_rad = psi_ref_rad
         self.hold_xy_W = hold_xy_W
         self.gains = gains
+        self._ref: BaseReferences | None = None
 
     @property
     def tether_force_n(self) -> float:
@@ -71,4 +72,12 @@ class HoldController:
 
     def __call__(self, state: RobotState) -> Command:
         roll, pitch = self.tilt_refs(state)
-        return Command(self.base(state, BaseReferences(self.z_ref_m, self.psi_ref_rad, roll, pitch)))
+        ref = self._ref
+        if ref is None or (ref.z_m, ref.psi_rad, ref.roll_rad, ref.pitch_rad) != (
+            self.z_ref_m,
+            self.psi_ref_rad,
+            roll,
+            pitch,
+        ):  # the references are made again only when they change (most ticks they do not)
+            ref = self._ref = BaseReferences(self.z_ref_m, self.psi_ref_rad, roll, pitch)
+        return Command(self.base(state, ref))

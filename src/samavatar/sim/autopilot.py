@@ -73,6 +73,8 @@ class DJIAutopilot:
     # ----------------------------------------------------------------- commands
 
     def _clamp(self, name: str, value: float, lo: float, hi: float, last: float) -> float:
+        if type(value) is float and lo <= value <= hi:  # the usual case, first (NaN fails the test)
+            return value
         if not isinstance(value, (int, float, np.floating)) or not math.isfinite(float(value)):
             self.rejections[f"{name}: not finite"] += 1
             return last

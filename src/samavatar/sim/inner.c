@@ -271,6 +271,43 @@ static void autopilot_tick(sam_inner *s, mjData *d) {
 
 /* ------------------------------------------------------------ motion capture */
 
+/* The buffer of samples and the velocity filter (MotionCapture._buffer, read): a ring of the
+ * newest SAM_MOCAP_DEPTH samples (capture t, delivery t, p (3), quat (4)), the oldest dropped as
+ * the deque drops it. Python's reference periods push into it too (NativeInner.mocap_push). */
+static void ring_push(sam_inner *s, const double row[9]) {
+  memcpy(s->mocap_ring + 9 * s->ring_head, row, 9 * sizeof(double));
+  s->ring_head = (s->ring_head + 1) % SAM_MOCAP_DEPTH;
+  if (s->ring_n < SAM_MOCAP_DEPTH) s->ring_n++;
+}
+
+/* the newest capture delivered by t (MotionCapture.read): p, quat, v of the filter after it */
+int sam_mocap_read(sam_inner *s, double t, double *out) {
+  for (int j = 0; j < s->ring_n; j++) {
+    const double *r = s->mocap_ring + 9 * ((s->ring_head - 1 - j + 2 * SAM_MOCAP_DEPTH) % SAM_MOCAP_DEPTH);
+    if (!(r[1] <= t + 1e-12)) continue;
+    double ts = r[0];
+    if (ts > s->m_delivered) {
+      if (s->m_have) {
+        double gap = ts - s->m_delivered, x = gap / 0.03;
+        double alpha = x < 1.0 ? x : 1.0;
+        for (int i = 0; i < 3; i++) {
+          double v_raw = (r[2 + i] - s->m_p[i]) / gap;
+          s->m_v[i] = s->m_v[i] + alpha * (v_raw - s->m_v[i]);
+        }
+      }
+      memcpy(s->m_p, r + 2, 3 * sizeof(double));
+      memcpy(s->m_q, r + 5, 4 * sizeof(double));
+      s->m_delivered = ts;
+      s->m_have = 1;
+    }
+    break;
+  }
+  memcpy(out, s->m_p, 3 * sizeof(double));
+  memcpy(out + 3, s->m_q, 4 * sizeof(double));
+  memcpy(out + 7, s->m_v, 3 * sizeof(double));
+  return 10;
+}
+
 /* the samples due in (t0, now], interpolated between the chunk's two states (MotionCapture.sample) */
 static void sample_mocap(sam_inner *s, const mjData *d) {
   double t1 = d->time;
@@ -306,14 +343,9 @@ static void sample_mocap(sam_inner *s, const mjData *d) {
     double late = s->mocap_latency;
     if (s->jitter_on) late += fabs(s->jitter_sd * gauss(s->rng_world));
     double nr = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3]);
-    if (s->n_samples < (int)(sizeof s->samples / sizeof s->samples[0] / 9)) {
-      double *out = s->samples + 9 * s->n_samples;
-      out[0] = ts;
-      out[1] = ts + late;
-      for (int i = 0; i < 3; i++) out[2 + i] = p[i];
-      for (int i = 0; i < 4; i++) out[5 + i] = r[i] / nr;
-      s->n_samples++;
-    }
+    double row[9] = {ts, ts + late, p[0], p[1], p[2], r[0] / nr, r[1] / nr, r[2] / nr, r[3] / nr};
+    ring_push(s, row);
+    s->n_samples++;
   }
 }
 
@@ -333,10 +365,21 @@ static void keep_forward(sam_inner *s, const double *xmat, const double *sensord
 
 /* ----------------------------------------------------------------- the period */
 
-/* before mj_step(nstep = period_end - step): keep what the last forward pass computed (the ticks
- * of the period's first step read it, as the reference's do) and arm this state on this thread */
-int sam_arm(sam_inner *s) {
+/* before mj_step(nstep = end - step): the period's figures from the Python side, in[]: its first
+ * and end step, the motion capture's next sample time, the autopilot's saturation state
+ * (saturated, count, thrust), whether a new command comes and the command (native.py's
+ * _command_values); keep what the last forward pass computed (the ticks of the period's first
+ * step read it, as the reference's do) and arm this state on this thread */
+int sam_arm(sam_inner *s, const double *in) {
   if (s->size != (int)sizeof(sam_inner)) return -1;
+  s->step = (long)in[0];
+  s->period_end = (long)in[1];
+  s->next_sample_t = in[2];
+  s->dropped = 0;
+  s->saturated = in[3] != 0.0;
+  s->saturation_count = (long)in[4];
+  s->thrust_n = in[5];
+  if (in[6] != 0.0) memcpy(s->cmd, in + 7, 6 * sizeof(double));
   keep_forward(s, (const double *)s->xmat_ptr, (const double *)s->sensordata_ptr, (const double *)s->site_xpos_ptr,
                (const double *)s->xpos_ptr);
   s->calls = 0;
@@ -382,12 +425,19 @@ void sam_control(const mjModel *m, mjData *d) {
   s->calls++;
 }
 
-/* after the step: the last chunk's samples (the state is at the period's end now); disarm */
-int sam_finish(sam_inner *s) {
+/* after the step: the last chunk's samples (the state is at the period's end now); disarm; what
+ * Python reads back: steps run, next sample time, samples dropped, saturated, saturation count,
+ * thrust */
+int sam_finish(sam_inner *s, double *out) {
   armed = NULL;
-  if (s->last_d == NULL) return -1;
-  sample_mocap(s, (const mjData *)s->last_d);
+  if (s->last_d != NULL) sample_mocap(s, (const mjData *)s->last_d);
   s->last_d = NULL;
+  out[0] = (double)s->calls;
+  out[1] = s->next_sample_t;
+  out[2] = (double)s->dropped;
+  out[3] = (double)s->saturated;
+  out[4] = (double)s->saturation_count;
+  out[5] = s->thrust_n;
   return 0;
 }
 
@@ -452,4 +502,69 @@ int sam_read(const sam_inner *s, double *out) {
   out[SAM_READ_GENERATOR] = s->generator_qpos >= 0 ? qpos[s->generator_qpos] : 0.0;
   out[SAM_READ_GENERATOR + 1] = s->generator_qvel >= 0 ? qvel[s->generator_qvel] : 0.0;
   return SAM_READ_SIZE;
+}
+
+/* Simulator.state in C: the motion capture's newest delivered sample (sam_mocap_read) and the
+ * noise on the values of sam_read, in the reference's order and from the same
+ * generators: the gyro's (with the world's bias), the A3 telemetry's attitude (its own stream,
+ * drawn even at zero spread, as numpy does), the encoders', the load cell's (only while the rope
+ * pulls). Each draw as numpy's normal(0, sd): 0 + sd z, added to the value. */
+int sam_sense(sam_inner *s, double t, double *out) {
+  sam_read(s, out);
+  double *m = out + SAM_READ_MOCAP_P; /* p, quat, v of the motion capture; then its euler and age */
+  sam_mocap_read(s, t, m);
+  euler_of_quat(out + SAM_READ_MOCAP_QUAT, out + SAM_READ_MOCAP_EULER);
+  out[SAM_READ_MOCAP_AGE] = t - s->m_delivered;
+  double *g = out + SAM_READ_GYRO;
+  if (s->gyro_sd > 0.0)
+    for (int i = 0; i < 3; i++) g[i] = g[i] + (0.0 + s->gyro_sd * gauss(s->rng));
+  if (s->has_world) {
+    const double *gb = (const double *)s->gyro_bias;
+    for (int i = 0; i < 3; i++) g[i] = g[i] + gb[i];
+  }
+  double *a = out + SAM_READ_AHRS_EULER;
+  for (int i = 0; i < 3; i++) a[i] = a[i] + (0.0 + s->ahrs_att_sd * gauss(s->rng_telemetry));
+  if (s->enc_sd > 0.0) {
+    double *q = out + SAM_READ_Q_LB;
+    for (int i = 0; i < 12; i++) q[i] = q[i] + (0.0 + s->enc_sd * gauss(s->rng));
+  }
+  double f = out[SAM_READ_TENSION];
+  out[SAM_READ_TENSION] = f != 0.0 ? f + (0.0 + s->cell_sd * gauss(s->rng)) : 0.0;
+  return SAM_READ_SIZE;
+}
+
+/* The world's truth of one log row (Simulator.truth, samavatar.sim.loop's row) at the offsets
+ * of native.TRUTH, at time t. The thrust is summed in order (as numpy sums six values). */
+int sam_truth(const sam_inner *s, double t, double *out) {
+  const double *qpos = (const double *)s->qpos_ptr, *qvel = (const double *)s->qvel_ptr;
+  const double *sens = (const double *)s->sensordata_ptr, *force = (const double *)s->actuator_force_ptr;
+  out[SAM_TRUTH_T_S] = t;
+  memcpy(out + SAM_TRUTH_P_W, qpos + s->base_qpos, 3 * sizeof(double));
+  euler_of_quat(qpos + s->base_qpos + 3, out + SAM_TRUTH_EULER_RAD);
+  memcpy(out + SAM_TRUTH_V_W, qvel + s->base_qvel, 3 * sizeof(double));
+  memcpy(out + SAM_TRUTH_W_B, qvel + s->base_qvel + 3, 3 * sizeof(double));
+  out[SAM_TRUTH_TETHER_TENSION_N] = s->tension_adr >= 0 ? fabs(sens[s->tension_adr]) : 0.0;
+  double thrust = 0.0;
+  for (int k = 0; k < s->nrot; k++) thrust += force[s->rotor_act[k]];
+  out[SAM_TRUTH_THRUST_N] = thrust;
+  for (int k = 0; k < SAM_TRUTH_ROTORS; k++) out[SAM_TRUTH_ROTOR_THRUST_N + k] = k < s->nrot ? force[s->rotor_act[k]] : 0.0;
+  out[SAM_TRUTH_GENERATOR_POS_M] = s->generator_qpos >= 0 ? qpos[s->generator_qpos] : 0.0;
+  out[SAM_TRUTH_GENERATOR_VEL_M_S] = s->generator_qvel >= 0 ? qvel[s->generator_qvel] : 0.0;
+  const double *p = s->radial_site >= 0 ? (const double *)s->site_xpos_ptr + 3 * s->radial_site
+                                        : (const double *)s->xpos_ptr + 3 * s->base_body;
+  out[SAM_TRUTH_RADIAL_M] = hypot(p[0] - s->radial_c[0], p[1] - s->radial_c[1]);
+  for (int i = 0; i < 12; i++) out[SAM_TRUTH_Q_LB + i] = qpos[s->qlb_qpos[i]];
+  return SAM_TRUTH_SIZE;
+}
+
+/* sam_truth, then what the sensors said (sam_sense's output: the motion capture's position and
+ * attitude, the load cell, the motors, the hands) at the offsets of native.SENSED */
+int sam_row(const sam_inner *s, double t, const double *sensed, double *out) {
+  sam_truth(s, t, out);
+  memcpy(out + SAM_ROW_P_MEAS_W, sensed + SAM_READ_MOCAP_P, 3 * sizeof(double));
+  memcpy(out + SAM_ROW_EULER_MEAS_RAD, sensed + SAM_READ_MOCAP_EULER, 3 * sizeof(double));
+  out[SAM_ROW_TETHER_MEAS_N] = sensed[SAM_READ_TENSION];
+  memcpy(out + SAM_ROW_Q_MOTORS_RAD, sensed + SAM_READ_MOTORS, 14 * sizeof(double));
+  memcpy(out + SAM_ROW_HAND_CLOSURE, sensed + SAM_READ_HAND, 2 * sizeof(double));
+  return SAM_ROW_HEAD;
 }

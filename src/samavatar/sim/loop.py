@@ -26,6 +26,7 @@ import numpy as np
 from samavatar.geometry import Array
 from samavatar.interfaces import Command, RobotState
 from samavatar.params import RobotParams
+from samavatar.sim.native import HEAD_AT, SENSED, TRUTH
 from samavatar.sim.simulator import Simulator
 
 if TYPE_CHECKING:
@@ -68,6 +69,40 @@ SIGNALS: dict[str, int] = {
     "est_hand_force_W": 6,
     "est_hand_valid": 2,
 }
+
+# A run keeps its log as one (ticks, ROW_WIDTH) array, a row per tick, each signal a view of its
+# columns: a tick is written by a few block copies (fill_row) instead of one per signal. The
+# world's truth comes first, in the order the simulator writes it (Simulator.truth_into).
+_ROW_ORDER = [
+    *TRUTH,
+    *SENSED,
+    "cmd_thrust_fraction",
+    "cmd_roll",
+    "cmd_pitch",
+    "cmd_yaw_rate",
+    "cmd_rate_mode",
+    "autopilot_saturated",
+    "est_force_W",
+    "est_torque_B",
+    "est_force_sd_W",
+    "est_torque_sd_B",
+    "est_valid",
+    "est_hand_force_W",
+    "est_hand_valid",
+]
+if sorted(_ROW_ORDER) != sorted(SIGNALS) or any(w != SIGNALS[k] for k, w in {**TRUTH, **SENSED}.items()):
+    raise RuntimeError("the log row's layout does not cover SIGNALS once each")
+ROW: dict[str, slice] = {}
+_at = 0
+for _name in _ROW_ORDER:
+    ROW[_name] = slice(_at, _at + SIGNALS[_name])
+    _at += SIGNALS[_name]
+ROW_WIDTH = _at
+if any(ROW[k] != HEAD_AT[k] for k in HEAD_AT):
+    raise RuntimeError("the log row's head is not where the simulator writes it")
+_CMD = slice(ROW["cmd_thrust_fraction"].start, ROW["autopilot_saturated"].stop)
+_EST = slice(ROW["est_force_W"].start, ROW["est_hand_valid"].stop)
+_T = ROW["t_s"].start
 
 _SCHEMA = {
     "title": "samavatar.sim.tick",
@@ -296,6 +331,40 @@ def tick_row(sim: Simulator, state: RobotState, stack: Any | None = None) -> dic
     }
 
 
+def fill_row(sim: Simulator, state: RobotState, stack: Any | None, buf: Array, i: int) -> None:
+    """Row ``i`` of a run's log buffer (``(ticks, ROW_WIDTH)``, C-contiguous float64): the values of
+    :func:`tick_row` at the columns of :data:`ROW` (the same numbers; the truth written in C
+    where the simulator's inner loops are)."""
+    sim.log_row_into(buf, i, state)
+    row = buf[i]
+    ap = sim.autopilot
+    c = ap.command
+    rate = 1.0 if c.horizontal_mode == "rate" else 0.0
+    row[_CMD] = (c.thrust_fraction, c.roll, c.pitch, c.yaw_rate, rate, 1.0 if ap.saturated else 0.0)
+    if stack is None:
+        row[_EST] = 0.0
+        return
+    e, h = stack.observer.estimate, stack.hand_forces.estimate
+    row[ROW["est_force_W"]] = e.force_W
+    row[ROW["est_torque_B"]] = e.torque_B
+    row[ROW["est_force_sd_W"]] = e.force_sd_W
+    row[ROW["est_torque_sd_B"]] = e.torque_sd_B
+    row[ROW["est_valid"]] = 1.0 if e.valid else 0.0
+    row[ROW["est_hand_force_W"]] = h.force_W.reshape(6)
+    row[ROW["est_hand_valid"]] = h.valid
+
+
+def row_signals(row: Array) -> dict[str, Any]:
+    """One row of a run's log buffer as :func:`tick_row` gives it (views of ``row``; floats for
+    the one-number signals), in the order of :data:`SIGNALS`."""
+    return {k: row[ROW[k]] if w > 1 else float(row[ROW[k].start]) for k, w in SIGNALS.items()}
+
+
+def log_signals(buf: Array) -> dict[str, Array]:
+    """A run's log buffer as one contiguous array per signal (:class:`RunLog`'s data)."""
+    return {k: np.ascontiguousarray(buf[:, ROW[k]] if w > 1 else buf[:, ROW[k].start]) for k, w in SIGNALS.items()}
+
+
 class _Eyes:
     """Both eyes' images for a run's sinks (JPEG, once for all of them). A run flown as fast as it
     goes draws them here, between ticks; a run in real time draws them in a render process of
@@ -431,7 +500,7 @@ def run(
     if not (math.isfinite(images_hz) and 0.0 <= images_hz <= 1.0 / sim.control_dt):
         raise ValueError(f"images_hz must be in [0, {1.0 / sim.control_dt:g}] (the control rate), got {images_hz}")
     n = round(duration_s / sim.control_dt)
-    buf = {k: np.zeros((n, w)) if w > 1 else np.zeros(n) for k, w in SIGNALS.items()}
+    buf = np.zeros((n, ROW_WIDTH))
     info = {"scene": sim.scene, "control_dt_s": sim.control_dt, "physics_dt_s": sim.dt, **(meta or {})}
     sink = McapSink(Path(log_path), info, robot=sim.robot) if log_path is not None else None
     bag: SceneSink | None = None
@@ -461,13 +530,14 @@ def run(
                 on_tick(sim, i)
             cmd = controller(state)
             state = sim.step(cmd)
-            row = tick_row(sim, state, stack)
-            for k, v in row.items():
-                buf[k][i] = v
-            for x in sinks:
-                x.write(row, row["t_s"])
+            fill_row(sim, state, stack, buf, i)
+            t_s = float(buf[i, _T])
+            if sinks:
+                row = row_signals(buf[i])
+                for x in sinks:
+                    x.write(row, t_s)
             if eyes is not None:
-                frame = eyes.capture(row["t_s"]) if i % every == 0 else None
+                frame = eyes.capture(t_s) if i % every == 0 else None
                 frame = frame or eyes.collect()
                 if frame is not None:  # encoded once for every sink
                     for x in sinks:
@@ -478,7 +548,7 @@ def run(
                 ahead = t0 + (i + 1) * sim.control_dt - time.perf_counter()
                 if ahead > 0.0:
                     time.sleep(ahead)
-            bar.update(i + 1, row["t_s"])
+            bar.update(i + 1, t_s)
     finally:
         if sink is not None:
             sink.close()
@@ -489,7 +559,8 @@ def run(
         if images_hz > 0.0:
             sim.close()  # the renderer's GL context, before the interpreter tears OpenGL down
         bar.close()
-    return RunLog(buf, info), time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    return RunLog(log_signals(buf), info), wall
 
 
 def hover_summary(log: RunLog, sim: Simulator, wall_s: float, duration_s: float) -> dict[str, Any]:

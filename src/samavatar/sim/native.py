@@ -5,12 +5,14 @@ inner loop and mixer (250 Hz), the motor bus (200 Hz), the world's turbulence, A
 downwash and thrust noise, and the motion capture's sampling. Its Python methods
 (``_bus_tick``, ``_autopilot_tick``, ``_world_tick``, ``_sample_mocap_between``) are the
 readable reference; this module runs the same maths in C, called by MuJoCo at each physics
-step, so that one control period is one ``mj_step(nstep=k)`` call. ``sam_read`` then gives the
-sensors' and the world's values in one call (the noise is added in Python, as the reference
-does). The random numbers are drawn from the simulator's own numpy generators, in the
-reference's order, through numpy's C API (``libnpyrandom``): the two paths draw the same
-numbers, and their trajectories differ only by the rounding of a few small matrix products
-(``tests/test_native.py``: within 1e-8 m, rad, and relative for forces).
+step, so that one control period is one ``mj_step(nstep=k)`` call. After it, ``sam_sense`` gives
+:meth:`Simulator.state`'s values in one call (the motion capture's buffer and velocity filter
+live in C: :meth:`MotionCapture.attach`; the sensors' noise is drawn there too) and ``sam_truth``
+writes the world's truth into the run's log row (:func:`samavatar.sim.loop.fill_row`). The random
+numbers are drawn from the simulator's own numpy generators, in the reference's order, through
+numpy's C API (``libnpyrandom``): the two paths draw the same numbers, and their trajectories
+differ only by the rounding of a few small matrix products (``tests/test_native.py``: within
+1e-8 m, rad, and relative for forces).
 
 The C source (``inner.c``) is compiled on first use with the system's C compiler against the
 installed MuJoCo's and numpy's headers and cached (``$SAMAVATAR_CACHE`` or
@@ -43,13 +45,14 @@ import mujoco
 import numpy as np
 
 from samavatar.cbuild import BuildError, build_main, compile_library
+from samavatar.sim.sensors import MOCAP_DEPTH
 
 if TYPE_CHECKING:
     from samavatar.sim.simulator import Simulator
 
 MAX_ROTORS = 8
 MAX_SWITCH = 16  # SDK releases or crane positions in one control period
-MAX_SAMPLES = 32  # motion-capture samples in one control period
+MAX_SAMPLES = 32  # motion-capture samples in one call
 
 # What ``sam_read`` writes (the sensors' and the world's values before any noise): name -> size.
 READ: dict[str, int] = {
@@ -69,6 +72,12 @@ READ: dict[str, int] = {
     "w": 3,
     "rotor_thrust": MAX_ROTORS,
     "generator": 2,  # position, velocity (0 without a counterweight)
+    # sam_sense only: the motion capture's newest delivered sample (MotionCapture.read) and its age
+    "mocap_p": 3,
+    "mocap_quat": 4,
+    "mocap_v": 3,
+    "mocap_euler": 3,
+    "mocap_age": 1,
 }
 READ_AT: dict[str, slice] = {}
 _at = 0
@@ -76,6 +85,33 @@ for _name, _n in READ.items():
     READ_AT[_name] = slice(_at, _at + _n)
     _at += _n
 READ_SIZE = _at
+
+TRUTH_ROTORS = 6  # the log's rotor columns (samavatar.sim.loop.SIGNALS)
+# What ``sam_truth`` writes: the world's truth of one log row, in the order of its first columns
+# (samavatar.sim.loop.ROW); the names are the log's signals. ``sam_row`` writes the sensors'
+# values after it (SENSED, from what ``sam_sense`` gave).
+TRUTH: dict[str, int] = {
+    "t_s": 1,
+    "p_W": 3,
+    "euler_rad": 3,
+    "v_W": 3,
+    "w_B": 3,
+    "tether_tension_n": 1,
+    "thrust_n": 1,
+    "rotor_thrust_n": TRUTH_ROTORS,
+    "generator_pos_m": 1,
+    "generator_vel_m_s": 1,
+    "radial_m": 1,
+    "q_lb": 12,
+}
+SENSED: dict[str, int] = {"p_meas_W": 3, "euler_meas_rad": 3, "tether_meas_n": 1, "q_motors_rad": 14, "hand_closure": 2}
+HEAD_AT: dict[str, slice] = {}
+_at = 0
+for _name, _n in {**TRUTH, **SENSED}.items():
+    HEAD_AT[_name] = slice(_at, _at + _n)
+    _at += _n
+TRUTH_SIZE = HEAD_AT["q_lb"].stop
+ROW_HEAD = _at  # the truth and the sensors' values
 
 D, I, L, P = ctypes.c_double, ctypes.c_int, ctypes.c_long, ctypes.c_void_p
 
@@ -149,6 +185,13 @@ FIELDS: list[tuple[str, Any, int]] = [
     ("mocap_latency", D, 1),
     ("jitter_sd", D, 1),
     ("dropout", D, 1),
+    # what Simulator.state adds (sam_sense)
+    ("gyro_sd", D, 1),
+    ("enc_sd", D, 1),  # 0: noise-free encoders
+    ("cell_sd", D, 1),
+    # the truth's radial distance (sam_truth): of this site, or of the base body where -1, from (x, y)
+    ("radial_site", I, 1),
+    ("radial_c", D, 2),
     # the Python side's arrays (shared with the reference path)
     ("servo_q", P, 1),
     ("servo_ref", P, 1),
@@ -165,6 +208,7 @@ FIELDS: list[tuple[str, Any, int]] = [
     ("rotor_throttle", P, 1),
     ("rng", P, 1),  # bitgen_t of the simulator's generators
     ("rng_world", P, 1),
+    ("rng_telemetry", P, 1),
     # this period (set by Python before the step, read back after)
     ("ctrl_ptr", P, 1),  # d->ctrl of the mjData this state belongs to
     ("xmat_ptr", P, 1),  # its arrays the first tick of a period reads
@@ -192,8 +236,17 @@ FIELDS: list[tuple[str, Any, int]] = [
     ("saturated", I, 1),
     ("saturation_count", L, 1),
     ("thrust_n", D, 1),
-    ("n_samples", I, 1),
-    ("samples", D, MAX_SAMPLES * 9),  # capture t, delivery t, p (3), quat (4)
+    ("n_samples", I, 1),  # motion-capture samples taken this call
+    # the motion capture's buffer (MotionCapture._buffer: capture t, delivery t, p (3), quat (4)
+    # of the newest MOCAP_DEPTH samples, a ring) and its velocity filter
+    ("mocap_ring", D, MOCAP_DEPTH * 9),
+    ("ring_head", I, 1),  # where the next sample goes
+    ("ring_n", I, 1),
+    ("m_p", D, 3),
+    ("m_q", D, 4),
+    ("m_v", D, 3),
+    ("m_delivered", D, 1),
+    ("m_have", I, 1),
     ("calls", L, 1),  # callbacks that acted this period (0 after a step: not installed)
     ("t0", D, 1),
     ("p0", D, 3),
@@ -221,6 +274,11 @@ def c_header() -> str:
     lines.append("} sam_inner;")
     lines += [f"#define SAM_READ_{name.upper()} {at.start}" for name, at in READ_AT.items()]
     lines.append(f"#define SAM_READ_SIZE {READ_SIZE}")
+    lines += [f"#define SAM_TRUTH_{name.upper()} {HEAD_AT[name].start}" for name in TRUTH]
+    lines += [f"#define SAM_ROW_{name.upper()} {HEAD_AT[name].start}" for name in SENSED]
+    lines.append(f"#define SAM_ROW_HEAD {ROW_HEAD}")
+    lines += [f"#define SAM_TRUTH_SIZE {TRUTH_SIZE}", f"#define SAM_TRUTH_ROTORS {TRUTH_ROTORS}"]
+    lines.append(f"#define SAM_MOCAP_DEPTH {MOCAP_DEPTH}")
     return "\n".join(lines) + "\n"
 
 
@@ -263,11 +321,17 @@ def library() -> ctypes.CDLL:
             raise NativeUnavailableError(
                 f"layout mismatch: C {lib.sam_sizeof()} bytes, Python {ctypes.sizeof(InnerState)}"
             )
-        for fn in (lib.sam_arm, lib.sam_finish):
-            fn.argtypes = [ctypes.POINTER(InnerState)]
-            fn.restype = ctypes.c_int
+        lib.sam_arm.argtypes = [ctypes.POINTER(InnerState), P]
+        lib.sam_arm.restype = ctypes.c_int
+        lib.sam_finish.argtypes = [ctypes.POINTER(InnerState), P]
+        lib.sam_finish.restype = ctypes.c_int
         lib.sam_read.argtypes = [ctypes.POINTER(InnerState), P]
         lib.sam_read.restype = ctypes.c_int
+        for fn in (lib.sam_sense, lib.sam_truth, lib.sam_mocap_read):
+            fn.argtypes = [ctypes.POINTER(InnerState), ctypes.c_double, P]
+            fn.restype = ctypes.c_int
+        lib.sam_row.argtypes = [ctypes.POINTER(InnerState), ctypes.c_double, P, P]
+        lib.sam_row.restype = ctypes.c_int
     except (OSError, NativeUnavailableError) as exc:
         _FAILED = str(exc)
         raise NativeUnavailableError(_FAILED) from None
@@ -356,6 +420,14 @@ class NativeInner:
         st.mocap_period = sim.mocap.period
         st.mocap_pos_sd, st.mocap_att_sd = s.mocap_position_noise_m, s.mocap_attitude_noise_rad
         st.mocap_latency = s.mocap_latency_s
+        st.gyro_sd, st.enc_sd, st.cell_sd = s.gyro_noise_rad_s, s.joint_encoder_noise_rad, s.tether_load_cell_noise_n
+        lay = sim.world.layout
+        if ids.ring_point_site >= 0 and lay.upper_ring_W is not None:
+            st.radial_site, c = int(ids.ring_point_site), lay.upper_ring_W
+        else:
+            st.radial_site = -1
+            c = lay.pulley_W if lay.pulley_W is not None else lay.body_origin_W
+        _doubles(st.radial_c, np.asarray(c, dtype=float)[:2])
         imp = sim._imp
         st.has_world = int(imp is not None)
         if imp is not None:
@@ -380,12 +452,22 @@ class NativeInner:
         st.qpos_ptr, st.qvel_ptr = d.qpos.ctypes.data, d.qvel.ctypes.data
         st.actuator_force_ptr = d.actuator_force.ctypes.data
         self.read_buf = np.zeros(READ_SIZE)
+        self.sense_buf = np.zeros(READ_SIZE)  # what the last sam_sense gave (sam_row reads it)
         self._read_args = (ctypes.byref(st), self.read_buf.ctypes.data)
+        self.st_ref = ctypes.byref(st)
+        self._sense_ptr = self.sense_buf.ctypes.data
+        self._row: tuple[np.ndarray, int, int] | None = None  # sam_truth's log buffer: array, address, stride
         self._data = d  # the arrays above live as long as it does
         self.cmd = np.ctypeslib.as_array(st.cmd)
         self.switch_cmd = np.ctypeslib.as_array(st.switch_cmd).reshape(MAX_SWITCH, 6)
         self.crane_pos = np.ctypeslib.as_array(st.crane_pos).reshape(MAX_SWITCH, 3)
-        self.samples = np.ctypeslib.as_array(st.samples).reshape(MAX_SAMPLES, 9)
+        self.ring = np.ctypeslib.as_array(st.mocap_ring).reshape(MOCAP_DEPTH, 9)
+        self._mocap_out = np.zeros(10)
+        self.finished = np.zeros(6)  # what sam_finish hands back
+        self.finish_args = (self.st_ref, self.finished.ctypes.data)
+        self.arm_in = np.zeros(13)  # what sam_arm takes
+        self.arm_args = (self.st_ref, self.arm_in.ctypes.data)
+        self._mocap_args = (self.st_ref, self._mocap_out.ctypes.data)
         self.cmd_obj: Any = None
         # the most steps one call may run: its motion-capture samples and its SDK releases or
         # crane chunks must fit the fixed arrays (a longer advance is run as several calls, each
@@ -423,9 +505,11 @@ class NativeInner:
             if arr.dtype != np.float64 or not arr.flags.c_contiguous:
                 raise NativeUnavailableError(f"{name}: the native loop needs a contiguous float64 array")
             setattr(st, name, arr.ctypes.data)
-        self._keep = (shared, sim.rng, sim._rng_world)  # alive as long as the C state points at them
+        self._keep = (shared, sim.rng, sim._rng_world, sim._rng_telemetry)  # alive while the C state points at them
         st.rng = sim.rng.bit_generator.ctypes.bit_generator.value
         st.rng_world = sim._rng_world.bit_generator.ctypes.bit_generator.value
+        st.rng_telemetry = sim._rng_telemetry.bit_generator.ctypes.bit_generator.value
+        sim.mocap.attach(self)  # its buffer and filter in C from now on
         self.cmd_obj = None
 
     def read(self) -> np.ndarray:
@@ -434,10 +518,92 @@ class NativeInner:
         self.lib.sam_read(*self._read_args)
         return self.read_buf
 
+    def sense(self, t: float) -> np.ndarray:
+        """What the sensors say at time ``t`` (now): :data:`READ`'s layout, the motion capture's
+        newest delivered sample read and :meth:`Simulator.state`'s noise drawn, in its order; a
+        new array each call."""
+        self.lib.sam_sense(self.st_ref, t, self._sense_ptr)
+        return self.sense_buf.copy()
+
+    # the motion capture's buffer and filter, in C once a simulator's MotionCapture is attached
+
+    def mocap_load(self, samples: list[tuple[float, float, Any, Any]], filt: tuple[Any, Any, Any, float, bool]) -> None:
+        """Take over a buffer (oldest first) and the velocity filter (p, quat, v, delivered t, have)."""
+        st = self.st
+        rows = samples[-MOCAP_DEPTH:]
+        for j, (ts, td, p, q) in enumerate(rows):
+            self.ring[j] = (ts, td, *p, *q)
+        st.ring_n, st.ring_head = len(rows), len(rows) % MOCAP_DEPTH
+        p, q, v, delivered, have = filt
+        _doubles(st.m_p, p)
+        _doubles(st.m_q, q)
+        _doubles(st.m_v, v)
+        st.m_delivered, st.m_have = float(delivered), int(have)
+
+    def mocap_push(self, ts: float, td: float, p: Any, q: Any) -> None:
+        """A sample taken in Python (a reference period's), into the ring."""
+        st = self.st
+        self.ring[st.ring_head] = (ts, td, *p, *q)
+        st.ring_head = (st.ring_head + 1) % MOCAP_DEPTH
+        st.ring_n = min(st.ring_n + 1, MOCAP_DEPTH)
+
+    def mocap_read(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`MotionCapture.read` on the ring: (p_W, quat, v_W), new arrays."""
+        self.lib.sam_mocap_read(self._mocap_args[0], t, self._mocap_args[1])
+        out = self._mocap_out
+        return out[0:3].copy(), out[3:7].copy(), out[7:10].copy()
+
+    def mocap_samples(self) -> list[tuple[float, float, np.ndarray, np.ndarray]]:
+        """The buffered samples, oldest first."""
+        st = self.st
+        rows = [self.ring[(st.ring_head - st.ring_n + j) % MOCAP_DEPTH] for j in range(st.ring_n)]
+        return [(float(r[0]), float(r[1]), r[2:5].copy(), r[5:9].copy()) for r in rows]
+
+    @property
+    def mocap_delivered_t(self) -> float:
+        return float(self.st.m_delivered)
+
+    @property
+    def mocap_valid(self) -> bool:
+        return bool(self.st.m_have)
+
+    def _row_address(self, buf: np.ndarray, i: int) -> int:
+        row = self._row
+        if row is None or row[0] is not buf:  # the address once per buffer: ctypes' .data costs microseconds
+            if buf.dtype != np.float64 or buf.ndim != 2 or not buf.flags.c_contiguous or buf.shape[1] < ROW_HEAD:
+                raise ValueError(
+                    f"the log buffer must be a C-contiguous float64 (n, >= {ROW_HEAD}) array,"
+                    f" got {buf.dtype} {buf.shape}"
+                )
+            row = self._row = (buf, buf.ctypes.data, buf.strides[0])
+        if not 0 <= i < buf.shape[0]:
+            raise IndexError(f"row {i} of a log buffer of {buf.shape[0]} rows")
+        return row[1] + i * row[2]
+
+    def truth_into(self, buf: np.ndarray, i: int, t: float) -> None:
+        """Row ``i`` of ``buf`` (2-D, C-contiguous float64, at least :data:`ROW_HEAD` columns)
+        gets the truth at time ``t`` in its first columns (:data:`TRUTH`)."""
+        self.lib.sam_truth(self.st_ref, t, self._row_address(buf, i))
+
+    def row_into(self, buf: np.ndarray, i: int, t: float) -> None:
+        """:meth:`truth_into`, and after it the sensors' values of the last :meth:`sense` (:data:`SENSED`)."""
+        self.lib.sam_row(self.st_ref, t, self._sense_ptr, self._row_address(buf, i))
+
     def set_command(self, c: Any) -> None:
         """The command the C loop flies from now (an :class:`AutopilotCommand` as validated)."""
         self.cmd[:] = _command_values(c)
         self.cmd_obj = c
+
+    def arm(self, step: int, end: int, next_sample_t: float, ap: Any, c: Any) -> None:
+        """Arm the loop for steps [step, end) on this thread (sam_arm), with the autopilot's state
+        and, where it is not the one flown so far, the command ``c`` it starts on."""
+        if c is self.cmd_obj:
+            self.arm_in[:7] = (step, end, next_sample_t, ap.saturated, ap.saturation_count, ap._thrust_n, 0.0)
+        else:
+            self.arm_in[:7] = (step, end, next_sample_t, ap.saturated, ap.saturation_count, ap._thrust_n, 1.0)
+            self.arm_in[7:] = _command_values(c)
+            self.cmd_obj = c
+        self.lib.sam_arm(*self.arm_args)
 
     def set_switch(self, i: int, tick: int, c: Any) -> None:
         """The ``i``-th SDK release of this period: command ``c`` from inner-loop tick ``tick``."""

@@ -6,11 +6,14 @@ All randomness comes from one seeded generator, so a run is repeatable for a see
 from __future__ import annotations
 
 from collections import deque
+from typing import Any
 
 import numpy as np
 
 from samavatar.geometry import Array
 from samavatar.params import SensorParams
+
+MOCAP_DEPTH = 64  # samples kept in the delivery buffer
 
 
 class MotionCapture:
@@ -18,6 +21,9 @@ class MotionCapture:
 
     A world may add delivery jitter (each sample ``latency + |N(0, jitter)|`` late) and
     dropouts (a sample lost with probability ``dropout``), drawn from their own generator.
+
+    A simulator with its inner loops in C (:mod:`samavatar.sim.native`) hands the buffer and the
+    velocity filter to C (:meth:`attach`); this class's Python code stays their reference.
     """
 
     def __init__(
@@ -40,7 +46,8 @@ class MotionCapture:
 
     def reset(self) -> None:
         # (capture time, delivery time, position, attitude)
-        self._buffer: deque[tuple[float, float, Array, Array]] = deque(maxlen=64)
+        self._buffer: deque[tuple[float, float, Array, Array]] = deque(maxlen=MOCAP_DEPTH)
+        self._native: Any = None
         self.next_sample_t = 0.0
         self._delivered_t = -1.0
         self._p = np.zeros(3)
@@ -48,8 +55,24 @@ class MotionCapture:
         self._v = np.zeros(3)
         self._have = False
 
+    def attach(self, native: Any) -> None:
+        """Hand the buffer and the filter to a :class:`samavatar.sim.native.NativeInner`: from now on
+        samples go to its ring and :meth:`read` reads it there (the same arithmetic)."""
+        native.mocap_load(list(self._buffer), (self._p, self._q, self._v, self._delivered_t, self._have))
+        self._native = native
+        self._buffer.clear()
+
+    def samples(self) -> list[tuple[float, float, Array, Array]]:
+        """The buffered samples, oldest first: (capture time, delivery time, position, attitude)."""
+        if self._native is not None:
+            out: list[tuple[float, float, Array, Array]] = self._native.mocap_samples()
+            return out
+        return list(self._buffer)
+
     def prime(self, t: float, p_W: Array, quat: Array) -> None:
         """Fill the pipeline as if the body had rested at this pose before t (used at reset)."""
+        if self._native is not None:
+            raise RuntimeError("prime the motion capture before attaching it")
         lag = self.params.mocap_latency_s
         k = int(lag / self.period) + 2
         for i in range(k, 0, -1):
@@ -62,12 +85,12 @@ class MotionCapture:
     @property
     def delivered_t(self) -> float:
         """Capture time of the newest delivered sample."""
-        return self._delivered_t
+        return self._native.mocap_delivered_t if self._native is not None else self._delivered_t
 
     @property
     def valid(self) -> bool:
         """Whether at least one sample has been delivered."""
-        return self._have
+        return self._native.mocap_valid if self._native is not None else self._have
 
     def sample(self, t: float, p_W: Array, quat: Array) -> None:
         """Take a (noisy) sample of the true pose at time t."""
@@ -91,10 +114,16 @@ class MotionCapture:
         late = self.params.mocap_latency_s
         if self.jitter_s > 0.0:
             late += abs(float(self.rng_world.normal(0.0, self.jitter_s)))
-        self._buffer.append((t, t + late, p, q / np.linalg.norm(q)))
+        if self._native is not None:
+            self._native.mocap_push(t, t + late, p, q / np.linalg.norm(q))
+        else:
+            self._buffer.append((t, t + late, p, q / np.linalg.norm(q)))
 
     def read(self, t: float) -> tuple[Array, Array, Array]:
         """Newest sample older than the latency: (p_W, quat, v_W). v_W is low-pass filtered."""
+        if self._native is not None:
+            out: tuple[Array, Array, Array] = self._native.mocap_read(t)
+            return out
         # the newest capture delivered by t: samples are buffered in capture order, so it is the
         # last one delivered (with jitter a later capture may arrive before an earlier one)
         newest = None

@@ -36,7 +36,8 @@ from samavatar.params import DEFAULT_SIM, POSES, RobotParams, SimParams
 from samavatar.sim.autopilot import DJIAutopilot
 from samavatar.sim.faults import LINK_KINDS, Fault, FaultSet
 from samavatar.sim.mjcf import GeneratorKind, SceneName, rotor_layout
-from samavatar.sim.native import MAX_SWITCH, NativeInner, NativeUnavailableError
+from samavatar.sim.native import HEAD_AT as _HEAD_AT
+from samavatar.sim.native import MAX_SWITCH, SENSED, TRUTH_ROTORS, NativeInner, NativeUnavailableError
 from samavatar.sim.native import READ_AT as _AT
 from samavatar.sim.native import available as native_available
 from samavatar.sim.native import say_once as native_unavailable_once
@@ -44,6 +45,12 @@ from samavatar.sim.realism import WorldSpec
 from samavatar.sim.sensors import MotionCapture, noisy
 from samavatar.sim.world import World, build_world, design_robot, generator_force_n
 from samavatar.tendons import joints_from_motors, motors_from_joints, tendon_matrix
+
+# where Simulator.state finds each value in what samavatar.sim.native's sam_sense writes
+_MOCAP_P, _MOCAP_V, _MOCAP_Q, _MOCAP_E = _AT["mocap_p"], _AT["mocap_v"], _AT["mocap_quat"], _AT["mocap_euler"]
+_GYRO, _Q_LB, _DQ_LB, _AHRS = _AT["gyro"], _AT["q_lb"], _AT["dq_lb"], _AT["ahrs_euler"]
+_MOTORS, _HAND = _AT["motors"], _AT["hand"]
+_TENSION, _AGE = _AT["tension"].start, _AT["mocap_age"].start
 
 SuspensionTrajectory = Callable[[float], ArrayLike]
 """t [s] -> (3,) world position of the suspension point (crane scene)."""
@@ -296,6 +303,9 @@ class Simulator:
         self._qlb_qpos = np.concatenate([self.ids.arm_qpos, self.ids.head_qpos])  # the 12 joints' qpos
         self._qlb_qvel = np.concatenate([self.ids.arm_qvel, self.ids.head_qvel])
         self._native: NativeInner | None = None
+        self._sensed: RobotState | None = None  # the last state read whole in C (its log row is written there)
+        n_rot, speed, cmd = len(self.ids.rotor_act), _AT["rotor_speed"].start, _AT["rotor_cmd"].start
+        self._speed_at = (slice(speed, speed + n_rot), slice(cmd, cmd + n_rot))  # in sam_sense's output
         self.native_periods = 0
         """Calls into the C loop so far (a control period is one; the periods not counted ran the reference)."""
         self.reset(seed)
@@ -483,9 +493,10 @@ class Simulator:
 
     def _update_faults(self) -> None:
         """Apply the faults active now to the world (once per control period)."""
-        fs, t = self.faults, self.time
+        fs = self.faults
         if not fs.faults:
             return
+        t = self.time
         m, ids = self.model, self.ids
         n = len(self._rotor_gain)
         self._rotor_gain[:] = 1.0
@@ -754,8 +765,7 @@ class Simulator:
         nat = self._native
         assert nat is not None
         st, ap, d = nat.st, self.autopilot, self.data
-        if ap.command is not nat.cmd_obj:
-            nat.set_command(ap.command)
+        first = ap.command  # what the period starts on (the SDK's releases below may change it)
         n_switch = 0
         if crane or not self._sdk_direct:  # what involves Python objects, worked out for the period
             t, k, end, ap_i, chunk_i = float(d.time), self._step, self._step + n, 0, 0
@@ -781,31 +791,26 @@ class Simulator:
                 d.mocap_pos[self.ids.crane_mocap] = nat.crane_pos[0]
                 st.n_crane = chunk_i
         st.n_switch = n_switch
-        st.step, st.period_end = self._step, self._step + n
-        mocap = self.mocap
-        st.next_sample_t, st.dropped = mocap.next_sample_t, 0
-        st.saturated, st.saturation_count, st.thrust_n = ap.saturated, ap.saturation_count, ap._thrust_n
-        nat.lib.sam_arm(st)
+        mocap, step = self.mocap, self._step
+        nat.arm(step, step + n, mocap.next_sample_t, ap, first)
         try:
             mujoco.mj_step(self.model, d, nstep=n)
         finally:
-            nat.lib.sam_finish(st)
-        if st.calls != n:
+            nat.lib.sam_finish(*nat.finish_args)
+        calls, next_t, dropped, saturated, count, thrust = nat.finished.tolist()
+        if calls != n:
             raise RuntimeError(
-                f"the native inner loop ran {st.calls} of {n} steps: MuJoCo's mjcb_control was replaced"
+                f"the native inner loop ran {int(calls)} of {n} steps: MuJoCo's mjcb_control was replaced"
                 " (samavatar.sim.native installs it; do not set another in the same process)"
             )
-        self._step += n
+        self._step = step + n
         self.native_periods += 1
         if n_switch:
             nat.cmd_obj = ap.command  # the C side flies the last release now
-        ap.saturated, ap.saturation_count, ap._thrust_n = bool(st.saturated), st.saturation_count, st.thrust_n
-        mocap.next_sample_t = st.next_sample_t
-        mocap.dropped += st.dropped
-        buf, rows = mocap._buffer, nat.samples
-        for i in range(st.n_samples):
-            r = rows[i]
-            buf.append((float(r[0]), float(r[1]), r[2:5].copy(), r[5:9].copy()))
+        ap.saturated, ap.saturation_count, ap._thrust_n = saturated != 0.0, int(count), thrust
+        mocap.next_sample_t = next_t  # its samples went to its buffer, in C (MotionCapture.attach)
+        if dropped:
+            mocap.dropped += int(dropped)
 
     def _sample_mocap_between(self, t0: float, p0: Array, q0: Array) -> None:
         """Motion-capture samples due in (t0, now], interpolated between the two physics states."""
@@ -829,20 +834,47 @@ class Simulator:
     # -------------------------------------------------------------------- output
 
     def state(self) -> RobotState:
+        """What the sensors say now (the onboard software's only view of the robot)."""
+        nat = self._native
+        if nat is not None and not (self._ahrs_bias_rad or self.faults.faults):  # all of it in C
+            now = float(self.data.time)
+            r = nat.sense(now)  # a new array: the state's are views of it
+            sp = self._speed_at
+            self._sensed = RobotState(
+                now,
+                r[_MOCAP_P],
+                r[_MOCAP_V],
+                r[_MOCAP_Q],
+                r[_MOCAP_E],
+                r[_GYRO],
+                r[_Q_LB],
+                r[_DQ_LB],
+                r[_MOTORS],
+                r[_HAND],
+                float(r[_TENSION]),
+                True,
+                float(r[_AGE]),
+                r[_AHRS],
+                r[sp[0]],
+                r[sp[1]],
+            )
+            return self._sensed
+        self._sensed = None
         d, ids, s = self.data, self.ids, self.sim.sensors
         now = float(d.time)
-        p, q, v = self.mocap.read(now)
-        age = now - self.mocap.delivered_t
         rotor_max = self.robot.airframe.rotor_max_thrust_n
-        nat = self._native
-        if nat is not None and not self._ahrs_bias_rad:  # the values before noise, read in C
-            r, n = nat.read(), len(ids.rotor_act)
-            gyro = r[_AT["gyro"]]
-            q_lb, dq_lb = r[_AT["q_lb"]].copy(), r[_AT["dq_lb"]].copy()
-            motors, hand = r[_AT["motors"]].copy(), r[_AT["hand"]].copy()
-            tension, ahrs = float(r[_AT["tension"].start]), r[_AT["ahrs_euler"]].copy()
-            speed, cmd_frac = r[_AT["rotor_speed"]][:n].copy(), r[_AT["rotor_cmd"]][:n].copy()
+        if nat is not None and not self._ahrs_bias_rad:  # read and made noisy in C, the same draws
+            r, n = nat.sense(now), len(ids.rotor_act)  # a new array: the state's are views of it
+            p, q, v, euler = r[_AT["mocap_p"]], r[_AT["mocap_quat"]], r[_AT["mocap_v"]], r[_AT["mocap_euler"]]
+            age = float(r[_AT["mocap_age"].start])
+            w, q_lb, dq_lb = r[_AT["gyro"]], r[_AT["q_lb"]], r[_AT["dq_lb"]]
+            motors, hand, ahrs = r[_AT["motors"]], r[_AT["hand"]], r[_AT["ahrs_euler"]]
+            tension_meas = float(r[_AT["tension"].start])
+            speed, cmd_frac = r[_AT["rotor_speed"]][:n], r[_AT["rotor_cmd"]][:n]
         else:  # the reference
+            p, q, v = self.mocap.read(now)
+            euler = None
+            age = now - self.mocap.delivered_t
             gyro = d.sensordata[ids.gyro_adr : ids.gyro_adr + 3]
             q_lb, dq_lb = d.qpos[self._qlb_qpos], d.qvel[self._qlb_qvel]
             motors, hand = self.servos.q.copy(), self._hand_closure.copy()
@@ -855,19 +887,20 @@ class Simulator:
                 ahrs = _euler(d.qpos[b + 3 : b + 7])
             speed = np.sqrt(np.minimum(np.maximum(d.actuator_force[ids.rotor_act] / rotor_max, 0.0), 1.0))
             cmd_frac = np.minimum(np.maximum(self._rotor_throttle / rotor_max, 0.0), 1.0)
-        w = noisy(self.rng, gyro, s.gyro_noise_rad_s)
-        if self._imp is not None:
-            w += self._gyro_bias
-        ahrs += self._rng_telemetry.normal(0.0, s.ahrs_attitude_noise_rad, 3)
+            w = noisy(self.rng, gyro, s.gyro_noise_rad_s)
+            if self._imp is not None:
+                w += self._gyro_bias
+            ahrs += self._rng_telemetry.normal(0.0, s.ahrs_attitude_noise_rad, 3)
+            if s.joint_encoder_noise_rad > 0.0:
+                q_lb = noisy(self.rng, q_lb, s.joint_encoder_noise_rad)
+            tension_meas = float(tension + self.rng.normal(0.0, s.tether_load_cell_noise_n)) if tension else 0.0
         valid = True
-        if s.joint_encoder_noise_rad > 0.0:
-            q_lb = noisy(self.rng, q_lb, s.joint_encoder_noise_rad)
         if self.faults.faults:
             t, fs = self.time, self.faults
             for (kind, target), value in self._frozen.items():
                 if kind == "mocap_frozen":
                     p, q, stamp = value[0].copy(), value[1].copy(), value[2]
-                    v = np.zeros(3)
+                    v, euler = np.zeros(3), None
                     age = self.time - stamp  # the last pose it sent, ageing
                 elif kind == "gyro_stuck":
                     w = value.copy()
@@ -886,13 +919,13 @@ class Simulator:
             p_W=p,
             v_W=v,
             quat_WB=q,
-            euler_rad=_euler(q),
+            euler_rad=_euler(q) if euler is None else euler,
             w_B=w,
             q_lb=q_lb,
             dq_lb=dq_lb,
             q_motors_rad=motors,
             hand_closure=hand,
-            tether_tension_n=float(tension + self.rng.normal(0.0, s.tether_load_cell_noise_n)) if tension else 0.0,
+            tether_tension_n=tension_meas,
             mocap_valid=valid,
             mocap_age_s=age,
             ahrs_euler_rad=ahrs,
@@ -960,6 +993,48 @@ class Simulator:
             radial_m=self.radial_m(),
             q_lb=q_lb,
         )
+
+    def truth_into(self, buf: Array, i: int) -> None:
+        """Row ``i`` of the log buffer ``buf`` (2-D, C-contiguous float64) gets :meth:`truth` in its
+        first columns, in the order of :data:`samavatar.sim.native.TRUTH` (in C where the inner
+        loops are; the same values, the radial distance to the last bit)."""
+        if self._native is not None:
+            self._native.truth_into(buf, i, float(self.data.time))
+            return
+        tr, row = self.truth(), buf[i]
+        n = min(len(tr.rotor_thrust_n), TRUTH_ROTORS)
+        for name, value in (
+            ("t_s", tr.t_s),
+            ("p_W", tr.p_W),
+            ("euler_rad", tr.euler_rad),
+            ("v_W", tr.v_W),
+            ("w_B", tr.w_B),
+            ("tether_tension_n", tr.tether_tension_n),
+            ("thrust_n", tr.thrust_n),
+            ("rotor_thrust_n", np.pad(tr.rotor_thrust_n[:n], (0, TRUTH_ROTORS - n))),
+            ("generator_pos_m", tr.generator_pos_m),
+            ("generator_vel_m_s", tr.generator_vel_m_s),
+            ("radial_m", tr.radial_m),
+            ("q_lb", tr.q_lb),
+        ):
+            row[_HEAD_AT[name]] = value
+
+    def log_row_into(self, buf: Array, i: int, state: RobotState) -> None:
+        """Row ``i`` of the log buffer ``buf`` gets :meth:`truth_into`'s values and, after them, what
+        the sensors said in ``state`` (:data:`samavatar.sim.native.SENSED`): in one call into C
+        where ``state`` is the last one :meth:`state` read there."""
+        nat = self._native
+        if nat is not None and state is self._sensed:
+            nat.row_into(buf, i, float(self.data.time))
+            return
+        self.truth_into(buf, i)
+        row = buf[i]
+        for name, value in zip(
+            SENSED,
+            (state.p_W, state.euler_rad, state.tether_tension_n, state.q_motors_rad, state.hand_closure),
+            strict=True,
+        ):
+            row[_HEAD_AT[name]] = value
 
     def snapshot(self) -> mujoco.MjData:
         """A copy of the physics state, to render from without holding up the simulation."""
