@@ -124,25 +124,33 @@ def main() -> None:
 
     # 1. the closed loop against the bare step, same scene; the inner loops in C
     # (samavatar.sim.native) and, beside them, the Python reference. This machine's speed drifts
-    # by tens of percent within a minute: each ratio is taken over 1 s of each, side by side,
-    # and the median over 9 such rounds is reported
+    # by tens of percent within a minute: each ratio is one closed-loop run of 0.3 s against the
+    # bare steps timed just before and just after it (their mean), and the median over 25 such
+    # rounds is reported
     sims = {"native": Simulator("rig", sim=DEFAULT_SIM), "reference": Simulator("rig", sim=DEFAULT_SIM, native=False)}
     out["native"] = sims["native"].native
     bare: list[float] = []
     ratio: dict[str, list[float]] = {k: [] for k in sims}
-    for _ in range(9):
+
+    def bare_step() -> float:  # [s] per 1 ms step of the rig, from its hover keyframe
         sim = sims["reference"]
         mujoco.mj_resetDataKeyframe(sim.model, sim.data, 0)
         t0 = time.perf_counter()
-        mujoco.mj_step(sim.model, sim.data, nstep=1000)
-        bare.append((time.perf_counter() - t0) / 1000.0)  # [s] per 1 ms step
+        mujoco.mj_step(sim.model, sim.data, nstep=300)
+        return (time.perf_counter() - t0) / 300.0
+
+    for _ in range(25):
         for name, sim in sims.items():
+            before = bare_step()
             sim.reset()
-            _, wall = run(sim, hold_controller_for(sim), 1.0)
-            ratio[name].append(wall / 1000.0 / bare[-1])
+            _, wall = run(sim, hold_controller_for(sim), 0.3)
+            step = 0.5 * (before + bare_step())
+            bare.append(step)
+            ratio[name].append(wall / 300.0 / step)
     out["bare_step_us"] = round(1e6 * float(np.median(bare)), 2)
     out["closed_loop_over_bare"] = round(float(np.median(ratio["native"])), 2)
-    out["closed_loop_over_bare_range"] = [round(min(ratio["native"]), 2), round(max(ratio["native"]), 2)]
+    q1, q3 = np.percentile(ratio["native"], [25, 75])
+    out["closed_loop_over_bare_quartiles"] = [round(float(q1), 2), round(float(q3), 2)]
     out["reference_loop_over_bare"] = round(float(np.median(ratio["reference"])), 2)
 
     # 1b. where the closed loop's time goes, per 10 ms control period (the loop of run() taken

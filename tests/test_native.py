@@ -235,15 +235,17 @@ def test_sensor_faults_in_c_read_what_python_reads() -> None:
 
 
 def test_the_log_row_in_c_is_tick_row() -> None:
-    """run()'s log row (fill_row: the truth written in C) against tick_row's, signal by signal,
-    with the onboard stack's estimates, native and reference: the same numbers (the radial
-    distance to the last bit: libm's hypot against Python's)."""
+    """run()'s log row (fill_row: the truth, the sensed values and the command written in C)
+    against tick_row's, signal by signal, with the onboard stack's estimates, native and
+    reference, a push's periods (the reference flying, the row written in Python) among them: the
+    same numbers (the radial distance to the last bit: libm's hypot against Python's)."""
     from samavatar.sim.loop import ROW_WIDTH, SIGNALS, fill_row, row_signals, tick_row
 
     world = load_world("paper-rig")
     seq = Sequence(0.25)
     for nat in (True, False):
         sim = Simulator("rig", seed=3, spec=world, native=nat)
+        sim.push([0.0, 10.0, 0.0], 0.1, start_s=1.0)
         stack = OnboardStack(ControllerModel.nominal(sim.cad, sim.cad_tether_force_n), "proposed")
         st = sim.state()
         stack.start(st)
@@ -262,6 +264,7 @@ def test_the_log_row_in_c_is_tick_row() -> None:
                 else:
                     assert np.array_equal(np.asarray(got[k]), x), (nat, i, k)
         assert not np.isnan(buf).any()  # every column written
+        assert (180 <= sim.native_periods < 195) if nat else sim.native_periods == 0  # the push's ran in Python
         fill_row(sim, st, None, buf, 0)  # without a stack: no estimates
         assert not buf[0, -21:].any()
         with pytest.raises(IndexError):

@@ -558,13 +558,18 @@ int sam_truth(const sam_inner *s, double t, double *out) {
 }
 
 /* sam_truth, then what the sensors said (sam_sense's output: the motion capture's position and
- * attitude, the load cell, the motors, the hands) at the offsets of native.SENSED */
-int sam_row(const sam_inner *s, double t, const double *sensed, double *out) {
+ * attitude, the load cell, the motors, the hands) at the offsets of native.SENSED and, if
+ * command, the command flown now and whether the autopilot saturated (native.COMMANDED) */
+int sam_row(const sam_inner *s, double t, const double *sensed, double *out, int command) {
   sam_truth(s, t, out);
   memcpy(out + SAM_ROW_P_MEAS_W, sensed + SAM_READ_MOCAP_P, 3 * sizeof(double));
   memcpy(out + SAM_ROW_EULER_MEAS_RAD, sensed + SAM_READ_MOCAP_EULER, 3 * sizeof(double));
   out[SAM_ROW_TETHER_MEAS_N] = sensed[SAM_READ_TENSION];
   memcpy(out + SAM_ROW_Q_MOTORS_RAD, sensed + SAM_READ_MOTORS, 14 * sizeof(double));
   memcpy(out + SAM_ROW_HAND_CLOSURE, sensed + SAM_READ_HAND, 2 * sizeof(double));
+  if (command) {
+    memcpy(out + SAM_ROW_COMMAND, s->cmd, 5 * sizeof(double));
+    out[SAM_ROW_COMMAND + 5] = s->saturated ? 1.0 : 0.0;
+  }
   return SAM_ROW_HEAD;
 }

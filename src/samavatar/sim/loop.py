@@ -26,7 +26,7 @@ import numpy as np
 from samavatar.geometry import Array
 from samavatar.interfaces import Command, RobotState
 from samavatar.params import RobotParams
-from samavatar.sim.native import HEAD_AT, SENSED, TRUTH
+from samavatar.sim.native import COMMANDED, HEAD_AT, SENSED, TRUTH
 from samavatar.sim.simulator import Simulator
 
 if TYPE_CHECKING:
@@ -76,12 +76,7 @@ SIGNALS: dict[str, int] = {
 _ROW_ORDER = [
     *TRUTH,
     *SENSED,
-    "cmd_thrust_fraction",
-    "cmd_roll",
-    "cmd_pitch",
-    "cmd_yaw_rate",
-    "cmd_rate_mode",
-    "autopilot_saturated",
+    *COMMANDED,
     "est_force_W",
     "est_torque_B",
     "est_force_sd_W",
@@ -335,12 +330,12 @@ def fill_row(sim: Simulator, state: RobotState, stack: Any | None, buf: Array, i
     """Row ``i`` of a run's log buffer (``(ticks, ROW_WIDTH)``, C-contiguous float64): the values of
     :func:`tick_row` at the columns of :data:`ROW` (the same numbers; the truth written in C
     where the simulator's inner loops are)."""
-    sim.log_row_into(buf, i, state)
     row = buf[i]
-    ap = sim.autopilot
-    c = ap.command
-    rate = 1.0 if c.horizontal_mode == "rate" else 0.0
-    row[_CMD] = (c.thrust_fraction, c.roll, c.pitch, c.yaw_rate, rate, 1.0 if ap.saturated else 0.0)
+    if not sim.log_row_into(buf, i, state):  # else C wrote the command too
+        ap = sim.autopilot
+        c = ap.command
+        rate = 1.0 if c.horizontal_mode == "rate" else 0.0
+        row[_CMD] = (c.thrust_fraction, c.roll, c.pitch, c.yaw_rate, rate, 1.0 if ap.saturated else 0.0)
     if stack is None:
         row[_EST] = 0.0
         return

@@ -89,7 +89,9 @@ READ_SIZE = _at
 TRUTH_ROTORS = 6  # the log's rotor columns (samavatar.sim.loop.SIGNALS)
 # What ``sam_truth`` writes: the world's truth of one log row, in the order of its first columns
 # (samavatar.sim.loop.ROW); the names are the log's signals. ``sam_row`` writes the sensors'
-# values after it (SENSED, from what ``sam_sense`` gave).
+# values after it (SENSED, from what ``sam_sense`` gave) and, asked to, the command the loop flies
+# (COMMANDED: the values of the period's last command, as _command_values gives them, and whether
+# the autopilot saturated).
 TRUTH: dict[str, int] = {
     "t_s": 1,
     "p_W": 3,
@@ -105,13 +107,14 @@ TRUTH: dict[str, int] = {
     "q_lb": 12,
 }
 SENSED: dict[str, int] = {"p_meas_W": 3, "euler_meas_rad": 3, "tether_meas_n": 1, "q_motors_rad": 14, "hand_closure": 2}
+COMMANDED = ("cmd_thrust_fraction", "cmd_roll", "cmd_pitch", "cmd_yaw_rate", "cmd_rate_mode", "autopilot_saturated")
 HEAD_AT: dict[str, slice] = {}
 _at = 0
-for _name, _n in {**TRUTH, **SENSED}.items():
+for _name, _n in {**TRUTH, **SENSED, **dict.fromkeys(COMMANDED, 1)}.items():
     HEAD_AT[_name] = slice(_at, _at + _n)
     _at += _n
 TRUTH_SIZE = HEAD_AT["q_lb"].stop
-ROW_HEAD = _at  # the truth and the sensors' values
+ROW_HEAD = _at  # the truth, the sensors' values and the command
 
 D, I, L, P = ctypes.c_double, ctypes.c_int, ctypes.c_long, ctypes.c_void_p
 
@@ -276,6 +279,7 @@ def c_header() -> str:
     lines.append(f"#define SAM_READ_SIZE {READ_SIZE}")
     lines += [f"#define SAM_TRUTH_{name.upper()} {HEAD_AT[name].start}" for name in TRUTH]
     lines += [f"#define SAM_ROW_{name.upper()} {HEAD_AT[name].start}" for name in SENSED]
+    lines.append(f"#define SAM_ROW_COMMAND {HEAD_AT[COMMANDED[0]].start}")
     lines.append(f"#define SAM_ROW_HEAD {ROW_HEAD}")
     lines += [f"#define SAM_TRUTH_SIZE {TRUTH_SIZE}", f"#define SAM_TRUTH_ROTORS {TRUTH_ROTORS}"]
     lines.append(f"#define SAM_MOCAP_DEPTH {MOCAP_DEPTH}")
@@ -330,7 +334,7 @@ def library() -> ctypes.CDLL:
         for fn in (lib.sam_sense, lib.sam_truth, lib.sam_mocap_read):
             fn.argtypes = [ctypes.POINTER(InnerState), ctypes.c_double, P]
             fn.restype = ctypes.c_int
-        lib.sam_row.argtypes = [ctypes.POINTER(InnerState), ctypes.c_double, P, P]
+        lib.sam_row.argtypes = [ctypes.POINTER(InnerState), ctypes.c_double, P, P, I]
         lib.sam_row.restype = ctypes.c_int
     except (OSError, NativeUnavailableError) as exc:
         _FAILED = str(exc)
@@ -585,9 +589,10 @@ class NativeInner:
         gets the truth at time ``t`` in its first columns (:data:`TRUTH`)."""
         self.lib.sam_truth(self.st_ref, t, self._row_address(buf, i))
 
-    def row_into(self, buf: np.ndarray, i: int, t: float) -> None:
-        """:meth:`truth_into`, and after it the sensors' values of the last :meth:`sense` (:data:`SENSED`)."""
-        self.lib.sam_row(self.st_ref, t, self._sense_ptr, self._row_address(buf, i))
+    def row_into(self, buf: np.ndarray, i: int, t: float, command: bool) -> None:
+        """:meth:`truth_into`, and after it the sensors' values of the last :meth:`sense`
+        (:data:`SENSED`) and, if ``command``, the command flown (:data:`COMMANDED`)."""
+        self.lib.sam_row(self.st_ref, t, self._sense_ptr, self._row_address(buf, i), 1 if command else 0)
 
     def set_command(self, c: Any) -> None:
         """The command the C loop flies from now (an :class:`AutopilotCommand` as validated)."""

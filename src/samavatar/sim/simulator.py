@@ -304,6 +304,7 @@ class Simulator:
         self._qlb_qvel = np.concatenate([self.ids.arm_qvel, self.ids.head_qvel])
         self._native: NativeInner | None = None
         self._sensed: RobotState | None = None  # the last state read whole in C (its log row is written there)
+        self._native_last = False  # the last control period ran in C (its autopilot state is C's)
         n_rot, speed, cmd = len(self.ids.rotor_act), _AT["rotor_speed"].start, _AT["rotor_cmd"].start
         self._speed_at = (slice(speed, speed + n_rot), slice(cmd, cmd + n_rot))  # in sam_sense's output
         self.native_periods = 0
@@ -322,6 +323,7 @@ class Simulator:
     def reset(self, seed: int = 0) -> RobotState:
         """Back to the ``hover`` keyframe; the seed fixes every random number of the run."""
         mujoco.mj_resetDataKeyframe(self.model, self.data, self._key)
+        self._native_last = False
         self.rng = np.random.default_rng(seed)
         self._rng_telemetry = np.random.default_rng([seed, 1])  # DJI telemetry: its own stream
         self._rng_world = np.random.default_rng([seed, 2])  # the world's imperfections: their own stream
@@ -737,6 +739,7 @@ class Simulator:
                         cut -= 1
                 self._advance_native(cut - self._step, crane)
             return
+        self._native_last = False  # the autopilot flies in Python: its state is the Python side's
         while self._step < end:
             k = self._step
             if bus.ticks(k):
@@ -805,6 +808,7 @@ class Simulator:
             )
         self._step = step + n
         self.native_periods += 1
+        self._native_last = True
         if n_switch:
             nat.cmd_obj = ap.command  # the C side flies the last release now
         ap.saturated, ap.saturation_count, ap._thrust_n = saturated != 0.0, int(count), thrust
@@ -1019,14 +1023,17 @@ class Simulator:
         ):
             row[_HEAD_AT[name]] = value
 
-    def log_row_into(self, buf: Array, i: int, state: RobotState) -> None:
+    def log_row_into(self, buf: Array, i: int, state: RobotState) -> bool:
         """Row ``i`` of the log buffer ``buf`` gets :meth:`truth_into`'s values and, after them, what
         the sensors said in ``state`` (:data:`samavatar.sim.native.SENSED`): in one call into C
-        where ``state`` is the last one :meth:`state` read there."""
+        where ``state`` is the last one :meth:`state` read there. True: the command flown is in
+        the row too (:data:`samavatar.sim.native.COMMANDED`: the last period ran in C and its
+        command is the autopilot's)."""
         nat = self._native
         if nat is not None and state is self._sensed:
-            nat.row_into(buf, i, float(self.data.time))
-            return
+            command = self._native_last and nat.cmd_obj is self.autopilot.command
+            nat.row_into(buf, i, float(self.data.time), command)
+            return command
         self.truth_into(buf, i)
         row = buf[i]
         for name, value in zip(
@@ -1035,6 +1042,7 @@ class Simulator:
             strict=True,
         ):
             row[_HEAD_AT[name]] = value
+        return False
 
     def snapshot(self) -> mujoco.MjData:
         """A copy of the physics state, to render from without holding up the simulation."""
