@@ -124,6 +124,23 @@ def test_an_arm_stretched_against_two_limits_is_solved_in_c() -> None:
     assert both >= 20
 
 
+def test_the_palm_pose_in_c_equals_the_chains_forward_kinematics() -> None:
+    """ArmClik.pose (the palm's pose for the stack's palm_orientation_B and _palm_B, which the
+    teleoperation mapper asks for every tick) in C against DHChain.forward, and the numpy arm's
+    pose is the chain's own."""
+    rng = np.random.default_rng(11)
+    nat, ref = ArmClik(native=True), ArmClik(native=False)
+    for q in _arm_configurations(rng, 300):
+        T = ref.chain.forward(q)
+        np.testing.assert_array_equal(ref.pose(q), T)
+        np.testing.assert_allclose(nat.pose(q), T, rtol=0, atol=1e-15)
+        nat.reset(q)
+        np.testing.assert_allclose(nat.palm(), T[:3, 3], rtol=0, atol=1e-15)
+    a = nat.pose()
+    a[0, 0] = 9.0  # a new array each call: changing it changes nothing inside
+    assert nat.pose()[0, 0] != 9.0
+
+
 def test_the_mass_model_in_c_equals_the_reference() -> None:
     rng = np.random.default_rng(3)
     robots = (DEFAULT_ROBOT, DEFAULT_ROBOT.without_rod())

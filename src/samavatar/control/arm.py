@@ -210,10 +210,17 @@ class ArmClik:
         out: Array = self.F_pinv @ q
         return out
 
+    def pose(self, q: ArrayLike | None = None) -> Array:
+        """The palm's pose (4, 4) in the arm base frame at q (default: the current reference);
+        ``chain.forward`` in C where the CLIK runs there."""
+        q = self.q if q is None else as_vector("q", q, 5)
+        if self._native is not None:
+            return self._native.pose(q)
+        return self.chain.forward(q)
+
     def palm(self, q: ArrayLike | None = None) -> Array:
         """Palm position in the arm base frame at q (default: the current reference)."""
-        T = self.chain.forward(self.q if q is None else q)
-        return np.array(T[:3, 3])
+        return np.array(self.pose(q)[:3, 3])
 
 
 def _native_clik(arm: ArmClik) -> native_mod.NativeClik | None:

@@ -59,6 +59,8 @@ def library() -> ctypes.CDLL:
     lib.sam_free.restype = None
     lib.sam_clik_velocity.argtypes = [P, P, P, P, ctypes.c_int, P, P]
     lib.sam_clik_velocity.restype = ctypes.c_int
+    lib.sam_clik_pose.argtypes = [P, P, P]
+    lib.sam_clik_pose.restype = None
     lib.sam_mass_frame_count.argtypes = [P]
     lib.sam_mass_frame_count.restype = ctypes.c_int
     lib.sam_mass_frames.argtypes = [P, P, P]
@@ -141,6 +143,14 @@ class NativeClik:
         self.dq, self.diag = np.zeros(5), np.zeros(3)
         self._args = (self._h.ptr, *(_addr(a) for a in (self.q, self.x_d, self.R_d)))
         self._out = (_addr(self.dq), _addr(self.diag))
+        self._pose_fn, self.T = lib.sam_clik_pose, np.zeros((4, 4))
+        self._pose_args = (self._h.ptr, self._args[1], _addr(self.T))
+
+    def pose(self, q: np.ndarray) -> np.ndarray:
+        """The last frame's pose at q (DHChain.forward): a new (4, 4) array."""
+        self.q[:] = q
+        self._pose_fn(*self._pose_args)
+        return self.T.copy()
 
     def velocity(self, q: np.ndarray, x_d: np.ndarray, R_d: Any, pose: bool) -> bool:
         """Fill ``dq`` and ``diag`` (sigma_min, w1, damping); False: run the reference."""

@@ -285,6 +285,20 @@ static int prioritised(const sam_clik *h, const double *J, int n, const double *
   return 0;
 }
 
+/* DHChain.forward: the pose (4x4, row major) of the arm's last frame at q (5), in its base frame */
+void sam_clik_pose(const void *handle, const double *q, double *T_out) {
+  const sam_clik *h = handle;
+  double T[16], A[16], B[16];
+  memset(T, 0, sizeof T);
+  T[0] = T[5] = T[10] = T[15] = 1.0;
+  for (int i = 0; i < 5; i++) {
+    dh(h->K0[i], h->Kc[i], h->Ks[i], h->theta0[i] + q[i], A);
+    mat4_mul(T, A, B);
+    memcpy(T, B, sizeof T);
+  }
+  memcpy(T_out, T, sizeof T);
+}
+
 /* ArmClik.velocity: q (5), x_d (3), R_d (3x3, row major; read when pose), pose (0 or 1).
  * Writes dq (5) and diag = (sigma_min, w1, damping). Returns 0, or 1: run the reference. */
 int sam_clik_velocity(const void *handle, const double *q, const double *xd, const double *Rd, int pose, double *dq,

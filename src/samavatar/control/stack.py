@@ -171,7 +171,7 @@ class OnboardStack:
 
     def palm_orientation_B(self, side: int) -> Array:
         """Orientation of the palm reference (the CLIK's q_ad) in the body frame."""
-        return np.array(self.mounts[side][:3, :3] @ self.arms[side].chain.forward(self.arms[side].q)[:3, :3])
+        return np.array(self.mounts[side][:3, :3] @ self.arms[side].pose()[:3, :3])
 
     def _palm_B(self, side: int) -> Array:
         T = self.mounts[side]
