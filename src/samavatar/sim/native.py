@@ -468,9 +468,12 @@ class NativeInner:
         self.ring = np.ctypeslib.as_array(st.mocap_ring).reshape(MOCAP_DEPTH, 9)
         self._mocap_out = np.zeros(10)
         self.finished = np.zeros(6)  # what sam_finish hands back
-        self.finish_args = (self.st_ref, self.finished.ctypes.data)
+        # the two calls of every period through function objects without argtypes, on arguments
+        # converted once (ctypes' per-call conversion is most of a call's cost)
+        raw = ctypes.CDLL(self.lib._name)
+        self._finish_fn, self._finish_args = raw.sam_finish, (self.st_ref, ctypes.c_void_p(self.finished.ctypes.data))
         self.arm_in = np.zeros(13)  # what sam_arm takes
-        self.arm_args = (self.st_ref, self.arm_in.ctypes.data)
+        self._arm_fn, self._arm_args = raw.sam_arm, (self.st_ref, ctypes.c_void_p(self.arm_in.ctypes.data))
         self._mocap_args = (self.st_ref, self._mocap_out.ctypes.data)
         self.cmd_obj: Any = None
         # the most steps one call may run: its motion-capture samples and its SDK releases or
@@ -608,7 +611,11 @@ class NativeInner:
             self.arm_in[:7] = (step, end, next_sample_t, ap.saturated, ap.saturation_count, ap._thrust_n, 1.0)
             self.arm_in[7:] = _command_values(c)
             self.cmd_obj = c
-        self.lib.sam_arm(*self.arm_args)
+        self._arm_fn(*self._arm_args)
+
+    def finish(self) -> None:
+        """Disarm after the step (sam_finish); what it hands back is in ``finished``."""
+        self._finish_fn(*self._finish_args)
 
     def set_switch(self, i: int, tick: int, c: Any) -> None:
         """The ``i``-th SDK release of this period: command ``c`` from inner-loop tick ``tick``."""

@@ -720,6 +720,15 @@ class Simulator:
 
     def advance(self, n_steps: int) -> None:
         """Run n physics steps with every on-board clock ticking where it should."""
+        nat = self._native
+        if (
+            nat is not None
+            and n_steps <= nat.max_steps
+            and not (self._pushes or self._inner_faulted or self._pushing)
+            and (self.ids.crane_mocap < 0 or self.suspension is None)
+        ):  # the usual control period: one call into the C loop (the general case below)
+            self._advance_native(n_steps, False)
+            return
         m, d, ids = self.model, self.data, self.ids
         bus, ap = self.bus_clock, self.ap_clock
         b = ids.base_qpos
@@ -799,7 +808,7 @@ class Simulator:
         try:
             mujoco.mj_step(self.model, d, nstep=n)
         finally:
-            nat.lib.sam_finish(*nat.finish_args)
+            nat.finish()
         calls, next_t, dropped, saturated, count, thrust = nat.finished.tolist()
         if calls != n:
             raise RuntimeError(
