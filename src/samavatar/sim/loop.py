@@ -85,7 +85,8 @@ _ROW_ORDER = [
     "est_hand_force_W",
     "est_hand_valid",
 ]
-if sorted(_ROW_ORDER) != sorted(SIGNALS) or any(w != SIGNALS[k] for k, w in {**TRUTH, **SENSED}.items()):
+_HEAD_WIDTHS = {**TRUTH, **SENSED, **dict.fromkeys(COMMANDED, 1)}
+if sorted(_ROW_ORDER) != sorted(SIGNALS) or any(w != SIGNALS[k] for k, w in _HEAD_WIDTHS.items()):
     raise RuntimeError("the log row's layout does not cover SIGNALS once each")
 ROW: dict[str, slice] = {}
 _at = 0
