@@ -459,7 +459,6 @@ class NativeInner:
         self.sense_buf = np.zeros(READ_SIZE)  # what the last sam_sense gave (sam_row reads it)
         self._read_args = (ctypes.byref(st), self.read_buf.ctypes.data)
         self.st_ref = ctypes.byref(st)
-        self._sense_ptr = self.sense_buf.ctypes.data
         self._row: tuple[np.ndarray, int, int] | None = None  # sam_truth's log buffer: array, address, stride
         self._data = d  # the arrays above live as long as it does
         self.cmd = np.ctypeslib.as_array(st.cmd)
@@ -474,6 +473,8 @@ class NativeInner:
         self._finish_fn, self._finish_args = raw.sam_finish, (self.st_ref, ctypes.c_void_p(self.finished.ctypes.data))
         self.arm_in = np.zeros(13)  # what sam_arm takes
         self._arm_fn, self._arm_args = raw.sam_arm, (self.st_ref, ctypes.c_void_p(self.arm_in.ctypes.data))
+        self._sense_fn, self._sense_out = raw.sam_sense, ctypes.c_void_p(self.sense_buf.ctypes.data)
+        self._row_fn = raw.sam_row  # (its row's address as a c_void_p: a bare int would pass as a C int)
         self._mocap_args = (self.st_ref, self._mocap_out.ctypes.data)
         self.cmd_obj: Any = None
         # the most steps one call may run: its motion-capture samples and its SDK releases or
@@ -529,7 +530,7 @@ class NativeInner:
         """What the sensors say at time ``t`` (now): :data:`READ`'s layout, the motion capture's
         newest delivered sample read and :meth:`Simulator.state`'s noise drawn, in its order; a
         new array each call."""
-        self.lib.sam_sense(self.st_ref, t, self._sense_ptr)
+        self._sense_fn(self.st_ref, ctypes.c_double(t), self._sense_out)
         return self.sense_buf.copy()
 
     # the motion capture's buffer and filter, in C once a simulator's MotionCapture is attached
@@ -595,7 +596,8 @@ class NativeInner:
     def row_into(self, buf: np.ndarray, i: int, t: float, command: bool) -> None:
         """:meth:`truth_into`, and after it the sensors' values of the last :meth:`sense`
         (:data:`SENSED`) and, if ``command``, the command flown (:data:`COMMANDED`)."""
-        self.lib.sam_row(self.st_ref, t, self._sense_ptr, self._row_address(buf, i), 1 if command else 0)
+        at = ctypes.c_void_p(self._row_address(buf, i))
+        self._row_fn(self.st_ref, ctypes.c_double(t), self._sense_out, at, 1 if command else 0)
 
     def set_command(self, c: Any) -> None:
         """The command the C loop flies from now (an :class:`AutopilotCommand` as validated)."""
