@@ -345,7 +345,6 @@ static void sample_mocap(sam_inner *s, const mjData *d) {
     double nr = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3]);
     double row[9] = {ts, ts + late, p[0], p[1], p[2], r[0] / nr, r[1] / nr, r[2] / nr, r[3] / nr};
     ring_push(s, row);
-    s->n_samples++;
   }
 }
 
@@ -383,7 +382,6 @@ int sam_arm(sam_inner *s, const double *in) {
   keep_forward(s, (const double *)s->xmat_ptr, (const double *)s->sensordata_ptr, (const double *)s->site_xpos_ptr,
                (const double *)s->xpos_ptr);
   s->calls = 0;
-  s->n_samples = 0;
   s->switch_i = 0;
   s->ap_i = 0;
   s->crane_i = 1; /* the first chunk's suspension point was set by Python before the step */

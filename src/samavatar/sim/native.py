@@ -52,7 +52,6 @@ if TYPE_CHECKING:
 
 MAX_ROTORS = 8
 MAX_SWITCH = 16  # SDK releases or crane positions in one control period
-MAX_SAMPLES = 32  # motion-capture samples in one call
 
 # What ``sam_read`` writes (the sensors' and the world's values before any noise): name -> size.
 READ: dict[str, int] = {
@@ -239,7 +238,6 @@ FIELDS: list[tuple[str, Any, int]] = [
     ("saturated", I, 1),
     ("saturation_count", L, 1),
     ("thrust_n", D, 1),
-    ("n_samples", I, 1),  # motion-capture samples taken this call
     # the motion capture's buffer (MotionCapture._buffer: capture t, delivery t, p (3), quat (4)
     # of the newest MOCAP_DEPTH samples, a ring) and its velocity filter
     ("mocap_ring", D, MOCAP_DEPTH * 9),
@@ -461,7 +459,6 @@ class NativeInner:
         self.st_ref = ctypes.byref(st)
         self._row: tuple[np.ndarray, int, int] | None = None  # sam_truth's log buffer: array, address, stride
         self._data = d  # the arrays above live as long as it does
-        self.cmd = np.ctypeslib.as_array(st.cmd)
         self.switch_cmd = np.ctypeslib.as_array(st.switch_cmd).reshape(MAX_SWITCH, 6)
         self.crane_pos = np.ctypeslib.as_array(st.crane_pos).reshape(MAX_SWITCH, 3)
         self.ring = np.ctypeslib.as_array(st.mocap_ring).reshape(MOCAP_DEPTH, 9)
@@ -477,13 +474,12 @@ class NativeInner:
         self._row_fn = raw.sam_row  # (its row's address as a c_void_p: a bare int would pass as a C int)
         self._mocap_args = (self.st_ref, self._mocap_out.ctypes.data)
         self.cmd_obj: Any = None
-        # the most steps one call may run: its motion-capture samples and its SDK releases or
-        # crane chunks must fit the fixed arrays (a longer advance is run as several calls, each
-        # ending on a tick of the bus or the inner loop, where the reference's chunks end too)
+        # the most steps one call may run: its SDK releases or crane chunks must fit the fixed
+        # arrays (a longer advance is run as several calls, each ending on a tick of the bus or
+        # the inner loop, where the reference's chunks end too; the motion capture's samples go
+        # to its ring, which drops the oldest as the reference's deque does)
         ticks_per_s = 1.0 / sim.ap_clock.period_s + 1.0 / sim.bus_clock.period_s
-        by_samples = (MAX_SAMPLES - 2) / (sim.sim.sensors.mocap_rate_hz * sim.dt)
-        by_chunks = (MAX_SWITCH - 2) / (ticks_per_s * sim.dt)
-        self.max_steps = int(min(by_samples, by_chunks))
+        self.max_steps = int((MAX_SWITCH - 2) / (ticks_per_s * sim.dt))
         gap = max(sim.ap_clock.next_after(0), sim.bus_clock.next_after(0)) + 1  # steps between two ticks, at most
         if self.max_steps < gap:
             raise NativeUnavailableError(
@@ -599,18 +595,12 @@ class NativeInner:
         at = ctypes.c_void_p(self._row_address(buf, i))
         self._row_fn(self.st_ref, ctypes.c_double(t), self._sense_out, at, 1 if command else 0)
 
-    def set_command(self, c: Any) -> None:
-        """The command the C loop flies from now (an :class:`AutopilotCommand` as validated)."""
-        self.cmd[:] = _command_values(c)
-        self.cmd_obj = c
-
     def arm(self, step: int, end: int, next_sample_t: float, ap: Any, c: Any) -> None:
         """Arm the loop for steps [step, end) on this thread (sam_arm), with the autopilot's state
         and, where it is not the one flown so far, the command ``c`` it starts on."""
-        if c is self.cmd_obj:
-            self.arm_in[:7] = (step, end, next_sample_t, ap.saturated, ap.saturation_count, ap._thrust_n, 0.0)
-        else:
-            self.arm_in[:7] = (step, end, next_sample_t, ap.saturated, ap.saturation_count, ap._thrust_n, 1.0)
+        new = c is not self.cmd_obj
+        self.arm_in[:7] = (step, end, next_sample_t, ap.saturated, ap.saturation_count, ap._thrust_n, float(new))
+        if new:
             self.arm_in[7:] = _command_values(c)
             self.cmd_obj = c
         self._arm_fn(*self._arm_args)

@@ -848,43 +848,23 @@ class Simulator:
 
     def state(self) -> RobotState:
         """What the sensors say now (the onboard software's only view of the robot)."""
-        nat = self._native
-        if nat is not None and not (self._ahrs_bias_rad or self.faults.faults):  # all of it in C
-            now = float(self.data.time)
-            r = nat.sense(now)  # a new array: the state's are views of it
-            sp = self._speed_at
-            self._sensed = RobotState(
-                now,
-                r[_MOCAP_P],
-                r[_MOCAP_V],
-                r[_MOCAP_Q],
-                r[_MOCAP_E],
-                r[_GYRO],
-                r[_Q_LB],
-                r[_DQ_LB],
-                r[_MOTORS],
-                r[_HAND],
-                float(r[_TENSION]),
-                True,
-                float(r[_AGE]),
-                r[_AHRS],
-                r[sp[0]],
-                r[sp[1]],
-            )
-            return self._sensed
-        self._sensed = None
         d, ids, s = self.data, self.ids, self.sim.sensors
         now = float(d.time)
-        rotor_max = self.robot.airframe.rotor_max_thrust_n
+        nat = self._native
+        self._sensed = None
         if nat is not None and not self._ahrs_bias_rad:  # read and made noisy in C, the same draws
-            r, n = nat.sense(now), len(ids.rotor_act)  # a new array: the state's are views of it
-            p, q, v, euler = r[_AT["mocap_p"]], r[_AT["mocap_quat"]], r[_AT["mocap_v"]], r[_AT["mocap_euler"]]
-            age = float(r[_AT["mocap_age"].start])
-            w, q_lb, dq_lb = r[_AT["gyro"]], r[_AT["q_lb"]], r[_AT["dq_lb"]]
-            motors, hand, ahrs = r[_AT["motors"]], r[_AT["hand"]], r[_AT["ahrs_euler"]]
-            tension_meas = float(r[_AT["tension"].start])
-            speed, cmd_frac = r[_AT["rotor_speed"]][:n], r[_AT["rotor_cmd"]][:n]
+            r = nat.sense(now)  # a new array: the state's are views of it
+            p, q, v, euler = r[_MOCAP_P], r[_MOCAP_Q], r[_MOCAP_V], r[_MOCAP_E]
+            w, q_lb, dq_lb, motors, hand, ahrs = r[_GYRO], r[_Q_LB], r[_DQ_LB], r[_MOTORS], r[_HAND], r[_AHRS]
+            age, tension_meas = float(r[_AGE]), float(r[_TENSION])
+            speed, cmd_frac = r[self._speed_at[0]], r[self._speed_at[1]]
+            if not self.faults.faults:  # the usual case: as it is (its log row is written in C too)
+                self._sensed = RobotState(
+                    now, p, v, q, euler, w, q_lb, dq_lb, motors, hand, tension_meas, True, age, ahrs, speed, cmd_frac
+                )
+                return self._sensed
         else:  # the reference
+            rotor_max = self.robot.airframe.rotor_max_thrust_n
             p, q, v = self.mocap.read(now)
             euler = None
             age = now - self.mocap.delivered_t
