@@ -8,6 +8,8 @@
 - one fast validation flight (the onboard stack on, paper-rig world): real-time factor (target
   at least 50x);
 - one task run (power, the scripted operator): real-time factor (target at least 20x);
+- the physics step where a validation flight rests (on the rig's upper stop, arms out) against
+  the bare hover step;
 - where the closed loop's time goes per control period (controller, command, the physics call
   against 10 bare steps of the same state, the sensors' read, the log row);
 - the onboard tick (health, supervisor, planner, base, both arms on the pose task, head, hands,
@@ -29,7 +31,7 @@ import time
 import mujoco
 import numpy as np
 
-Recorded = tuple  # (model, [(state, intent), ...]) of a recorded closed-loop flight
+Recorded = tuple  # (model, [(state, intent), ...], simulator at the end) of a recorded closed-loop flight
 
 
 def _fly_recorded(world: object, intent_at: object, arm_task: str) -> Recorded:
@@ -47,7 +49,7 @@ def _fly_recorded(world: object, intent_at: object, arm_task: str) -> Recorded:
         intent = intent_at(stack, st.t_s)  # type: ignore[operator]
         rec.append((st, intent))
         st = sim.step(stack.tick(st, intent))
-    return model, rec
+    return model, rec, sim
 
 
 def _validation_flight(world: object) -> Recorded:
@@ -90,7 +92,7 @@ def _pose_flight(world: object) -> Recorded:
 def _tick_times(flight: Recorded, native: bool) -> list[float]:
     from samavatar.control.stack import OnboardStack
 
-    model, rec = flight
+    model, rec, _ = flight
     stack = OnboardStack(model, "proposed", arm_task="pose", native=native)
     stack.start(rec[0][0])
     times = []
@@ -204,7 +206,23 @@ def main() -> None:
     # 4. the onboard tick over a recorded flight (states and intents replayed, so the simulator
     # is not timed): the validation sequence (joint targets) and teleoperation (both palms moving
     # on the pose task: the CLIK runs); the numerics in C and, beside them, the numpy reference
-    for name, flight in (("validation", _validation_flight(world)), ("pose", _pose_flight(world))):
+    # 2b. the physics step where a validation flight spends its record: resting on the rig's upper
+    # stop (the disc on the ring's faces, mjcf._ring), arms out, against the bare hover step; each
+    # round runs 300 steps from the flight's last state, beside 300 bare ones
+    validation = _validation_flight(world)
+    end = validation[2]
+    spare = mujoco.MjData(end.model)
+    on_stop, hover = [], []
+    for _ in range(9):
+        mujoco.mj_copyData(spare, end.model, end.data)
+        t0 = time.perf_counter()
+        mujoco.mj_step(end.model, spare, nstep=300)
+        on_stop.append((time.perf_counter() - t0) / 300.0)
+        hover.append(bare_step())
+    out["step_on_stop_us"] = round(1e6 * float(np.median(on_stop)), 1)
+    out["step_on_stop_over_bare"] = round(float(np.median(np.array(on_stop) / np.array(hover))), 2)
+
+    for name, flight in (("validation", validation), ("pose", _pose_flight(world))):
         times: dict[bool, list[float]] = {True: [], False: []}
         for _ in range(3):
             for nat in (True, False):

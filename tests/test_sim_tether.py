@@ -165,6 +165,47 @@ def test_rig_stops_hold_roll_pitch_and_height() -> None:
     assert sim.warnings() == {}
 
 
+def test_the_stops_rest_on_the_upper_rings_faces_in_its_tubes_underside_plane() -> None:
+    # The stops touch balls in the ring's tube (a closed-form ball-disc contact) instead of its
+    # capsules (a general convex solve); the rod still touches the capsules. The balls sit at the
+    # capsules' middles with the tube's radius, so a disc rests at the tube's underside.
+    sim = Simulator("rig", seed=0)
+    m = sim.model
+    geoms = [m.geom(g) for g in range(m.ngeom)]
+    tubes = [g for g in geoms if g.name.startswith("ring_upper_") and "face" not in g.name]
+    faces = [g for g in geoms if g.name.startswith("ring_upper_face_")]
+    assert len(tubes) == len(faces) == 32
+    assert not [g for g in geoms if g.name.startswith("ring_lower_face_")]  # the stops never reach it
+
+    def touch(a: object, b: object) -> bool:
+        return bool((a.contype & b.conaffinity) or (b.contype & a.conaffinity))  # type: ignore[attr-defined]
+
+    for stop in (m.geom("rod_stop_low"), m.geom("rod_stop_high")):
+        assert all(touch(stop, f) for f in faces) and not any(touch(stop, t) for t in tubes)
+    rod = m.geom("rod")
+    assert all(touch(rod, t) for t in tubes) and not any(touch(rod, f) for f in faces)
+    for tube, face in zip(tubes, faces, strict=True):
+        np.testing.assert_allclose(sim.data.geom_xpos[face.id], sim.data.geom_xpos[tube.id], atol=1e-9)
+        assert face.size[0] == tube.size[0]
+    tube_r = float(tubes[0].size[0])
+    ring_z = float(sim.data.geom_xpos[tubes[0].id][2])
+    # a full climb, and no thrust at all: the disc rests flat on the balls, at the tube's underside
+    # (from below) or its top (from above), within the pad's give
+    hover = sim.world.hover_thrust_n / DEFAULT_ROBOT.airframe.max_thrust_n
+    cases = ((hover + 0.15, "rod_stop_low", ring_z - tube_r), (0.0, "rod_stop_high", ring_z + tube_r))
+    for frac, name, face_z in cases:
+        sim.reset()
+        for _ in range(300):
+            sim.step(Command(AutopilotCommand(frac)))
+        d = sim.data
+        stop = m.geom(name)
+        touching = {m.geom(int(c.geom[k])).name for c in d.contact[: d.ncon] for k in (0, 1)} - {name}
+        assert len(touching) >= 5 and touching <= {f.name for f in faces}
+        disc_face = d.geom_xpos[stop.id][2] + (1.0 if name == "rod_stop_low" else -1.0) * stop.size[1]
+        assert abs(disc_face - face_z) < 2e-4
+    assert sim.warnings() == {}
+
+
 def test_moving_crane_drags_the_robot_like_a_pendulum() -> None:
     # The suspension point steps 10 cm sideways. With level attitude held, the robot feels
     # F_t (x_s - x) / L sideways (L: rope from attachment to pulley) and swings like a

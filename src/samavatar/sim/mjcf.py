@@ -35,9 +35,11 @@ FINGERS = ("thumb", "index", "ring")  # three finger groups of the SoftHand mode
 # contype / conaffinity bits
 ENV = 1  # tables, props: touch each other, the floor and the robot
 ROBOT = 2  # robot links: touch the environment only (no self-collision)
-RING = 4  # rig rings: touch only the rod and its stops
+RING = 4  # rig rings' tubes: touch only the rod
 ROD = 8
 FLOOR = 16  # the floor touches props and the landing gear only (the arms never reach it)
+STOP = 32  # the rod's stops: touch only the upper ring's faces (see _ring)
+RING_FACE = 64
 
 
 def _f(x: float) -> str:
@@ -305,7 +307,7 @@ def robot_xml(robot: RobotParams = DEFAULT_ROBOT, sim: SimParams = DEFAULT_SIM) 
             x.add(
                 f'<geom name="{name}" type="cylinder" pos="0 0 {_f(hgt)}" '
                 f'size="{_f(sim.rig.stop_radius_m)} {_f(sim.rig.stop_thickness_m / 2)}" '
-                f'contype="{ROD}" conaffinity="{RING}" group="2" mass="0" rgba="0.7 0.6 0.3 0.6" '
+                f'contype="{STOP}" conaffinity="{RING_FACE}" group="2" mass="0" rgba="0.7 0.6 0.3 0.6" '
                 f'friction="{rod_friction}" priority="1" solref="{_f(sim.rig.stop_pad_timeconst_s)} 1"/>'
             )
         x.add(f'<site name="tether_attach" pos="0 0 {_f(robot.tether_attach_height_m)}" size="0.015"/>')
@@ -388,8 +390,19 @@ def scene_layout(scene: SceneName, robot: RobotParams = DEFAULT_ROBOT, sim: SimP
     return SceneLayout(scene, o, pulley, adjuster, generator, ring)
 
 
-def _ring(x: _Xml, name: str, center: Array, clearance: float, tube: float, n: int, friction: float) -> None:
-    """A ring of n capsules around the z axis: inner free radius ``clearance``."""
+def _ring(
+    x: _Xml, name: str, center: Array, clearance: float, tube: float, n: int, friction: float, faces: bool
+) -> None:
+    """A ring of n capsules around the z axis: inner free radius ``clearance``; they touch the rod.
+
+    ``faces``: n balls of the tube's radius at the capsules' middles as well, which the rod's
+    stops rest on instead of the capsules. A disc resting on the ring touches their underside in
+    the capsules' underside plane, at the capsules' radius from the axis, and MuJoCo solves a ball
+    against a disc in closed form where a capsule against a disc takes its general convex solver:
+    on the stop, some 25 capsule-disc pairs (each one whose bounding sphere overlaps the disc's)
+    took over half the rig's step (benchmarks/bench_speed.py, part 2b). On a tilted disc the
+    contact moves at most half a capsule (7.5 mm) along the ring and comes ~0.13 mm later per
+    degree of tilt."""
     R = clearance + tube
     half = math.pi / n
     for k in range(n):
@@ -399,6 +412,15 @@ def _ring(x: _Xml, name: str, center: Array, clearance: float, tube: float, n: i
         x.add(
             f'<geom name="{name}_{k}" type="capsule" fromto="{_v(p0)} {_v(p1)}" size="{_f(tube)}" '
             f'contype="{RING}" conaffinity="{ROD}" group="2" rgba="0.6 0.6 0.65 1" '
+            f'friction="{_f(friction)} 0.005 0.0001"/>'
+        )
+    for k in range(n if faces else 0):
+        a0, a1 = 2 * k * half - half * 1.05, 2 * k * half + half * 1.05
+        mid = np.array([math.cos(a0) + math.cos(a1), math.sin(a0) + math.sin(a1), 0.0]) / 2.0
+        c = center + R * mid / math.cos(half)
+        x.add(
+            f'<geom name="{name}_face_{k}" type="sphere" pos="{_v(c)}" size="{_f(tube)}" '
+            f'contype="{RING_FACE}" conaffinity="{STOP}" group="3" rgba="0.6 0.6 0.65 0" '
             f'friction="{_f(friction)} 0.005 0.0001"/>'
         )
 
@@ -516,6 +538,7 @@ def scene_xml(
             rig.ring_tube_m,
             rig.ring_segments,
             rig.contact_friction,
+            faces=True,
         )
         lower = lay.body_origin_W + np.array([0.0, 0.0, rig.lower_ring_rod_height_m])
         _ring(
@@ -526,6 +549,7 @@ def scene_xml(
             rig.ring_tube_m,
             rig.ring_segments,
             rig.contact_friction,
+            faces=False,
         )
         # support frame holding the rings (visual)
         for ang in (0.0, 2.1, 4.2):

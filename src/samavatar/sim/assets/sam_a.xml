@@ -66,8 +66,8 @@
       <body name="rod" pos="0 0 0">
         <inertial pos="0 0 0.3" mass="7" diaginertia="0.374033333 0.374033333 0.0014"/>
         <geom name="rod" type="capsule" fromto="0 0 0.08 0 0 0.8" size="0.02" contype="8" conaffinity="4" group="2" mass="0" rgba="0.7 0.6 0.3 1" friction="0.3 0.005 0.0001"/>
-        <geom name="rod_stop_low" type="cylinder" pos="0 0 0.5" size="0.14 0.005" contype="8" conaffinity="4" group="2" mass="0" rgba="0.7 0.6 0.3 0.6" friction="0.3 0.005 0.0001" priority="1" solref="0.05 1"/>
-        <geom name="rod_stop_high" type="cylinder" pos="0 0 0.7" size="0.14 0.005" contype="8" conaffinity="4" group="2" mass="0" rgba="0.7 0.6 0.3 0.6" friction="0.3 0.005 0.0001" priority="1" solref="0.05 1"/>
+        <geom name="rod_stop_low" type="cylinder" pos="0 0 0.5" size="0.14 0.005" contype="32" conaffinity="64" group="2" mass="0" rgba="0.7 0.6 0.3 0.6" friction="0.3 0.005 0.0001" priority="1" solref="0.05 1"/>
+        <geom name="rod_stop_high" type="cylinder" pos="0 0 0.7" size="0.14 0.005" contype="32" conaffinity="64" group="2" mass="0" rgba="0.7 0.6 0.3 0.6" friction="0.3 0.005 0.0001" priority="1" solref="0.05 1"/>
         <site name="tether_attach" pos="0 0 0.8" size="0.015"/>
         <site name="rod_ring_point" pos="0 0 0.6" size="0.005"/>
       </body>

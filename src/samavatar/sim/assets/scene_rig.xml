@@ -60,6 +60,38 @@
     <geom name="ring_upper_29" type="capsule" fromto="0.0595681422 -0.049377637 2.1 0.0684147293 -0.0361377838 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
     <geom name="ring_upper_30" type="capsule" fromto="0.0680566562 -0.0368076915 2.1 0.0741502913 -0.0220963548 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
     <geom name="ring_upper_31" type="capsule" fromto="0.073929791 -0.0228232471 2.1 0.0770362992 -0.00720577534 2.1" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_0" type="sphere" pos="0.0769618454 0 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_1" type="sphere" pos="0.0754830451 0.0150145112 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_2" type="sphere" pos="0.0711034737 0.0294520232 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_3" type="sphere" pos="0.0639914357 0.0427577104 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_4" type="sphere" pos="0.0544202428 0.0544202428 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_5" type="sphere" pos="0.0427577104 0.0639914357 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_6" type="sphere" pos="0.0294520232 0.0711034737 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_7" type="sphere" pos="0.0150145112 0.0754830451 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_8" type="sphere" pos="0 0.0769618454 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_9" type="sphere" pos="-0.0150145112 0.0754830451 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_10" type="sphere" pos="-0.0294520232 0.0711034737 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_11" type="sphere" pos="-0.0427577104 0.0639914357 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_12" type="sphere" pos="-0.0544202428 0.0544202428 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_13" type="sphere" pos="-0.0639914357 0.0427577104 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_14" type="sphere" pos="-0.0711034737 0.0294520232 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_15" type="sphere" pos="-0.0754830451 0.0150145112 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_16" type="sphere" pos="-0.0769618454 0 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_17" type="sphere" pos="-0.0754830451 -0.0150145112 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_18" type="sphere" pos="-0.0711034737 -0.0294520232 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_19" type="sphere" pos="-0.0639914357 -0.0427577104 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_20" type="sphere" pos="-0.0544202428 -0.0544202428 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_21" type="sphere" pos="-0.0427577104 -0.0639914357 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_22" type="sphere" pos="-0.0294520232 -0.0711034737 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_23" type="sphere" pos="-0.0150145112 -0.0754830451 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_24" type="sphere" pos="0 -0.0769618454 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_25" type="sphere" pos="0.0150145112 -0.0754830451 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_26" type="sphere" pos="0.0294520232 -0.0711034737 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_27" type="sphere" pos="0.0427577104 -0.0639914357 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_28" type="sphere" pos="0.0544202428 -0.0544202428 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_29" type="sphere" pos="0.0639914357 -0.0427577104 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_30" type="sphere" pos="0.0711034737 -0.0294520232 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
+    <geom name="ring_upper_face_31" type="sphere" pos="0.0754830451 -0.0150145112 2.1" size="0.01" contype="64" conaffinity="32" group="3" rgba="0.6 0.6 0.65 0" friction="0.3 0.005 0.0001"/>
     <geom name="ring_lower_0" type="capsule" fromto="0.18490833 -0.0191288031 1.75 0.18490833 0.0191288031 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
     <geom name="ring_lower_1" type="capsule" fromto="0.185087212 0.0173125771 1.75 0.177623524 0.0548350741 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
     <geom name="ring_lower_2" type="capsule" fromto="0.178153297 0.0530886447 1.75 0.163512745 0.088434064 1.75" size="0.01" contype="4" conaffinity="8" group="2" rgba="0.6 0.6 0.65 1" friction="0.3 0.005 0.0001"/>
