@@ -173,7 +173,8 @@ class HealthMonitor:
         self.active: dict[str, float] = {}
         self.first_seen: dict[str, float] = {}
         self.events: list[tuple[float, str]] = []
-        self._native = _native_joints(self, native)
+        self._native, self._c = _natives(self, native)
+        self._c_owns = False  # the state between ticks is C's (self._c.st), not the attributes'
         self.reset()
 
     @property
@@ -182,6 +183,7 @@ class HealthMonitor:
 
     def reset(self) -> None:
         p = self.p
+        self._c_owns = False
         self._good: RobotState | None = None
         self._good_t = -math.inf
         self._last_w: Array | None = None
@@ -229,9 +231,213 @@ class HealthMonitor:
         closure_cmd: Array | None = None,
     ) -> Health:
         """Validate one state. ``motor_refs`` (12,) and ``closure_cmd`` (2,) are what the stack
-        commanded last tick (to tell a stalled motor or a caught finger from a slow one)."""
+        commanded last tick (to tell a stalled motor or a caught finger from a slow one).
+
+        With the native part, the usual tick (every reading there and valid, no fault active,
+        none to raise) runs in C (onboard.c's sam_health_check), on the state it keeps between
+        ticks; any other tick takes that state back and runs :meth:`_check`, the reference."""
+        if self._c is not None and not self.active and not self._latched:
+            h = self._c_tick(state, motor_refs, closure_cmd)
+            if h is not None:
+                return h
+        if self._c_owns:
+            self._pull()
         with np.errstate(all="ignore"):  # absurd values (1e300) overflow on their way to being refused
             return self._check(state, motor_refs, closure_cmd)
+
+    # ------------------------------------------------------------ the C tick
+
+    def _c_tick(self, state: RobotState, motor_refs: Array | None, closure_cmd: Array | None) -> Health | None:
+        """The tick in C, or None where the reference must run it (nothing changed then)."""
+        c = self._c
+        if not self._c_owns and not self._push():
+            return None
+        v = c.views
+        t = getattr(state, "t_s", None)
+        age = getattr(state, "mocap_age_s", None)
+        tension = getattr(state, "tether_tension_n", None)
+        if not (isinstance(t, float) and isinstance(age, float) and isinstance(tension, float)):
+            return None  # (np.float64 is a float; bools and ints take the reference)
+        if getattr(state, "mocap_valid", False) is not True:
+            return None
+        inp = c.inp
+        for name, key, shape in _ARRAYS:
+            x = getattr(state, name, None)
+            if type(x) is not np.ndarray or x.dtype is not _F8 or x.shape != shape:
+                return None
+            v[key][:] = x
+        if type(motor_refs) is not np.ndarray or motor_refs.dtype is not _F8 or motor_refs.shape != (12,):
+            return None
+        v["refs"][:] = motor_refs
+        if closure_cmd is None:
+            inp[c.have_cmd] = 0.0
+        elif type(closure_cmd) is np.ndarray and closure_cmd.dtype is _F8 and closure_cmd.shape == (2,):
+            v["cmd_c"][:] = closure_cmd
+            inp[c.have_cmd] = 1.0
+        else:
+            return None
+        speed = getattr(state, "rotor_speed_frac", None)
+        rcmd = getattr(state, "rotor_cmd_frac", None)
+        if speed is None or rcmd is None:
+            inp[c.have_rotors] = 0.0
+        else:
+            rs = c.rotor_shape
+            if type(speed) is not np.ndarray or speed.dtype is not _F8 or speed.shape != rs:
+                return None
+            if type(rcmd) is not np.ndarray or rcmd.dtype is not _F8 or rcmd.shape != rs:
+                return None
+            v["speed"][: rs[0]] = speed
+            v["rcmd"][: rs[0]] = rcmd
+            inp[c.have_rotors] = 1.0
+        ahrs = getattr(state, "ahrs_euler_rad", None)
+        if ahrs is None:
+            inp[c.have_ahrs] = 0.0
+        elif type(ahrs) is np.ndarray and ahrs.dtype is _F8 and ahrs.shape == (3,):
+            v["ahrs"][:] = ahrs
+            inp[c.have_ahrs] = 1.0
+        else:
+            return None
+        z_ref = self.z_ref
+        if z_ref is None:
+            inp[c.have_z_ref] = 0.0
+        elif isinstance(z_ref, float):
+            inp[c.z_ref] = z_ref
+            inp[c.have_z_ref] = 1.0
+        else:
+            return None
+        inp[c.t] = t
+        inp[c.age] = age
+        inp[c.tension] = tension
+        f_t = self.tether_force_n
+        inp[c.f_t] = f_t
+        if not c.run():
+            return None
+        o = c.out.copy()
+        safe = RobotState(
+            float(t),
+            o[0:3],
+            o[3:6],
+            o[6:10],
+            o[10:13],
+            o[13:16],
+            o[16:28],
+            o[28:40],
+            o[40:54],
+            o[54:56],
+            float(o[56]),
+            True,
+            float(age),
+        )
+        return Health(safe, tether="ok" if f_t > 0.0 else "none", tether_n=float(o[58]))
+
+    def _push(self) -> bool:
+        """Hand the state between ticks to C; False where C cannot keep it (a state only the
+        reference keeps: a caught hand, a slack rope, a pose lost last tick, a long window)."""
+        c = self._c
+        if (
+            self._hand_stuck_at[0] is not None
+            or self._hand_stuck_at[1] is not None
+            or self._slack_since is not None
+            or not self._mocap_was_ok
+            or len(self._z_hist) >= c.zh.shape[0]
+        ):
+            return False
+        st, at = c.st, c.at_st
+        g = self._good
+        st[at["have_good"]] = 0.0 if g is None else 1.0
+        st[at["good_t"]] = self._good_t
+        if g is not None:
+            st[at["good"]] = np.concatenate(
+                [g.p_W, g.v_W, g.quat_WB, g.euler_rad, g.w_B, g.q_lb, g.dq_lb, g.q_motors_rad, g.hand_closure]
+            )
+            st[at["good_tension"]] = g.tether_tension_n
+        st[at["have_last_w"]] = 0.0 if self._last_w is None else 1.0
+        if self._last_w is not None:
+            st[at["last_w"]] = self._last_w
+        st[at["gyro_run"]] = self._gyro_stuck.count
+        have_joints = 1.0
+        nat = self._native
+        for name, view in zip(nat.NAMES, nat.views, strict=True):
+            cur = getattr(self, name)
+            if cur is None:
+                have_joints = 0.0
+            elif cur is not view:
+                view[:] = cur
+                setattr(self, name, view)
+        st[at["have_joints"]] = have_joints
+        st[at["stall_run"]] = [r.count for r in self._stall]
+        st[at["have_last_closure"]] = 0.0 if self._last_closure is None else 1.0
+        if self._last_closure is not None:
+            st[at["last_closure"]] = self._last_closure
+        st[at["hand_run"]] = [r.count for r in self._hand_stuck]
+        lag = self._rotor_cmd_lag
+        have_lag = lag is not None and self._rotor_t is not None
+        st[at["have_lag"]] = 1.0 if have_lag else 0.0
+        if have_lag:
+            st[at["lag"]][: len(lag)] = lag  # type: ignore[arg-type]
+            st[at["rotor_t"]] = self._rotor_t
+        for key, r in (
+            ("out_run", self._rotor_out),
+            ("stuck_run", self._rotor_stuck),
+            ("weak_run", self._rotor_weak),
+            ("slack_run", self._slack),
+            ("overload_run", self._overload),
+            ("ahrs_run", self._ahrs),
+        ):
+            st[at[key]] = r.count
+        st[at["ahrs_offset"]] = self._ahrs_offset
+        n = len(self._z_hist)
+        if n:
+            c.zh[:n] = list(self._z_hist)
+        st[at["zh_head"]] = 0.0
+        st[at["zh_n"]] = n
+        self._c_owns = True
+        return True
+
+    def _pull(self) -> None:
+        """Take the state between ticks back from C (before the reference runs a tick)."""
+        c = self._c
+        st, at = c.st, c.at_st
+        self._good_t = float(st[at["good_t"]][0])
+        if st[at["have_good"]][0]:
+            g = st[at["good"]].copy()
+            self._good = RobotState(
+                self._good_t,
+                g[0:3],
+                g[3:6],
+                g[6:10],
+                g[10:13],
+                g[13:16],
+                g[16:28],
+                g[28:40],
+                g[40:54],
+                g[54:56],
+                float(st[at["good_tension"]][0]),
+            )
+        self._last_w = st[at["last_w"]].copy() if st[at["have_last_w"]][0] else None
+        self._gyro_stuck.count = int(st[at["gyro_run"]][0])
+        for r, x in zip(self._stall, st[at["stall_run"]].tolist(), strict=True):
+            r.count = int(x)
+        self._last_closure = st[at["last_closure"]].copy() if st[at["have_last_closure"]][0] else None
+        for r, x in zip(self._hand_stuck, st[at["hand_run"]].tolist(), strict=True):
+            r.count = int(x)
+        if st[at["have_lag"]][0]:
+            self._rotor_cmd_lag = st[at["lag"]][: self.robot.airframe.n_rotors].tolist()
+            self._rotor_t = float(st[at["rotor_t"]][0])
+        for key, r in (
+            ("out_run", self._rotor_out),
+            ("stuck_run", self._rotor_stuck),
+            ("weak_run", self._rotor_weak),
+            ("slack_run", self._slack),
+            ("overload_run", self._overload),
+            ("ahrs_run", self._ahrs),
+        ):
+            r.count = int(st[at[key]][0])
+        self._ahrs_offset[:] = st[at["ahrs_offset"]]
+        head, n = int(st[at["zh_head"]][0]), int(st[at["zh_n"]][0])
+        rows = c.zh[(head + np.arange(n)) % c.zh.shape[0]]
+        self._z_hist = deque(tuple(r) for r in rows.tolist())
+        self._c_owns = False
 
     def _check(self, state: RobotState, motor_refs: Array | None, closure_cmd: Array | None) -> Health:
         p = self.p
@@ -618,13 +824,29 @@ class HealthMonitor:
                 h.tether = "overload"
 
 
-def _native_joints(monitor: HealthMonitor, native: bool | None) -> Any:
+_F8 = np.dtype(np.float64)
+# the state's arrays the C tick takes: attribute, input field, shape
+_ARRAYS = (
+    ("p_W", "p", (3,)),
+    ("quat_WB", "quat", (4,)),
+    ("v_W", "v", (3,)),
+    ("w_B", "w", (3,)),
+    ("q_lb", "q", (12,)),
+    ("dq_lb", "dq", (12,)),
+    ("q_motors_rad", "qm", (14,)),
+    ("hand_closure", "closure", (2,)),
+)
+
+
+def _natives(monitor: HealthMonitor, native: bool | None) -> tuple[Any, Any]:
+    """The joints' numbers and the usual tick in C (None, None: numpy). They share the joints'
+    state: NativeJoints' is a view of NativeHealth's."""
     from samavatar.control import native as nm
 
     if not nm.wanted(native, "joint check"):
-        return None
+        return None, None
     p = monitor.p
-    consts = np.concatenate(
+    joints = np.concatenate(
         [
             monitor.q_lo,
             monitor.q_hi,
@@ -632,4 +854,44 @@ def _native_joints(monitor: HealthMonitor, native: bool | None) -> Any:
             [p.encoder_stuck_ticks, p.encoder_stuck_motion_rad, p.motor_stall_error_rad],
         ]
     )
-    return nm.NativeJoints(consts)
+    air = monitor.robot.airframe
+    if air.n_rotors > nm.MAX_ROTORS:  # the C tick has room for MAX_ROTORS: the joints alone
+        return nm.NativeJoints(joints), None
+    at, n = nm.layout(nm.HEALTH_CONSTS)
+    consts = np.zeros(n)
+    for name, value in (
+        ("mocap_max_age", p.mocap_max_age_s),
+        ("max_speed", p.mocap_max_speed_m_s),
+        ("jump_floor", p.mocap_jump_floor_m),
+        ("max_turn", p.mocap_max_turn_rad_s),
+        ("ws_lo", monitor.ws_lo),
+        ("ws_hi", monitor.ws_hi),
+        ("gyro_max", p.gyro_max_rad_s),
+        ("gyro_ticks", p.gyro_stuck_ticks),
+        ("hand_error", p.hand_stuck_error),
+        ("hand_ticks", p.hand_stuck_ticks),
+        ("stall_ticks", p.motor_stall_ticks),
+        ("rotor_out_ratio", p.rotor_out_ratio),
+        ("rotor_stuck_speed", p.rotor_stuck_speed),
+        ("rotor_stuck_margin", p.rotor_stuck_margin),
+        ("rotor_min_median", p.rotor_min_median),
+        ("rotor_ticks", p.rotor_ticks),
+        ("n_rotors", air.n_rotors),
+        ("rotor_tau", air.rotor_time_constant_s),
+        ("slack_fraction", p.tether_slack_fraction),
+        ("overload_n", p.tether_overload_n),
+        ("tether_ticks", p.tether_ticks),
+        ("rigid_window", p.tether_rigid_window_s),
+        ("rigid_ref", p.tether_rigid_ref_m),
+        ("rigid_motion", p.tether_rigid_motion_m),
+        ("rigid_force", p.tether_rigid_force_n),
+        ("rigid_recent_s", p.tether_rigid_recent_s),
+        ("rigid_recent_m", p.tether_rigid_recent_m),
+        ("ahrs_max", p.ahrs_max_offset_rad),
+        ("ahrs_ticks", p.ahrs_ticks),
+        ("joints", joints),
+    ):
+        consts[at[name]] = value
+    health = nm.NativeHealth(consts)
+    health.rotor_shape = (air.n_rotors,)
+    return nm.NativeJoints(joints, health.st[health.at_st["joints"]]), health

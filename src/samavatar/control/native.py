@@ -33,10 +33,122 @@ _FAILED: str | None = None
 _SAID = False
 
 
+# The health monitor's numbers (onboard.c's sam_health_check): its constants, the inputs of one
+# tick, its state between ticks and the safe state it gives back, each a float64 array of named
+# fields (name, size) that onboard.c reads through the #defines of health_header().
+HEALTH_CONSTS = (
+    ("mocap_max_age", 1),
+    ("max_speed", 1),
+    ("jump_floor", 1),
+    ("max_turn", 1),
+    ("ws_lo", 3),
+    ("ws_hi", 3),
+    ("gyro_max", 1),
+    ("gyro_ticks", 1),
+    ("hand_error", 1),
+    ("hand_ticks", 1),
+    ("stall_ticks", 1),
+    ("rotor_out_ratio", 1),
+    ("rotor_stuck_speed", 1),
+    ("rotor_stuck_margin", 1),
+    ("rotor_min_median", 1),
+    ("rotor_ticks", 1),
+    ("n_rotors", 1),
+    ("rotor_tau", 1),
+    ("slack_fraction", 1),
+    ("overload_n", 1),
+    ("tether_ticks", 1),
+    ("rigid_window", 1),
+    ("rigid_ref", 1),
+    ("rigid_motion", 1),
+    ("rigid_force", 1),
+    ("rigid_recent_s", 1),
+    ("rigid_recent_m", 1),
+    ("ahrs_max", 1),
+    ("ahrs_ticks", 1),
+    ("joints", 57),  # sam_joints_new's constants
+)
+MAX_ROTORS = 8
+HEALTH_IN = (
+    ("t", 1),
+    ("p", 3),
+    ("quat", 4),
+    ("v", 3),
+    ("age", 1),
+    ("w", 3),
+    ("q", 12),
+    ("dq", 12),
+    ("qm", 14),
+    ("refs", 12),
+    ("closure", 2),
+    ("cmd_c", 2),
+    ("have_cmd", 1),
+    ("speed", MAX_ROTORS),
+    ("rcmd", MAX_ROTORS),
+    ("have_rotors", 1),
+    ("tension", 1),
+    ("f_t", 1),
+    ("z_ref", 1),
+    ("have_z_ref", 1),
+    ("ahrs", 3),
+    ("have_ahrs", 1),
+)
+HEALTH_STATE = (
+    ("have_good", 1),
+    ("good_t", 1),
+    ("good", 56),  # p, v, quat, euler, w, q_lb, dq_lb, q_motors, hand closure (as HEALTH_OUT's safe)
+    ("good_tension", 1),
+    ("have_last_w", 1),
+    ("last_w", 3),
+    ("gyro_run", 1),
+    ("joints", 60),  # sam_joints_check's state (NativeJoints.st)
+    ("have_joints", 1),
+    ("stall_run", 2),
+    ("have_last_closure", 1),
+    ("last_closure", 2),
+    ("hand_run", 2),
+    ("have_lag", 1),
+    ("rotor_t", 1),
+    ("lag", MAX_ROTORS),
+    ("out_run", 1),
+    ("stuck_run", 1),
+    ("weak_run", 1),
+    ("slack_run", 1),
+    ("overload_run", 1),
+    ("ahrs_run", 1),
+    ("ahrs_offset", 2),
+    ("zh_head", 1),  # the rigid-rope window: a ring of (t, z_ref, z, rope force) in its own array
+    ("zh_n", 1),
+)
+HEALTH_OUT = (("safe", 56), ("tension", 1), ("age", 1), ("tether_n", 1))
+ZH_CAP = 1024  # the rigid-rope window's ring (1 s at 100 Hz takes 101); fuller: the reference
+
+
+def layout(fields: tuple[tuple[str, int], ...]) -> tuple[dict[str, slice], int]:
+    """Each field's slice of its array, and the array's size."""
+    at, n = {}, 0
+    for name, size in fields:
+        at[name] = slice(n, n + size)
+        n += size
+    return at, n
+
+
+def health_header() -> str:
+    """The #defines through which onboard.c reads the health arrays."""
+    lines = []
+    for prefix, fields in (("HC", HEALTH_CONSTS), ("HI", HEALTH_IN), ("HS", HEALTH_STATE), ("HO", HEALTH_OUT)):
+        at, n = layout(fields)
+        lines += [f"#define {prefix}_{name.upper()} {sl.start}" for name, sl in at.items()]
+        lines.append(f"#define {prefix}_SIZE {n}")
+    lines += [f"#define H_MAX_ROTORS {MAX_ROTORS}", f"#define H_ZH_CAP {ZH_CAP}"]
+    return "\n".join(lines) + "\n"
+
+
 def build() -> Path:
     """Compile ``onboard.c`` (once per source) and return the library's path."""
     src = Path(__file__).with_name("onboard.c").read_text()
-    return compile_library("onboard", {"onboard.c": src}, "onboard.c", [], [])
+    files = {"onboard.c": src, "health_layout.h": health_header()}
+    return compile_library("onboard", files, "onboard.c", [], [])
 
 
 def library() -> ctypes.CDLL:
@@ -79,6 +191,8 @@ def library() -> ctypes.CDLL:
     lib.sam_attitude.restype = None
     lib.sam_observer_step.argtypes = [P, P, P]
     lib.sam_observer_step.restype = ctypes.c_int
+    lib.sam_health_new.argtypes = [P]
+    lib.sam_health_new.restype = P
     _LIB = lib
     return lib
 
@@ -234,12 +348,13 @@ class NativeHands:
 
 class NativeJoints:
     """HealthMonitor._check_joints' numbers in C. The monitor's joint state (last readings, stuck
-    runs, last motors) lives in ``st``; the monitor's attributes are views of it after a call (its
-    Python path may rebind them: the next call copies them back in)."""
+    runs, last motors) lives in ``st`` (60: a new array, or a view of the health state's); the
+    monitor's attributes are views of it after a call (its Python path may rebind them: the next
+    call copies them back in)."""
 
     NAMES = ("_last_qlb", "_last_motor_side", "_enc_runs", "_enc_motion", "_last_motors")
 
-    def __init__(self, consts: np.ndarray) -> None:
+    def __init__(self, consts: np.ndarray, st: np.ndarray | None = None) -> None:
         lib = library()
         c = np.ascontiguousarray(consts, dtype=np.float64)
         if c.shape != (57,):
@@ -247,7 +362,7 @@ class NativeJoints:
         self._h = _Handle(lib, lib.sam_joints_new(_addr(c)))
         self._fn = lib.sam_joints_check
         self.q, self.qm, self.refs = np.zeros(12), np.zeros(14), np.zeros(12)
-        self.st, self.out = np.zeros(60), np.zeros(36)
+        self.st, self.out = (np.zeros(60) if st is None else st), np.zeros(36)
         self.views = [self.st[12 * k : 12 * k + 12] for k in range(5)]
         self._addrs = tuple(_addr(a) for a in (self.q, self.qm, self.refs, self.st, self.out))
 
@@ -262,6 +377,40 @@ class NativeJoints:
         self.qm[:] = qm
         self.refs[:] = refs
         return bool(self._fn(self._h.ptr, *self._addrs))
+
+
+class NativeHealth:
+    """HealthMonitor._check's usual tick in C (sam_health_check): the constants (HEALTH_CONSTS),
+    the tick's inputs ``inp``, the state between ticks ``st`` and the rigid-rope window's ring
+    ``zh``, the safe state ``out``; ``at_*`` name each field's slice."""
+
+    def __init__(self, consts: np.ndarray) -> None:
+        lib = library()
+        self.at_c, n_c = layout(HEALTH_CONSTS)
+        self.at_in, n_in = layout(HEALTH_IN)
+        self.at_st, n_st = layout(HEALTH_STATE)
+        self.at_out, n_out = layout(HEALTH_OUT)
+        c = np.ascontiguousarray(consts, dtype=np.float64)
+        if c.shape != (n_c,):
+            raise ValueError(f"health constants must have shape ({n_c},), got {c.shape}")
+        self._h = _Handle(lib, lib.sam_health_new(_addr(c)))
+        self.inp, self.st, self.out = np.zeros(n_in), np.zeros(n_st), np.zeros(n_out)
+        self.zh = np.zeros((ZH_CAP, 4))
+        self.views = {name: self.inp[sl] for name, sl in self.at_in.items()}
+        ix = {name: sl.start for name, sl in self.at_in.items()}
+        self.t, self.age, self.tension, self.f_t, self.z_ref = ix["t"], ix["age"], ix["tension"], ix["f_t"], ix["z_ref"]
+        self.have_cmd, self.have_rotors = ix["have_cmd"], ix["have_rotors"]
+        self.have_ahrs, self.have_z_ref = ix["have_ahrs"], ix["have_z_ref"]
+        self.rotor_shape: tuple[int] = (0,)  # the ESC readings' shape (the monitor's rotor count)
+        # through a function object without argtypes (ctypes' per-call conversion is half a call's
+        # cost), on the addresses as c_void_p (a bare int would pass as a C int)
+        self._fn = ctypes.CDLL(lib._name).sam_health_check
+        self._args = (P(self._h.ptr), *(P(_addr(a)) for a in (self.inp, self.st, self.zh, self.out)))
+
+    def run(self) -> bool:
+        """One tick on ``inp``: True, ``st``, ``zh`` and ``out`` updated; False, the reference
+        decides it (nothing changed)."""
+        return bool(self._fn(*self._args) == 0)
 
 
 class NativeObserver:

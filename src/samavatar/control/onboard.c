@@ -13,6 +13,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "health_layout.h" /* written by samavatar.control.native.health_header() */
+
 /* ------------------------------------------------------------------ small linear algebra */
 
 /* C (4x4) = A (4x4) B (4x4), row major */
@@ -900,9 +902,8 @@ void *sam_joints_new(const double *d) {
  * motor-side joints (12), stuck runs (12), motion while stuck (12), last arm motors (12); updated.
  * out (36): bad (12, 0/1), the motor-side joints (F q_m of each arm, then the neck motors: 12),
  * stalled (12, 0/1). Returns whether any joint is bad. */
-int sam_joints_check(const void *handle, const double *q, const double *qm, const double *refs, double *st,
-                     double *out) {
-  const sam_joints *h = handle;
+static int joints_numbers(const sam_joints *h, const double *q, const double *qm, const double *refs, double *st,
+                          double *out) {
   double *last_q = st, *last_ms = st + 12, *runs = st + 24, *motion = st + 36, *last_m = st + 48;
   double *bad = out, *ms = out + 12, *stalled = out + 24;
   for (int s = 0; s < 2; s++)
@@ -931,4 +932,261 @@ int sam_joints_check(const void *handle, const double *q, const double *qm, cons
     last_m[i] = qm[i];
   }
   return any;
+}
+
+int sam_joints_check(const void *handle, const double *q, const double *qm, const double *refs, double *st,
+                     double *out) {
+  return joints_numbers(handle, q, qm, refs, st, out);
+}
+
+/* ------------------------------------------------------------------ the health monitor */
+
+typedef struct {
+  double c[HC_SIZE];
+  sam_joints joints;
+} sam_health;
+
+/* doubles: HEALTH_CONSTS (samavatar.control.native) */
+void *sam_health_new(const double *d) {
+  if (d[HC_N_ROTORS] < 0 || d[HC_N_ROTORS] > H_MAX_ROTORS) return NULL;
+  sam_health *h = calloc(1, sizeof *h);
+  if (!h) return NULL;
+  memcpy(h->c, d, sizeof h->c);
+  sam_joints *j = sam_joints_new(d + HC_JOINTS);
+  if (!j) {
+    free(h);
+    return NULL;
+  }
+  h->joints = *j;
+  free(j);
+  return h;
+}
+
+static int finite_all(const double *x, int n) {
+  double s = 0.0;
+  for (int i = 0; i < n; i++) s += x[i] * 0.0; /* NaN for a NaN or an infinity, else 0 */
+  return s == 0.0;
+}
+
+/* a _Run: the condition n ticks in a row */
+static int run(double *count, int cond, double n) {
+  *count = cond ? *count + 1.0 : 0.0;
+  return *count >= n;
+}
+
+/* numpy's float remainder (x mod m with the sign of m), as (off + pi) % (2 pi) */
+static double py_mod(double x, double m) {
+  double r = fmod(x, m);
+  if (r != 0.0) {
+    if ((m < 0) != (r < 0)) r += m;
+  } else {
+    r = copysign(0.0, m);
+  }
+  return r;
+}
+
+/* HealthMonitor._check in the usual case: every reading there and valid, no fault active or
+ * latched, and none raised this tick. in (HI_*), st (HS_*, the state between ticks), zh (the
+ * rigid-rope window's ring, H_ZH_CAP x 4), out (HO_*: the safe state). Returns 0 with st, zh and
+ * out updated, or 1, with st untouched, where the reference must decide the tick (a reading
+ * missing, invalid or out of range, a fault to raise, a state it alone keeps). The branches
+ * follow the reference's, in its order. */
+int sam_health_check(const void *handle, const double *in, double *st_io, double *zh, double *out) {
+  const sam_health *h = handle;
+  const double *c = h->c;
+  double st[HS_SIZE];
+  memcpy(st, st_io, sizeof st);
+  const double t = in[HI_T];
+  if (!isfinite(t)) return 1;
+
+  /* motion capture */
+  const double *pos = in + HI_P, *quat = in + HI_QUAT, *vel = in + HI_V;
+  const double age = in[HI_AGE];
+  if (!finite_all(pos, 3) || !finite_all(quat, 4) || !finite_all(vel, 3) || !isfinite(age)) return 1;
+  double qn = sqrt(quat[0] * quat[0] + quat[1] * quat[1] + quat[2] * quat[2] + quat[3] * quat[3]);
+  if (fabs(qn - 1.0) > 0.05) return 1;
+  for (int k = 0; k < 3; k++)
+    if (!(c[HC_WS_LO + k] <= pos[k] && pos[k] <= c[HC_WS_HI + k])) return 1;
+  if (age < 0.0 || age > c[HC_MOCAP_MAX_AGE]) return 1;
+  double *good = st + HS_GOOD;
+  if (st[HS_HAVE_GOOD] != 0.0) {
+    double dt = t - st[HS_GOOD_T];
+    if (dt < 0.0) dt = 0.0;
+    double d0 = pos[0] - good[0], d1 = pos[1] - good[1], d2 = pos[2] - good[2];
+    double step = sqrt(d0 * d0 + d1 * d1 + d2 * d2);
+    const double *gq = good + 6;
+    double dot = fabs(quat[0] * gq[0] + quat[1] * gq[1] + quat[2] * gq[2] + quat[3] * gq[3]) / qn;
+    double turn = 2.0 * acos(dot < 1.0 ? dot : 1.0);
+    if (step > c[HC_JUMP_FLOOR] + c[HC_MAX_SPEED] * dt || turn > 0.05 + c[HC_MAX_TURN] * dt) return 1;
+  }
+  double *safe = out + HO_SAFE;
+  double *s_p = safe, *s_v = safe + 3, *s_q = safe + 6, *s_e = safe + 10, *s_w = safe + 13;
+  double *s_j = safe + 16, *s_dq = safe + 28, *s_m = safe + 40, *s_c = safe + 54;
+  for (int k = 0; k < 3; k++) s_p[k] = pos[k], s_v[k] = vel[k];
+  for (int k = 0; k < 4; k++) s_q[k] = quat[k] / qn;
+  {
+    double w = s_q[0], x = s_q[1], y = s_q[2], z = s_q[3];
+    double sp = 2.0 * (w * y - z * x);
+    s_e[0] = atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y));
+    s_e[1] = asin(sp < -1.0 ? -1.0 : (sp > 1.0 ? 1.0 : sp));
+    s_e[2] = atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
+  }
+
+  /* gyro */
+  const double *w = in + HI_W;
+  if (!finite_all(w, 3)) return 1;
+  {
+    double m = fabs(w[0]);
+    if (fabs(w[1]) > m) m = fabs(w[1]);
+    if (fabs(w[2]) > m) m = fabs(w[2]);
+    if (m > c[HC_GYRO_MAX]) return 1;
+  }
+  double *lw = st + HS_LAST_W;
+  int same = st[HS_HAVE_LAST_W] != 0.0 && w[0] == lw[0] && w[1] == lw[1] && w[2] == lw[2];
+  for (int k = 0; k < 3; k++) lw[k] = w[k];
+  st[HS_HAVE_LAST_W] = 1.0;
+  if (run(st + HS_GYRO_RUN, same, c[HC_GYRO_TICKS])) return 1;
+  for (int k = 0; k < 3; k++) s_w[k] = w[k];
+
+  /* joints and motors (the reference's native path: every reading there, last tick's kept) */
+  const double *q = in + HI_Q, *dq = in + HI_DQ, *qm = in + HI_QM, *refs = in + HI_REFS;
+  if (st[HS_HAVE_JOINTS] == 0.0 || !finite_all(dq, 12) || !finite_all(qm, 14) || !finite_all(refs, 12)) return 1;
+  double jout[36];
+  if (joints_numbers(&h->joints, q, qm, refs, st + HS_JOINTS, jout)) return 1;
+  for (int side = 0; side < 2; side++) {
+    int stuck = 0;
+    for (int k = 0; k < 6; k++) stuck |= jout[24 + 6 * side + k] != 0.0;
+    if (run(st + HS_STALL_RUN + side, stuck, c[HC_STALL_TICKS])) return 1;
+  }
+  for (int k = 0; k < 12; k++) s_j[k] = q[k], s_dq[k] = dq[k];
+  for (int k = 0; k < 14; k++) s_m[k] = qm[k];
+
+  /* hands */
+  const double *cl = in + HI_CLOSURE, *cmd = in + HI_CMD_C;
+  if (!finite_all(cl, 2)) return 1;
+  int have_cmd = in[HI_HAVE_CMD] != 0.0 && finite_all(cmd, 2);
+  double *last_cl = st + HS_LAST_CLOSURE;
+  for (int side = 0; side < 2; side++) {
+    if (!(-0.05 <= cl[side] && cl[side] <= 1.05)) return 1;
+    int moving = st[HS_HAVE_LAST_CLOSURE] != 0.0 && fabs(cl[side] - last_cl[side]) > 1e-6;
+    int off = have_cmd && fabs(cmd[side] - cl[side]) > c[HC_HAND_ERROR];
+    if (run(st + HS_HAND_RUN + side, off && !moving, c[HC_HAND_TICKS]) && have_cmd) return 1;
+  }
+  for (int side = 0; side < 2; side++) {
+    double x = cl[side];
+    s_c[side] = x < 0.0 ? 0.0 : (x > 1.0 ? 1.0 : x);
+    last_cl[side] = x;
+  }
+  st[HS_HAVE_LAST_CLOSURE] = 1.0;
+
+  /* rotors (ESC telemetry): skipped, as the reference does, where either reading is missing */
+  const int n = (int)c[HC_N_ROTORS];
+  const double *sp = in + HI_SPEED, *rc = in + HI_RCMD;
+  if (in[HI_HAVE_ROTORS] != 0.0 && finite_all(sp, n) && finite_all(rc, n)) {
+    double cm[H_MAX_ROTORS], *lag = st + HS_LAG;
+    for (int k = 0; k < n; k++) {
+      double x = 0.0 > rc[k] ? 0.0 : rc[k]; /* Python's min(max(c, 0.0), 1.0), zeros' signs too */
+      cm[k] = 1.0 < x ? 1.0 : x;
+    }
+    if (st[HS_HAVE_LAG] == 0.0) {
+      for (int k = 0; k < n; k++) lag[k] = cm[k];
+    } else if (t > st[HS_ROTOR_T]) {
+      double gap = t - st[HS_ROTOR_T];
+      double a = 1.0 - exp(-(1.0 < gap ? 1.0 : gap) / c[HC_ROTOR_TAU]);
+      for (int k = 0; k < n; k++) lag[k] = lag[k] + a * (cm[k] - lag[k]);
+    }
+    st[HS_HAVE_LAG] = 1.0;
+    st[HS_ROTOR_T] = t;
+    double floor_ = sqrt(c[HC_ROTOR_MIN_MEDIAN]);
+    int any_out = 0, any_weak = 0, any_stuck = 0;
+    for (int k = 0; k < n; k++) {
+      double e = sqrt(lag[k]);
+      int loaded = e > floor_;
+      double ratio = loaded ? sp[k] / (1e-9 > e ? 1e-9 : e) : 1.0;
+      int o = loaded && ratio < c[HC_ROTOR_OUT_RATIO];
+      any_out |= o;
+      any_weak |= loaded && ratio < 0.8 && !o;
+      any_stuck |= sp[k] > c[HC_ROTOR_STUCK_SPEED] && sp[k] > e + c[HC_ROTOR_STUCK_MARGIN];
+    }
+    if (run(st + HS_OUT_RUN, any_out, c[HC_ROTOR_TICKS])) return 1;
+    if (run(st + HS_WEAK_RUN, any_weak, 2.0 * c[HC_ROTOR_TICKS])) return 1;
+    if (run(st + HS_STUCK_RUN, any_stuck, c[HC_ROTOR_TICKS])) return 1;
+  }
+
+  /* tether load cell */
+  const double f_t = in[HI_F_T];
+  double tether_n = 0.0;
+  out[HO_TENSION] = f_t;
+  if (f_t > 0.0) {
+    double x = in[HI_TENSION];
+    if (!isfinite(x) || x < -1.0) return 1;
+    tether_n = x;
+    out[HO_TENSION] = x;
+    if (run(st + HS_SLACK_RUN, x < c[HC_SLACK_FRACTION] * f_t, c[HC_TETHER_TICKS])) return 1;
+    if (run(st + HS_OVERLOAD_RUN, x > f_t + c[HC_OVERLOAD_N], c[HC_TETHER_TICKS])) return 1;
+  }
+
+  /* a rigid rope (the window of the last rigid_window s, a ring in zh) */
+  if (in[HI_HAVE_Z_REF] != 0.0 && f_t > 0.0) {
+    const double z_ref = in[HI_Z_REF], z = s_p[2];
+    if (!isfinite(z_ref)) return 1;
+    int head = (int)st[HS_ZH_HEAD], cnt = (int)st[HS_ZH_N];
+    if (cnt >= H_ZH_CAP) return 1;
+    double *e = zh + 4 * ((head + cnt) % H_ZH_CAP);
+    e[0] = t, e[1] = z_ref, e[2] = z, e[3] = tether_n;
+    cnt++;
+    while (cnt > 0 && zh[4 * head] < t - c[HC_RIGID_WINDOW]) head = (head + 1) % H_ZH_CAP, cnt--;
+    st[HS_ZH_HEAD] = head, st[HS_ZH_N] = cnt;
+    const double *first = zh + 4 * head;
+    double t0 = first[0], ref0 = first[1], z0 = first[2], f0 = first[3];
+    double d_ref = z_ref - ref0, d_f = tether_n - f0;
+    double since = t - c[HC_RIGID_RECENT_S];
+    int rigid = t - t0 >= 0.9 * c[HC_RIGID_WINDOW] && fabs(d_ref) > c[HC_RIGID_REF] &&
+                fabs(z - z0) < c[HC_RIGID_MOTION];
+    if (rigid) {
+      double z_since = z;
+      for (int i = 0; i < cnt; i++) {
+        const double *r = zh + 4 * ((head + i) % H_ZH_CAP);
+        if (r[0] >= since) {
+          z_since = r[2];
+          break;
+        }
+      }
+      rigid = fabs(z - z_since) < c[HC_RIGID_RECENT_M] && d_f * d_ref < 0.0 && fabs(d_f) > c[HC_RIGID_FORCE];
+    }
+    if (rigid) {
+      double sgn = d_ref > 0.0 ? 1.0 : (d_ref < 0.0 ? -1.0 : 0.0);
+      int mono = 1;
+      for (int i = 0; i + 1 < cnt; i++) {
+        double a = zh[4 * ((head + i) % H_ZH_CAP) + 1], b = zh[4 * ((head + i + 1) % H_ZH_CAP) + 1];
+        mono &= (b - a) * sgn >= -1e-9;
+      }
+      double half = zh[4 * ((head + cnt / 2) % H_ZH_CAP) + 1] - ref0;
+      rigid = mono && fabs(half) > 0.35 * fabs(d_ref) && fabs(d_ref - half) > 0.35 * fabs(d_ref);
+    }
+    if (rigid) return 1;
+  } else {
+    st[HS_ZH_HEAD] = 0.0, st[HS_ZH_N] = 0.0;
+  }
+
+  /* AHRS against motion capture */
+  const double *ahrs = in + HI_AHRS;
+  if (in[HI_HAVE_AHRS] != 0.0 && finite_all(ahrs, 3)) {
+    const double pi = 3.141592653589793; /* math.pi */
+    double o0 = py_mod(ahrs[0] - s_e[0] + pi, 2.0 * pi) - pi;
+    double o1 = py_mod(ahrs[1] - s_e[1] + pi, 2.0 * pi) - pi;
+    double m = fabs(o0) > fabs(o1) ? fabs(o0) : fabs(o1);
+    if (run(st + HS_AHRS_RUN, m > c[HC_AHRS_MAX], c[HC_AHRS_TICKS])) return 1;
+    if (st[HS_AHRS_RUN] == 0.0) st[HS_AHRS_OFFSET] = 0.0, st[HS_AHRS_OFFSET + 1] = 0.0;
+  }
+
+  /* a good pose: it becomes the last good state */
+  st[HS_HAVE_GOOD] = 1.0;
+  st[HS_GOOD_T] = t;
+  memcpy(good, safe, 56 * sizeof(double));
+  st[HS_GOOD_TENSION] = out[HO_TENSION];
+  out[HO_AGE] = age;
+  out[HO_TETHER_N] = tether_n;
+  memcpy(st_io, st, sizeof st);
+  return 0;
 }
