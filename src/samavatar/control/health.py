@@ -36,7 +36,7 @@ tether_invalid         the load cell reading is non-finite
 ahrs_bias              the autopilot's roll/pitch disagree with motion capture
 =====================  ====================================================================
 
-numpy only; no I/O.
+numpy, and C for the usual tick where it builds (:meth:`HealthMonitor.check`); no I/O.
 """
 
 from __future__ import annotations
@@ -157,8 +157,8 @@ class HealthMonitor:
         params: HealthParams = DEFAULT_CONTROL.health,
         native: bool | None = False,
     ) -> None:
-        """``native``: the joints' numbers in C (samavatar.control.native): True, or None where it
-        builds (the onboard stack's choice); False, the default: numpy."""
+        """``native``: the joints' numbers and the usual tick in C (samavatar.control.native):
+        True, or None where it builds (the onboard stack's choice); False, the default: numpy."""
         self.p = params
         self.robot = robot
         self.tether_force_n = float(tether_force_n)

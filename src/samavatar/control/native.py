@@ -1,12 +1,13 @@
-"""The onboard stack's numerics in C: the arm's CLIK and the whole-body mass properties.
+"""The onboard stack's numerics in C: the arm's CLIK, the whole-body mass properties, the
+attitude law, the hands' static forces, the wrench observer and the health monitor's usual tick.
 
 ``onboard.c`` does, on fixed-size arrays, what :meth:`samavatar.control.arm.ArmClik.velocity`
-and :class:`samavatar.mass.MassModel` (``frames``, ``evaluate``) do in numpy: those stay the
-readable reference, and ``tests/test_onboard_native.py`` holds the two equal (within 1e-12:
-the solves are the same LU with partial pivoting, the smallest singular value a Jacobi
-iteration instead of LAPACK's SVD). Where the reference would take its rare SVD path (a
-closed-form solve that is singular, fewer free joints than task rows) the C function says so
-and the reference runs for that call.
+and :class:`samavatar.mass.MassModel` (``frames``, ``evaluate``) and the others do in numpy:
+those stay the readable reference, and ``tests/test_onboard_native.py`` holds the two equal
+(within 1e-12: the solves are the same LU with partial pivoting, the smallest singular value a
+Jacobi iteration instead of LAPACK's SVD). Where the reference would take its rare SVD path (a
+closed-form solve that is singular, fewer free joints than task rows), or the health monitor
+has a fault to name, the C function says so and the reference runs for that call.
 
 The library is compiled on first use (plain C and libm; :mod:`samavatar.cbuild`) and cached;
 ``python -m samavatar.control.native`` builds it. Without a compiler the stack says so once on
