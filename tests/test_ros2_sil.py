@@ -361,7 +361,15 @@ def test_onboard_flies_the_sim_over_ros2_like_in_process_and_each_side_survives_
     assert log.t_s.size == ref_log.t_s.size
     # the run-to-run spread: seeds 1 and 2 in process beside seed 0 (theta 0.97-1.38 deg)
     others = [rms_metrics(*run_controller("proposed", seq, seed=s, world=world)[::2]) for s in (1, 2)]
-    for k in ("theta_deg", "phi_deg", "psi_deg", "px_m", "py_m", "pz_m"):
+    # A loaded machine delivers a sample late now and then: the stack holds on a stale pose (or on
+    # the rope's jolt after a late period) for a tick and flies on. Each stale-pose episode takes
+    # the yaw reference again where the robot is (stack.py: "blind a while"), so psi about the
+    # first reference is then another figure (seen: 1.65 deg against 0.76 with 2 busy cores).
+    faults = [str(e) for e in flight["events"] if "-> hold: fault:" in str(e)]  # type: ignore[attr-defined]
+    timing = ("mocap_stale", "tether_overload")
+    assert all(e.endswith(timing) for e in faults), faults
+    keys = ("theta_deg", "phi_deg", "px_m", "py_m", "pz_m") + (() if faults else ("psi_deg",))
+    for k in keys:
         # the same seed over the link: 0.04 % apart on an idle machine; a loaded one answers a period
         # late now and then, which makes it another flight: within 10 % or the seeds' spread
         spread = max(m[k] for m in [inproc, *others]) - min(m[k] for m in [inproc, *others])
