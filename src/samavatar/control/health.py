@@ -262,41 +262,19 @@ class HealthMonitor:
             return None
         inp = c.inp
         for name, key, shape in _ARRAYS:
-            x = getattr(state, name, None)
-            if type(x) is not np.ndarray or x.dtype is not _F8 or x.shape != shape:
-                return None
-            v[key][:] = x
-        if type(motor_refs) is not np.ndarray or motor_refs.dtype is not _F8 or motor_refs.shape != (12,):
+            if _put(getattr(state, name, None), v[key], shape) != 1.0:
+                return None  # missing, or not a float64 array of its shape
+        if _put(motor_refs, v["refs"], (12,)) != 1.0:
             return None
-        v["refs"][:] = motor_refs
-        if closure_cmd is None:
-            inp[c.have_cmd] = 0.0
-        elif type(closure_cmd) is np.ndarray and closure_cmd.dtype is _F8 and closure_cmd.shape == (2,):
-            v["cmd_c"][:] = closure_cmd
-            inp[c.have_cmd] = 1.0
-        else:
+        have = [_put(closure_cmd, v["cmd_c"], (2,)), _put(getattr(state, "ahrs_euler_rad", None), v["ahrs"], (3,))]
+        rotors = [
+            _put(getattr(state, "rotor_speed_frac", None), v["speed"], c.rotor_shape),
+            _put(getattr(state, "rotor_cmd_frac", None), v["rcmd"], c.rotor_shape),
+        ]
+        if None in have or None in rotors:
             return None
-        speed = getattr(state, "rotor_speed_frac", None)
-        rcmd = getattr(state, "rotor_cmd_frac", None)
-        if speed is None or rcmd is None:
-            inp[c.have_rotors] = 0.0
-        else:
-            rs = c.rotor_shape
-            if type(speed) is not np.ndarray or speed.dtype is not _F8 or speed.shape != rs:
-                return None
-            if type(rcmd) is not np.ndarray or rcmd.dtype is not _F8 or rcmd.shape != rs:
-                return None
-            v["speed"][: rs[0]] = speed
-            v["rcmd"][: rs[0]] = rcmd
-            inp[c.have_rotors] = 1.0
-        ahrs = getattr(state, "ahrs_euler_rad", None)
-        if ahrs is None:
-            inp[c.have_ahrs] = 0.0
-        elif type(ahrs) is np.ndarray and ahrs.dtype is _F8 and ahrs.shape == (3,):
-            v["ahrs"][:] = ahrs
-            inp[c.have_ahrs] = 1.0
-        else:
-            return None
+        inp[c.have_cmd], inp[c.have_ahrs] = have
+        inp[c.have_rotors] = 1.0 if rotors == [1.0, 1.0] else 0.0  # both, or skipped as the reference skips
         z_ref = self.z_ref
         if z_ref is None:
             inp[c.have_z_ref] = 0.0
@@ -376,15 +354,8 @@ class HealthMonitor:
         if have_lag:
             st[at["lag"]][: len(lag)] = lag  # type: ignore[arg-type]
             st[at["rotor_t"]] = self._rotor_t
-        for key, r in (
-            ("out_run", self._rotor_out),
-            ("stuck_run", self._rotor_stuck),
-            ("weak_run", self._rotor_weak),
-            ("slack_run", self._slack),
-            ("overload_run", self._overload),
-            ("ahrs_run", self._ahrs),
-        ):
-            st[at[key]] = r.count
+        for key, attr in _RUNS:
+            st[at[key]] = getattr(self, attr).count
         st[at["ahrs_offset"]] = self._ahrs_offset
         n = len(self._z_hist)
         if n:
@@ -424,15 +395,8 @@ class HealthMonitor:
         if st[at["have_lag"]][0]:
             self._rotor_cmd_lag = st[at["lag"]][: self.robot.airframe.n_rotors].tolist()
             self._rotor_t = float(st[at["rotor_t"]][0])
-        for key, r in (
-            ("out_run", self._rotor_out),
-            ("stuck_run", self._rotor_stuck),
-            ("weak_run", self._rotor_weak),
-            ("slack_run", self._slack),
-            ("overload_run", self._overload),
-            ("ahrs_run", self._ahrs),
-        ):
-            r.count = int(st[at[key]][0])
+        for key, attr in _RUNS:
+            getattr(self, attr).count = int(st[at[key]][0])
         self._ahrs_offset[:] = st[at["ahrs_offset"]]
         head, n = int(st[at["zh_head"]][0]), int(st[at["zh_n"]][0])
         rows = c.zh[(head + np.arange(n)) % c.zh.shape[0]]
@@ -825,6 +789,28 @@ class HealthMonitor:
 
 
 _F8 = np.dtype(np.float64)
+# the runs C keeps: its state's field, the monitor's _Run
+_RUNS = (
+    ("out_run", "_rotor_out"),
+    ("stuck_run", "_rotor_stuck"),
+    ("weak_run", "_rotor_weak"),
+    ("slack_run", "_slack"),
+    ("overload_run", "_overload"),
+    ("ahrs_run", "_ahrs"),
+)
+
+
+def _put(x: object, view: Array, shape: tuple[int, ...]) -> float | None:
+    """``x`` into the C tick's input ``view``: 1.0; 0.0 where it is None (not there); None where
+    it is anything but a float64 array of ``shape`` (the reference judges it)."""
+    if x is None:
+        return 0.0
+    if type(x) is np.ndarray and x.dtype is _F8 and x.shape == shape:
+        view[: shape[0]] = x
+        return 1.0
+    return None
+
+
 # the state's arrays the C tick takes: attribute, input field, shape
 _ARRAYS = (
     ("p_W", "p", (3,)),
