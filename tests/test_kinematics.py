@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from samavatar.geometry import (
+    cross_rows,
     euler_from_rotation,
     quat_from_rotation,
     rot_x,
@@ -171,3 +172,16 @@ def test_axis_angle_rotation_matches_the_elementary_ones(rng: np.random.Generato
     np.testing.assert_allclose(rotation_from_axis_angle(u, 0.7) @ u, u, atol=1e-12)  # the axis stays put
     with pytest.raises(ValueError, match="axis"):
         rotation_from_axis_angle([0, 0, 0], 1.0)
+
+
+def test_cross_rows_is_numpys_cross_for_vectors_rows_and_broadcasts(rng: np.random.Generator) -> None:
+    a, b = rng.normal(size=3), rng.normal(size=3)
+    np.testing.assert_array_equal(cross_rows(a, b), np.cross(a, b))  # two vectors: the Python-float path
+    A, B = rng.normal(size=(4, 3)), rng.normal(size=(2, 4, 3))
+    np.testing.assert_array_equal(cross_rows(A, B), np.cross(A, B))
+    np.testing.assert_array_equal(cross_rows(a, B), np.cross(a, B))
+    ints, f32 = np.array([1, 2, 3]), np.array([0.1, -2.0, 0.5], dtype=np.float32)
+    for x, y in ((ints, np.array([4, 5, 6])), (f32, f32[::-1].copy())):  # not float64: the array path
+        out = cross_rows(x, y)
+        assert out.dtype == np.float64 and out.shape == (3,)
+        np.testing.assert_allclose(out, np.cross(x, y), rtol=1e-6)

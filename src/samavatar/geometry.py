@@ -39,8 +39,17 @@ def skew(v: ArrayLike) -> Array:
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
+_F8 = np.dtype(np.float64)
+
+
 def cross_rows(a: Array, b: Array) -> Array:
     """Cross product of (..., 3) arrays, broadcast row by row (np.cross costs ~15 us on small arrays)."""
+    if a.shape == (3,) and b.shape == (3,) and a.dtype is _F8 and b.dtype is _F8:
+        # two vectors (the usual case in a tick) in Python floats: the same products, a tenth of
+        # the indexing's cost
+        a0, a1, a2 = a.tolist()
+        b0, b1, b2 = b.tolist()
+        return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
     out = np.empty(np.broadcast_shapes(a.shape, b.shape))
     out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
     out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
