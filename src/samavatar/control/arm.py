@@ -107,7 +107,8 @@ class ArmClik:
         return self._native is not None
 
     def reset(self, q: ArrayLike) -> None:
-        self.q = np.clip(as_vector("q_arm", q, 5), self.q_min, self.q_max)
+        # np.clip's result at a third of its cost (every tick of joint-target driving resets)
+        self.q = np.minimum(np.maximum(as_vector("q_arm", q, 5), self.q_min), self.q_max)
 
     def weight_w1(self, sigma_min: float) -> float:
         """w1 as a function of the position Jacobian's smallest singular value."""
