@@ -520,8 +520,8 @@ def test_the_health_monitors_usual_tick_in_c_gives_what_the_reference_gives() ->
     want = {"mocap_stale", "mocap_jump", "gyro_stuck", "rotor_out_5", "rotor_stuck_4", "tether_slack"}
     want |= {"tether_overload", "ahrs_bias", "hand_stuck_left", "encoder_left", "mocap_dropped", "tether_rigid"}
     assert want <= seen, (want - seen, seen)
-    fault_ticks = sum(1 for _ in mons[0].events)  # one event per raise and per clear
-    assert ran_c > 0.6 * len(rec) and fault_ticks > 20, (ran_c, fault_ticks)
+    n_events = len(mons[0].events)  # one per raise and per clear
+    assert ran_c > 0.6 * len(rec) and n_events > 20, (ran_c, n_events)
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -18,12 +18,22 @@ import subprocess
 import sys
 import sysconfig
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 
 class BuildError(RuntimeError):
     """The library cannot be built here (the reason is the message)."""
+
+
+def field_slices(fields: Iterable[tuple[str, int]]) -> tuple[dict[str, slice], int]:
+    """Where each named field (name, size) lies in a flat float64 array that C reads by offset,
+    and the array's size."""
+    at, n = {}, 0
+    for name, size in fields:
+        at[name] = slice(n, n + size)
+        n += size
+    return at, n
 
 
 def cache_dir() -> Path:

@@ -48,6 +48,8 @@ from typing import Any
 
 import numpy as np
 
+from samavatar.cbuild import field_slices
+from samavatar.control.native import SAFE_AT
 from samavatar.geometry import Array
 from samavatar.interfaces import RobotState
 from samavatar.params import DEFAULT_CONTROL, HealthParams, RobotParams
@@ -250,8 +252,6 @@ class HealthMonitor:
     def _c_tick(self, state: RobotState, motor_refs: Array | None, closure_cmd: Array | None) -> Health | None:
         """The tick in C, or None where the reference must run it (nothing changed then)."""
         c = self._c
-        if not self._c_owns and not self._push():
-            return None
         v = c.views
         t = getattr(state, "t_s", None)
         age = getattr(state, "mocap_age_s", None)
@@ -288,25 +288,13 @@ class HealthMonitor:
         inp[c.tension] = tension
         f_t = self.tether_force_n
         inp[c.f_t] = f_t
-        if not c.run():
+        # the readings are the C tick's: the state between ticks goes to C (if it is not there)
+        if not (self._c_owns or self._push()) or not c.run():
             return None
         o = c.out.copy()
-        safe = RobotState(
-            float(t),
-            o[0:3],
-            o[3:6],
-            o[6:10],
-            o[10:13],
-            o[13:16],
-            o[16:28],
-            o[28:40],
-            o[40:54],
-            o[54:56],
-            float(o[56]),
-            True,
-            float(age),
-        )
-        return Health(safe, tether="ok" if f_t > 0.0 else "none", tether_n=float(o[58]))
+        at = c.at_out
+        safe = _state_from(o[at["safe"]], float(t), float(o[at["tension"]][0]), mocap_age_s=float(age))
+        return Health(safe, tether="ok" if f_t > 0.0 else "none", tether_n=float(o[at["tether_n"]][0]))
 
     def _push(self) -> bool:
         """Hand the state between ticks to C; False where C cannot keep it (a state only the
@@ -325,9 +313,9 @@ class HealthMonitor:
         st[at["have_good"]] = 0.0 if g is None else 1.0
         st[at["good_t"]] = self._good_t
         if g is not None:
-            st[at["good"]] = np.concatenate(
-                [g.p_W, g.v_W, g.quat_WB, g.euler_rad, g.w_B, g.q_lb, g.dq_lb, g.q_motors_rad, g.hand_closure]
-            )
+            good = st[at["good"]]
+            for name, sl in SAFE_AT.items():
+                good[sl] = getattr(g, name)
             st[at["good_tension"]] = g.tether_tension_n
         st[at["have_last_w"]] = 0.0 if self._last_w is None else 1.0
         if self._last_w is not None:
@@ -371,20 +359,7 @@ class HealthMonitor:
         st, at = c.st, c.at_st
         self._good_t = float(st[at["good_t"]][0])
         if st[at["have_good"]][0]:
-            g = st[at["good"]].copy()
-            self._good = RobotState(
-                self._good_t,
-                g[0:3],
-                g[3:6],
-                g[6:10],
-                g[10:13],
-                g[13:16],
-                g[16:28],
-                g[28:40],
-                g[40:54],
-                g[54:56],
-                float(st[at["good_tension"]][0]),
-            )
+            self._good = _state_from(st[at["good"]].copy(), self._good_t, float(st[at["good_tension"]][0]))
         self._last_w = st[at["last_w"]].copy() if st[at["have_last_w"]][0] else None
         self._gyro_stuck.count = int(st[at["gyro_run"]][0])
         for r, x in zip(self._stall, st[at["stall_run"]].tolist(), strict=True):
@@ -789,6 +764,27 @@ class HealthMonitor:
 
 
 _F8 = np.dtype(np.float64)
+
+
+def _state_from(a: Array, t_s: float, tension: float, **rest: Any) -> RobotState:
+    """A RobotState whose arrays are views of ``a``, laid out as the C tick's safe state (SAFE_AT)."""
+    at = SAFE_AT
+    return RobotState(
+        t_s,
+        a[at["p_W"]],
+        a[at["v_W"]],
+        a[at["quat_WB"]],
+        a[at["euler_rad"]],
+        a[at["w_B"]],
+        a[at["q_lb"]],
+        a[at["dq_lb"]],
+        a[at["q_motors_rad"]],
+        a[at["hand_closure"]],
+        tension,
+        **rest,
+    )
+
+
 # the runs C keeps: its state's field, the monitor's _Run
 _RUNS = (
     ("out_run", "_rotor_out"),
@@ -843,7 +839,7 @@ def _natives(monitor: HealthMonitor, native: bool | None) -> tuple[Any, Any]:
     air = monitor.robot.airframe
     if air.n_rotors > nm.MAX_ROTORS:  # the C tick has room for MAX_ROTORS: the joints alone
         return nm.NativeJoints(joints), None
-    at, n = nm.layout(nm.HEALTH_CONSTS)
+    at, n = field_slices(nm.HEALTH_CONSTS)
     consts = np.zeros(n)
     for name, value in (
         ("mocap_max_age", p.mocap_max_age_s),
@@ -879,5 +875,4 @@ def _natives(monitor: HealthMonitor, native: bool | None) -> tuple[Any, Any]:
     ):
         consts[at[name]] = value
     health = nm.NativeHealth(consts)
-    health.rotor_shape = (air.n_rotors,)
     return nm.NativeJoints(joints, health.st[health.at_st["joints"]]), health

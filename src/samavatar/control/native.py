@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from samavatar.cbuild import BuildError, build_main, compile_library
+from samavatar.cbuild import BuildError, build_main, compile_library, field_slices
 
 P = ctypes.c_void_p
 CLIK_CONSTS = 264
@@ -70,6 +70,20 @@ HEALTH_CONSTS = (
     ("joints", 57),  # sam_joints_new's constants
 )
 MAX_ROTORS = 8
+# A safe state's arrays as the C tick gives them back and keeps the last good one (RobotState's
+# fields of the same names, in this order)
+SAFE = (
+    ("p_W", 3),
+    ("v_W", 3),
+    ("quat_WB", 4),
+    ("euler_rad", 3),
+    ("w_B", 3),
+    ("q_lb", 12),
+    ("dq_lb", 12),
+    ("q_motors_rad", 14),
+    ("hand_closure", 2),
+)
+SAFE_AT, SAFE_SIZE = field_slices(SAFE)
 HEALTH_IN = (
     ("t", 1),
     ("p", 3),
@@ -97,7 +111,7 @@ HEALTH_IN = (
 HEALTH_STATE = (
     ("have_good", 1),
     ("good_t", 1),
-    ("good", 56),  # p, v, quat, euler, w, q_lb, dq_lb, q_motors, hand closure (as HEALTH_OUT's safe)
+    ("good", SAFE_SIZE),  # the last good state's arrays (SAFE)
     ("good_tension", 1),
     ("have_last_w", 1),
     ("last_w", 3),
@@ -121,24 +135,16 @@ HEALTH_STATE = (
     ("zh_head", 1),  # the rigid-rope window: a ring of (t, z_ref, z, rope force) in its own array
     ("zh_n", 1),
 )
-HEALTH_OUT = (("safe", 56), ("tension", 1), ("age", 1), ("tether_n", 1))
+HEALTH_OUT = (("safe", SAFE_SIZE), ("tension", 1), ("age", 1), ("tether_n", 1))
 ZH_CAP = 1024  # the rigid-rope window's ring (1 s at 100 Hz takes 101); fuller: the reference
-
-
-def layout(fields: tuple[tuple[str, int], ...]) -> tuple[dict[str, slice], int]:
-    """Each field's slice of its array, and the array's size."""
-    at, n = {}, 0
-    for name, size in fields:
-        at[name] = slice(n, n + size)
-        n += size
-    return at, n
 
 
 def health_header() -> str:
     """The #defines through which onboard.c reads the health arrays."""
     lines = []
-    for prefix, fields in (("HC", HEALTH_CONSTS), ("HI", HEALTH_IN), ("HS", HEALTH_STATE), ("HO", HEALTH_OUT)):
-        at, n = layout(fields)
+    tables = (("HC", HEALTH_CONSTS), ("HI", HEALTH_IN), ("HS", HEALTH_STATE), ("HO", HEALTH_OUT), ("HX", SAFE))
+    for prefix, fields in tables:
+        at, n = field_slices(fields)
         lines += [f"#define {prefix}_{name.upper()} {sl.start}" for name, sl in at.items()]
         lines.append(f"#define {prefix}_SIZE {n}")
     lines += [f"#define H_MAX_ROTORS {MAX_ROTORS}", f"#define H_ZH_CAP {ZH_CAP}"]
@@ -387,13 +393,14 @@ class NativeHealth:
 
     def __init__(self, consts: np.ndarray) -> None:
         lib = library()
-        self.at_c, n_c = layout(HEALTH_CONSTS)
-        self.at_in, n_in = layout(HEALTH_IN)
-        self.at_st, n_st = layout(HEALTH_STATE)
-        self.at_out, n_out = layout(HEALTH_OUT)
+        self.at_c, n_c = field_slices(HEALTH_CONSTS)
+        self.at_in, n_in = field_slices(HEALTH_IN)
+        self.at_st, n_st = field_slices(HEALTH_STATE)
+        self.at_out, n_out = field_slices(HEALTH_OUT)
         c = np.ascontiguousarray(consts, dtype=np.float64)
         if c.shape != (n_c,):
             raise ValueError(f"health constants must have shape ({n_c},), got {c.shape}")
+        self.rotor_shape = (int(c[self.at_c["n_rotors"]][0]),)  # the ESC readings' shape
         self._h = _Handle(lib, lib.sam_health_new(_addr(c)))
         self.inp, self.st, self.out = np.zeros(n_in), np.zeros(n_st), np.zeros(n_out)
         self.zh = np.zeros((ZH_CAP, 4))
@@ -402,7 +409,6 @@ class NativeHealth:
         self.t, self.age, self.tension, self.f_t, self.z_ref = ix["t"], ix["age"], ix["tension"], ix["f_t"], ix["z_ref"]
         self.have_cmd, self.have_rotors = ix["have_cmd"], ix["have_rotors"]
         self.have_ahrs, self.have_z_ref = ix["have_ahrs"], ix["have_z_ref"]
-        self.rotor_shape: tuple[int] = (0,)  # the ESC readings' shape (the monitor's rotor count)
         # through a function object without argtypes (ctypes' per-call conversion is half a call's
         # cost), on the addresses as c_void_p (a bare int would pass as a C int)
         self._fn = ctypes.CDLL(lib._name).sam_health_check

@@ -884,16 +884,19 @@ typedef struct {
   double stuck_ticks, stuck_motion, stall_error;
 } sam_joints;
 
-/* doubles: lo (12), hi (12), F (5 x 6), stuck_ticks, stuck_motion, stall_error: 57. */
-void *sam_joints_new(const double *d) {
-  sam_joints *h = calloc(1, sizeof *h);
-  if (!h) return NULL;
+static void joints_init(sam_joints *h, const double *d) {
   memcpy(h->lo, d, 12 * sizeof(double));
   memcpy(h->hi, d + 12, 12 * sizeof(double));
   memcpy(h->F, d + 24, 30 * sizeof(double));
   h->stuck_ticks = d[54];
   h->stuck_motion = d[55];
   h->stall_error = d[56];
+}
+
+/* doubles: lo (12), hi (12), F (5 x 6), stuck_ticks, stuck_motion, stall_error: 57. */
+void *sam_joints_new(const double *d) {
+  sam_joints *h = calloc(1, sizeof *h);
+  if (h) joints_init(h, d);
   return h;
 }
 
@@ -952,13 +955,7 @@ void *sam_health_new(const double *d) {
   sam_health *h = calloc(1, sizeof *h);
   if (!h) return NULL;
   memcpy(h->c, d, sizeof h->c);
-  sam_joints *j = sam_joints_new(d + HC_JOINTS);
-  if (!j) {
-    free(h);
-    return NULL;
-  }
-  h->joints = *j;
-  free(j);
+  joints_init(&h->joints, d + HC_JOINTS);
   return h;
 }
 
@@ -987,8 +984,9 @@ static double py_mod(double x, double m) {
 
 /* HealthMonitor._check in the usual case: every reading there and valid, no fault active or
  * latched, and none raised this tick. in (HI_*), st (HS_*, the state between ticks), zh (the
- * rigid-rope window's ring, H_ZH_CAP x 4), out (HO_*: the safe state). Returns 0 with st, zh and
- * out updated, or 1, with st untouched, where the reference must decide the tick (a reading
+ * rigid-rope window's ring, H_ZH_CAP x 4), out (HO_*: the safe state, laid out as HX_*). Returns 0
+ * with st, zh and out updated, or 1, with st untouched (zh at most one row past the window), where
+ * the reference must decide the tick (a reading
  * missing, invalid or out of range, a fault to raise, a state it alone keeps). The branches
  * follow the reference's, in its order. */
 int sam_health_check(const void *handle, const double *in, double *st_io, double *zh, double *out) {
@@ -1014,14 +1012,15 @@ int sam_health_check(const void *handle, const double *in, double *st_io, double
     if (dt < 0.0) dt = 0.0;
     double d0 = pos[0] - good[0], d1 = pos[1] - good[1], d2 = pos[2] - good[2];
     double step = sqrt(d0 * d0 + d1 * d1 + d2 * d2);
-    const double *gq = good + 6;
+    const double *gq = good + HX_QUAT_WB;
     double dot = fabs(quat[0] * gq[0] + quat[1] * gq[1] + quat[2] * gq[2] + quat[3] * gq[3]) / qn;
     double turn = 2.0 * acos(dot < 1.0 ? dot : 1.0);
     if (step > c[HC_JUMP_FLOOR] + c[HC_MAX_SPEED] * dt || turn > 0.05 + c[HC_MAX_TURN] * dt) return 1;
   }
   double *safe = out + HO_SAFE;
-  double *s_p = safe, *s_v = safe + 3, *s_q = safe + 6, *s_e = safe + 10, *s_w = safe + 13;
-  double *s_j = safe + 16, *s_dq = safe + 28, *s_m = safe + 40, *s_c = safe + 54;
+  double *s_p = safe + HX_P_W, *s_v = safe + HX_V_W, *s_q = safe + HX_QUAT_WB, *s_e = safe + HX_EULER_RAD;
+  double *s_w = safe + HX_W_B, *s_j = safe + HX_Q_LB, *s_dq = safe + HX_DQ_LB, *s_m = safe + HX_Q_MOTORS_RAD;
+  double *s_c = safe + HX_HAND_CLOSURE;
   for (int k = 0; k < 3; k++) s_p[k] = pos[k], s_v[k] = vel[k];
   for (int k = 0; k < 4; k++) s_q[k] = quat[k] / qn;
   {
@@ -1183,7 +1182,7 @@ int sam_health_check(const void *handle, const double *in, double *st_io, double
   /* a good pose: it becomes the last good state */
   st[HS_HAVE_GOOD] = 1.0;
   st[HS_GOOD_T] = t;
-  memcpy(good, safe, 56 * sizeof(double));
+  memcpy(good, safe, HX_SIZE * sizeof(double));
   st[HS_GOOD_TENSION] = out[HO_TENSION];
   out[HO_AGE] = age;
   out[HO_TETHER_N] = tether_n;

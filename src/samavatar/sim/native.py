@@ -44,7 +44,7 @@ from typing import TYPE_CHECKING, Any
 import mujoco
 import numpy as np
 
-from samavatar.cbuild import BuildError, build_main, compile_library
+from samavatar.cbuild import BuildError, build_main, compile_library, field_slices
 from samavatar.sim.sensors import MOCAP_DEPTH
 
 if TYPE_CHECKING:
@@ -78,12 +78,7 @@ READ: dict[str, int] = {
     "mocap_euler": 3,
     "mocap_age": 1,
 }
-READ_AT: dict[str, slice] = {}
-_at = 0
-for _name, _n in READ.items():
-    READ_AT[_name] = slice(_at, _at + _n)
-    _at += _n
-READ_SIZE = _at
+READ_AT, READ_SIZE = field_slices(READ.items())
 
 TRUTH_ROTORS = 6  # the log's rotor columns (samavatar.sim.loop.SIGNALS)
 # What ``sam_truth`` writes: the world's truth of one log row, in the order of its first columns
@@ -107,13 +102,8 @@ TRUTH: dict[str, int] = {
 }
 SENSED: dict[str, int] = {"p_meas_W": 3, "euler_meas_rad": 3, "tether_meas_n": 1, "q_motors_rad": 14, "hand_closure": 2}
 COMMANDED = ("cmd_thrust_fraction", "cmd_roll", "cmd_pitch", "cmd_yaw_rate", "cmd_rate_mode", "autopilot_saturated")
-HEAD_AT: dict[str, slice] = {}
-_at = 0
-for _name, _n in {**TRUTH, **SENSED, **dict.fromkeys(COMMANDED, 1)}.items():
-    HEAD_AT[_name] = slice(_at, _at + _n)
-    _at += _n
-TRUTH_SIZE = HEAD_AT["q_lb"].stop
-ROW_HEAD = _at  # the truth, the sensors' values and the command
+HEAD_AT, ROW_HEAD = field_slices({**TRUTH, **SENSED, **dict.fromkeys(COMMANDED, 1)}.items())
+TRUTH_SIZE = HEAD_AT["q_lb"].stop  # ROW_HEAD: the truth, the sensors' values and the command
 
 D, I, L, P = ctypes.c_double, ctypes.c_int, ctypes.c_long, ctypes.c_void_p
 
