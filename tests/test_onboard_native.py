@@ -181,6 +181,53 @@ def test_the_hands_static_forces_in_c_equal_the_reference() -> None:
     assert localised >= 10  # forces taken at a fingertip, not only at the grasp point
 
 
+def test_the_hand_force_update_in_c_gives_what_the_reference_gives() -> None:
+    """Whole updates in sequence (the filter's state carried): both arms read, one not ok, the
+    closure there or not, a NaN reading (the reference's zeroing), every output compared."""
+    rng = np.random.default_rng(11)
+    p = DEFAULT_CONTROL.estimation
+    est = {nat: HandForceEstimator(DEFAULT_ROBOT, p, 0.02, MassModel(native=nat), native=nat) for nat in (False, True)}
+    F_pinv = tendon_pinv(DEFAULT_ROBOT.arm.tendons.ratio)
+    q = rng.uniform(LO, HI)
+    in_c = 0
+    for k in range(240):
+        q = np.clip(q + rng.normal(0.0, 0.03, 12), LO, HI)
+        qm = np.concatenate([np.zeros(12), q[10:]])
+        for side in range(2):
+            qm[6 * side : 6 * side + 6] = F_pinv @ q[5 * side : 5 * side + 5]
+        qm[:12] += rng.normal(0.0, 0.02, 12)
+        R = Rotation.random(random_state=k).as_matrix()
+        arms_ok = (k % 17 != 3, k % 23 != 5)
+        closure = None if k % 5 == 0 else rng.uniform(-0.1, 1.1, 2)
+        q_lb = q.copy()
+        if k % 31 == 7:  # a bad encoder: the reference reads it as 0
+            q_lb[int(rng.integers(12))] = math.nan
+        calls = 0
+        if est[True]._native is not None:
+            real = est[True]._native.update
+
+            def counted(*a: object, _real: object = real) -> bool:
+                nonlocal calls
+                ok = _real(*a)  # type: ignore[operator]
+                calls += ok
+                return bool(ok)
+
+            est[True]._native.update = counted  # type: ignore[method-assign]
+        outs = []
+        for nat in (False, True):
+            e = est[nat].update(0.02 * k, R, q_lb, qm, arms_ok, closure)
+            outs.append(
+                np.concatenate(
+                    [e.force_B.ravel(), e.force_W.ravel(), e.palm_B.ravel(), e.valid.astype(float)]
+                    + [est[nat].last_torque_B, est[nat].last_force_W, est[nat].contact_torque_B()]
+                    + [est[nat].contact_force_W(), est[nat]._fs]
+                )
+            )
+        np.testing.assert_allclose(outs[1], outs[0], rtol=1e-9, atol=1e-9)
+        in_c += calls
+    assert in_c >= 200  # C ran the usual updates (the NaN readings went to the reference)
+
+
 def _recorded_flight(n: int = 500) -> tuple[ControllerModel, list[tuple[RobotState, OperatorIntent]]]:
     """A closed-loop flight on the paper-rig scene with a teleoperation-like intent: both palms
     moving on the pose task, a climb and a turn, the head and both hands."""

@@ -77,7 +77,7 @@ class MassModel:
         self._n_joints = joint
         # frames 0..n of each arm in {B} (the mount, then its DH frames): the hand-force estimator's
         self.arm_frame_slots = np.array([np.arange(s, s + n + 1) for s, _, n, _ in self._chains[:2]])
-        self._memo: tuple[Array, Array] | None = None  # (q_lb, frames) of the last call
+        self._memo: tuple[list[float], Array] | None = None  # (q_lb as a list, frames) of the last call
         # the same frames and properties in C (samavatar.control.native): True, or None (where
         # it builds: the onboard stack's choice); False, the default: numpy
         self._native = self._make_native() if native is not False else None
@@ -114,19 +114,25 @@ class MassModel:
 
     def frames(self, q_lb: ArrayLike) -> Array:
         """(1 + 6 + 6 + 3, 4, 4): identity, then each chain's frames 0..n in {B} (read-only)."""
+        memo = self._memo  # (a NaN never equals the memo's: it goes on to the check below)
+        if (
+            memo is not None
+            and isinstance(q_lb, np.ndarray)
+            and q_lb.shape == (self._n_joints,)
+            and q_lb.tolist() == memo[0]
+        ):
+            return memo[1]  # the base law and the hand-force estimate of one tick share them
         q = as_vector("q_lb", q_lb, self._n_joints)
-        if self._memo is not None and np.array_equal(self._memo[0], q):
-            return self._memo[1]  # the base law and the hand-force estimate of one tick share them
         if self._native is not None:
             F: Array = self._native.frames(q)
             F.flags.writeable = False
-            self._memo = (q.copy(), F)
+            self._memo = (q.tolist(), F)
             return F
         return self._frames_reference(q)
 
     def remember_frames(self, q_lb: Array, F: Array) -> None:
         """Keep frames computed elsewhere at q_lb (the C attitude law's) as the next call's memo."""
-        self._memo = (np.array(q_lb, dtype=float), F)
+        self._memo = (np.asarray(q_lb, dtype=float).tolist(), F)
 
     def _frames_reference(self, q: Array) -> Array:
         theta = self._theta0 + q
@@ -138,7 +144,7 @@ class MassModel:
             for i in range(n):
                 np.matmul(F[slot + i], A[joint + i], out=F[slot + i + 1])
         F.flags.writeable = False  # shared with the next caller of the same q_lb
-        self._memo = (q.copy(), F)
+        self._memo = (q.tolist(), F)
         return F
 
     def body_poses_B(self, q_lb: ArrayLike) -> tuple[Array, Array]:

@@ -219,6 +219,7 @@ class WrenchObserver:
         else:
             x[49:52] = contact_torque_B
             x[52] = 1.0
+        x[53:56] = 0.0 if contact_force_W is None else contact_force_W
         self._started = True
         code = nat.step()
         if code == 1:  # the first tick: its momentum is p0
@@ -226,10 +227,17 @@ class WrenchObserver:
         if code == 2:  # not finite: start again
             self.reset()
             return self.estimate
-        o = nat.out
-        return self._estimate(
-            t_s, o[0:6], o[6:12], o[12:15], float(o[15]), float(o[16]), mass_kg, contact_torque_B, contact_force_W
-        )
+        o = nat.out.copy()  # this tick's estimate (C's _estimate): fresh arrays, views of this copy
+        est = self.estimate
+        est.t_s = t_s
+        est.force_W, est.torque_B = o[0:3], o[3:6]
+        est.force_sd_W, est.torque_sd_B = o[6:9], o[9:12]
+        est.com_error_B = o[17:20]
+        est.lift_n = float(o[20])
+        est.slow_torque_B = o[12:15]
+        est.hands_torque_B, est.hands_force_W = o[21:24], o[24:27]
+        est.valid = bool(o[27] != 0.0)
+        return est
 
     def _residual_reference(
         self, R_WB: Array, v_W: Array, w_B: Array, mass_kg: float, com_B: Array, inertia_B: Array, tether_n: float
@@ -330,8 +338,12 @@ def _native_hands(est: HandForceEstimator, native: bool | None) -> Any:
 
     if not nm.wanted(native, "hand-force estimate"):
         return None
+    p = est.p
+    update = [p.hand_contact_z_m, p.hand_finger_base_x_m, p.hand_finger_spread_m, p.hand_phalanx_m]
+    update += [p.hand_pad_radius_m, p.hand_curl_rad, float(p.hand_localise_contact), est.alpha]
+    update += [p.hand_min_sigma_m, est.g]
     d = np.concatenate(
-        [est.masses, est.com_local.ravel(), est._mass_beyond, est.K, est.F.ravel(), [est.p.hand_localise_min_n]]
+        [est.masses, est.com_local.ravel(), est._mass_beyond, est.K, est.F.ravel(), [p.hand_localise_min_n], update]
     )
     return nm.NativeHands(est.mass_model.arm_frame_slots, d)
 
@@ -352,6 +364,8 @@ def _native_observer(obs: WrenchObserver, native: bool | None) -> Any:
     x[46] = obs._fluct
     x[47] = obs._slow
     x[48] = 1.0 - math.exp(-obs.dt * float(obs.K[2]))
+    x[56], x[57] = obs.p.max_force_n, obs.p.max_torque_nm
+    x[58] = 3.0 / float(obs.K.min())
     return nat
 
 
@@ -391,8 +405,13 @@ class HandForceEstimator:
         self.g = robot.g
         self.alpha = 1.0 - math.exp(-dt * params.hand_force_bandwidth_rad_s)
         self.estimate = HandForces()
-        self._f: list[Array | None] = [None, None]
         self._native = _native_hands(self, native)
+        # the filter's state, shared by the C update and the reference: each arm's filtered force
+        # (2 x 3), then whether it has one (2)
+        self._fs = np.zeros(8) if self._native is None else self._native.up_st
+        # what the last update found: contact_torque_B and contact_force_W of its estimate
+        self.last_torque_B = np.zeros(3)
+        self.last_force_W = np.zeros(3)
 
     @property
     def native(self) -> bool:
@@ -495,9 +514,16 @@ class HandForceEstimator:
         closure: Array | None = None,
     ) -> HandForces:
         """One reading; ``closure``: the hands' measured closure (the fingertips' places), None:
-        every force taken at the grasp point."""
+        every force taken at the grasp point. ``last_torque_B`` and ``last_force_W`` are then
+        its contact_torque_B and contact_force_W."""
         est = self.estimate
         est.t_s = t_s
+        if (
+            self._native is not None
+            and self.mass_model.native
+            and self._update_native(R_WB, q_lb, q_motors, arms_ok, closure)
+        ):
+            return est
         g_B = R_WB.T @ np.array([0.0, 0.0, -self.g])
 
         def zeroed(x: Array) -> Array:  # an arm that is not ok is not read below
@@ -506,16 +532,53 @@ class HandForceEstimator:
         q, qm = zeroed(q_lb), zeroed(q_motors)
         cl = None if closure is None else zeroed(closure)
         f_B, sigma, palm = self.static_forces(q, qm, g_B, cl)
+        st = self._fs
         for side in range(2):
             est.palm_B[side] = palm[side]
             if not arms_ok[side] or not all_finite(f_B[side]):
-                self._f[side] = None
+                st[6 + side] = 0.0
                 est.valid[side] = False
                 continue
-            prev = self._f[side]
-            f = f_B[side] if prev is None else prev + self.alpha * (f_B[side] - prev)
-            self._f[side] = f
+            prev = st[3 * side : 3 * side + 3]
+            f = f_B[side] if st[6 + side] == 0.0 else prev + self.alpha * (f_B[side] - prev)
+            st[3 * side : 3 * side + 3] = f
+            st[6 + side] = 1.0
             est.force_B[side] = f
             est.force_W[side] = R_WB @ f
             est.valid[side] = sigma[side] >= self.p.hand_min_sigma_m
+        self.last_torque_B = self.contact_torque_B()
+        self.last_force_W = self.contact_force_W()
         return est
+
+    def _update_native(
+        self, R_WB: Array, q_lb: Array, q_motors: Array, arms_ok: tuple[bool, bool], closure: Array | None
+    ) -> bool:
+        """``update`` in C (onboard.c's sam_hands_update; the numpy code after it is its
+        reference) for finite readings of the usual shapes; False: the reference runs."""
+        nat = self._native
+        arrays = (R_WB, q_lb, q_motors) if closure is None else (R_WB, q_lb, q_motors, closure)
+        if not all(type(a) is np.ndarray for a in arrays):
+            return False
+        if R_WB.shape != (3, 3) or q_lb.shape != (12,) or q_motors.shape[0] < 12:
+            return False
+        nat.R[:] = R_WB.reshape(9)
+        nat.q_lb[:] = q_lb
+        nat.q_m[:] = q_motors[:12]
+        if closure is not None:
+            if closure.shape != (2,):
+                return False
+            nat.closure[:] = closure
+        if not all_finite(nat.up_in[: 33 if closure is None else 35]):  # the reference reads those as 0
+            return False
+        if not nat.update(self.mass_model.frames(q_lb), closure is not None, arms_ok):
+            return False
+        est, o, st = self.estimate, nat.up_out, self._fs
+        for side in range(2):
+            if st[6 + side] != 0.0:  # read this time (the others keep their last force)
+                est.force_B[side] = o[3 * side : 3 * side + 3]
+                est.force_W[side] = o[6 + 3 * side : 9 + 3 * side]
+        est.palm_B[:] = o[12:18].reshape(2, 3)
+        est.valid[:] = o[18:20] != 0.0
+        self.last_torque_B = o[22:25].copy()
+        self.last_force_W = o[25:28].copy()
+        return True

@@ -333,8 +333,8 @@ class NativeHands:
         lib = library()
         i = np.ascontiguousarray(slots, dtype=np.intc)
         d = np.ascontiguousarray(doubles, dtype=np.float64)
-        if i.shape != (2, 6) or d.shape != (61,):
-            raise ValueError(f"hand-force constants must be (2, 6) ints and 61 doubles, got {i.shape}, {d.shape}")
+        if i.shape != (2, 6) or d.shape != (71,):
+            raise ValueError(f"hand-force constants must be (2, 6) ints and 71 doubles, got {i.shape}, {d.shape}")
         self._h = _Handle(lib, lib.sam_hands_new(_addr(i), _addr(d)))
         self._fn = lib.sam_hands_static
         self.q, self.qm, self.g = np.zeros(12), np.zeros(14), np.zeros(3)
@@ -342,6 +342,14 @@ class NativeHands:
         self.out = np.zeros(14)
         self._addrs = (_addr(self.q), _addr(self.qm), _addr(self.g), _addr(self.local))
         self._out = _addr(self.out)
+        # update: its inputs (R, q_lb, q_m, closure, has_closure, arms_ok), the filter's state
+        # (the estimator's own: it and the reference share it), its outputs
+        self.up_in, self.up_out = np.zeros(38), np.zeros(28)
+        self.up_st = np.zeros(8)
+        self.R, self.q_lb, self.q_m = self.up_in[0:9], self.up_in[9:21], self.up_in[21:33]
+        self.closure = self.up_in[33:35]
+        self._up_fn = ctypes.CDLL(lib._name).sam_hands_update
+        self._up_args = (P(self._h.ptr), *(P(_addr(a)) for a in (self.up_in, self.up_st, self.up_out)))
 
     def static_forces(self, F: np.ndarray, q: np.ndarray, qm: np.ndarray, g: np.ndarray, local: np.ndarray) -> bool:
         """Fill ``out``: f (2 x 3), sigma (2), points (2 x 3); False: run the reference."""
@@ -351,6 +359,17 @@ class NativeHands:
         self.g[:] = g
         self.local.reshape(-1)[: 2 * nk * 3] = local.reshape(-1)  # (2, nk, 3), packed
         return bool(self._fn(self._h.ptr, _addr(F), *self._addrs, nk, self._out) == 0)
+
+    def update(self, F: np.ndarray, has_closure: bool, arms_ok: tuple[bool, bool]) -> bool:
+        """HandForceEstimator.update on frames F, its readings already in ``R``, ``q_lb``,
+        ``q_m``, ``closure`` (finite): True, ``up_out`` and ``up_st`` updated; False, the
+        reference decides it (nothing changed)."""
+        x = self.up_in
+        x[35] = 1.0 if has_closure else 0.0
+        x[36] = 1.0 if arms_ok[0] else 0.0
+        x[37] = 1.0 if arms_ok[1] else 0.0
+        h, a, b, c = self._up_args
+        return bool(self._up_fn(h, P(_addr(F)), a, b, c) == 0)
 
 
 class NativeJoints:
@@ -421,13 +440,13 @@ class NativeHealth:
 
 
 class NativeObserver:
-    """WrenchObserver's tick in C: ``inp`` (53) in, ``state`` (77) kept, ``out`` (20) back."""
+    """WrenchObserver's tick in C: ``inp`` (59) in, ``state`` (77) kept, ``out`` (28) back."""
 
     def __init__(self) -> None:
         lib = library()
-        self._fn = lib.sam_observer_step
-        self.inp, self.state, self.out = np.zeros(53), np.zeros(77), np.zeros(20)
-        self._addrs = (_addr(self.inp), _addr(self.state), _addr(self.out))
+        self._fn = ctypes.CDLL(lib._name).sam_observer_step  # (see NativeHealth)
+        self.inp, self.state, self.out = np.zeros(59), np.zeros(77), np.zeros(28)
+        self._addrs = tuple(P(_addr(a)) for a in (self.inp, self.state, self.out))
 
     def reset(self) -> None:
         self.state[:] = 0.0

@@ -568,10 +568,13 @@ typedef struct {
   int slots[2][6];               /* each arm's frames 0..5 in the mass model's frame array */
   double mass[5], com_local[5][3], mass_beyond[5], K[5], F[5][6];
   double min_n;                  /* hand_localise_min_n */
+  /* HandForceEstimator.update's figures: the grasp point's z, the fingers' bases (x, spread),
+   * phalanx, pad radius, full curl, localise (0/1), the filter's alpha, hand_min_sigma_m, g */
+  double contact_z, base_x, spread, phalanx, pad, curl, localise, alpha, min_sigma, g;
 } sam_hands;
 
 /* ints: slots (2 x 6). doubles: masses (5), com_local (5 x 3), mass_beyond (5), K (5),
- * F (5 x 6), min_n: 61 doubles. */
+ * F (5 x 6), min_n, then update's figures (10, in sam_hands' order): 71 doubles. */
 void *sam_hands_new(const int *ints, const double *d) {
   sam_hands *h = calloc(1, sizeof *h);
   if (!h) return NULL;
@@ -582,6 +585,7 @@ void *sam_hands_new(const int *ints, const double *d) {
   memcpy(h->K, d + 25, 5 * sizeof(double));
   memcpy(h->F, d + 30, 30 * sizeof(double));
   h->min_n = d[60];
+  memcpy(&h->contact_z, d + 61, 10 * sizeof(double));
   return h;
 }
 
@@ -680,16 +684,91 @@ int sam_hands_static(const void *handle, const double *Fr, const double *q_lb, c
   return 0;
 }
 
+static int finite_all(const double *x, int n);
+
+/* HandForceEstimator.update on the mass model's frames Fr, for readings already known finite.
+ * in (38): R_WB (9, row major), q_lb (12), q_m (12), closure (2), has_closure (0/1), arms_ok (2).
+ * st (8): each arm's filtered force (2 x 3), whether it has one (2: 1 after a call that read it);
+ * updated. out (28): force_B (2 x 3), force_W (2 x 3; each arm's rows written only where it was
+ * read), palm_B (2 x 3: where each is taken to act), valid (2), sigma (2), and the valid palms'
+ * torque about O' (3) and force (3): contact_torque_B and contact_force_W.
+ * Returns 1 (nothing changed) where a reading is not finite or a solve is singular: the
+ * reference decides. */
+int sam_hands_update(const void *handle, const double *Fr, const double *in, double *st, double *out) {
+  const sam_hands *h = handle;
+  const double *R = in, *q = in + 9, *qm = in + 21, *closure = in + 33;
+  int has_closure = in[35] != 0.0;
+  double g[3], local[2 * 4 * 3] = {0}, stat[14];
+  if (!finite_all(in, has_closure ? 35 : 33)) return 1; /* the reference reads such readings as 0 */
+  for (int i = 0; i < 3; i++) g[i] = R[i] * 0.0 + R[3 + i] * 0.0 + R[6 + i] * -h->g; /* R^T (0, 0, -g) */
+  int nk = 1;
+  if (has_closure && h->localise != 0.0) { /* contact_candidates */
+    nk = 4;
+    double bases[3][2] = {{h->base_x, h->spread}, {h->base_x, -h->spread}, {-h->base_x, 0.0}};
+    for (int s = 0; s < 2; s++) {
+      double c = closure[s] < 0.0 ? 0.0 : (closure[s] > 1.0 ? 1.0 : closure[s]);
+      double a = h->curl * c, s1 = sin(a), c1 = cos(a), s2 = sin(2 * a), c2 = cos(2 * a);
+      double *l = local + 12 * s;
+      l[2] = h->contact_z;
+      for (int k = 0; k < 3; k++) {
+        double inward = bases[k][0] > 0.0 ? -1.0 : 1.0;
+        l[3 * (k + 1)] = bases[k][0] + inward * (h->phalanx * (s1 + s2) + h->pad * s2);
+        l[3 * (k + 1) + 1] = bases[k][1];
+        l[3 * (k + 1) + 2] = h->phalanx * (c1 + c2) + h->pad * c2;
+      }
+    }
+  } else {
+    local[2] = h->contact_z;
+    local[5] = h->contact_z;
+  }
+  if (sam_hands_static(handle, Fr, q, qm, g, local, nk, stat)) return 1;
+  double torque[3] = {0.0, 0.0, 0.0}, force[3] = {0.0, 0.0, 0.0};
+  for (int s = 0; s < 2; s++) {
+    double *fs = st + 3 * s, *pb = stat + 8 + 3 * s;
+    const double *fb = stat + 3 * s;
+    for (int i = 0; i < 3; i++) out[12 + 3 * s + i] = pb[i];
+    out[20 + s] = stat[6 + s];
+    int finite = isfinite(fb[0]) && isfinite(fb[1]) && isfinite(fb[2]);
+    if (in[36 + s] == 0.0 || !finite) {
+      st[6 + s] = 0.0;
+      out[18 + s] = 0.0;
+      continue; /* its force_B, force_W rows are not written: the caller's keep their last values */
+    }
+    for (int i = 0; i < 3; i++) fs[i] = st[6 + s] != 0.0 ? fs[i] + h->alpha * (fb[i] - fs[i]) : fb[i];
+    st[6 + s] = 1.0;
+    for (int i = 0; i < 3; i++) {
+      out[3 * s + i] = fs[i];
+      out[6 + 3 * s + i] = R[3 * i] * fs[0] + R[3 * i + 1] * fs[1] + R[3 * i + 2] * fs[2];
+    }
+    out[18 + s] = stat[6 + s] >= h->min_sigma ? 1.0 : 0.0;
+  }
+  for (int s = 0; s < 2; s++) {
+    if (out[18 + s] == 0.0) continue;
+    const double *pb = out + 12 + 3 * s, *fb = out + 3 * s, *fw = out + 6 + 3 * s;
+    torque[0] += pb[1] * fb[2] - pb[2] * fb[1];
+    torque[1] += pb[2] * fb[0] - pb[0] * fb[2];
+    torque[2] += pb[0] * fb[1] - pb[1] * fb[0];
+    for (int i = 0; i < 3; i++) force[i] += fw[i];
+  }
+  for (int i = 0; i < 3; i++) {
+    out[22 + i] = torque[i];
+    out[25 + i] = force[i];
+  }
+  return 0;
+}
+
 /* ------------------------------------------------------------- the wrench observer's core */
 
 /* WrenchObserver.update, one tick after its command queue (estimation.py: the rotors' lag, the
  * lumped model and residual, _publish's filters). in (53): R (9), v_W (3), w_B (3), m, c (3),
  * I (9), tether, the flown command (thrust [N], roll rate, pitch rate), l_B (3), g, dt, K (6),
  * b (2), alpha (the rotors' lag per tick), fluct, slow, the tether filter's coefficient, the hands'
- * torque (3), has_hands (0/1). st (77): has_p0, p0 (6), acc (6), prev_M (36), r (6), has_lag,
+ * torque (3), has_hands (0/1), then (for _estimate) the hands' force (3, zero: none), max_force,
+ * max_torque, the settling time 3 / min K: 59. st (77): has_p0, p0 (6), acc (6), prev_M (36), r (6), has_lag,
  * thrust, moment (2), mean (6), var (6), slow torque (3), has_tlp, tether_lp, running_s; updated.
- * out (20): r (6), its sd (6), slow torque (3), tether_lp, running_s. Returns 1 on the first tick
- * (p0 taken, nothing published), 2 if the residual is not finite (the caller resets), 0 else. */
+ * out (28): r (6), its sd (6), slow torque (3), tether_lp, running_s, and the estimate's com_error
+ * (3), lift, hands' torque (3), hands' force (3), valid (0/1). Returns 1 on the first tick (p0
+ * taken, nothing published), 2 if the residual is not finite (the caller resets), 0 else. */
 int sam_observer_step(const double *in, double *st, double *out) {
   const double *R = in, *v = in + 9, *w = in + 12, *c = in + 16, *I = in + 19;
   double m = in[15], tether = in[28], l3 = in[34], g = in[35], dt = in[36];
@@ -818,6 +897,23 @@ int sam_observer_step(const double *in, double *st, double *out) {
   for (int i = 0; i < 3; i++) out[12 + i] = slow[i];
   out[15] = tlp[1];
   out[16] = running[0];
+  /* WrenchObserver._estimate */
+  double mg = m * g;
+  int settled = running[0] >= in[58];
+  double fmax = fabs(rn[0]), tmax = fabs(rn[3]);
+  if (fabs(rn[1]) > fmax) fmax = fabs(rn[1]);
+  if (fabs(rn[2]) > fmax) fmax = fabs(rn[2]);
+  if (fabs(rn[4]) > tmax) tmax = fabs(rn[4]);
+  int bounded = fmax <= in[56] && tmax <= in[57];
+  out[17] = slow[1] / mg;
+  out[18] = -slow[0] / mg;
+  out[19] = 0.0;
+  out[20] = tlp[1] + rn[2];
+  for (int i = 0; i < 3; i++) {
+    out[21 + i] = has_hands ? hands[i] : 0.0;
+    out[24 + i] = in[53 + i];
+  }
+  out[27] = settled && bounded ? 1.0 : 0.0;
   return 0;
 }
 

@@ -203,14 +203,15 @@ class OnboardStack:
         s = h.state
         ok = h.mocap_ok and h.gyro_ok and all(h.arms_ok) and h.tether != "invalid"
         ok = ok and self.supervisor.mode in ("flying", "hold") and bool(self.base.last_inertia_B.any())
-        hands = self.hand_forces.estimate
+        hf = self.hand_forces
         arms_ok = (h.arms_ok[0], h.arms_ok[1])
         self._hand_ticks += 1
         if self._hand_ticks >= self._hand_every or not all(arms_ok) or not h.mocap_ok:
             self._hand_ticks = 0
-            hands = self.hand_forces.update(s.t_s, s.R_WB, s.q_lb, s.q_motors_rad, arms_ok, s.hand_closure)
-        if not h.mocap_ok:  # the arms' forces are known without the pose, their direction in the room is not
-            hands.valid[:] = False
+            hands = hf.update(s.t_s, s.R_WB, s.q_lb, s.q_motors_rad, arms_ok, s.hand_closure)
+            if not h.mocap_ok:  # the arms' forces are known without the pose, their direction in the room is not
+                hands.valid[:] = False
+                hf.last_torque_B, hf.last_force_W = np.zeros(3), np.zeros(3)
         self.base.estimate = self.observer.update(
             s.t_s,
             s.R_WB,
@@ -222,8 +223,8 @@ class OnboardStack:
             h.tether_n,
             cmd.autopilot,
             ok,
-            self.hand_forces.contact_torque_B(),
-            self.hand_forces.contact_force_W(),
+            hf.last_torque_B,  # contact_torque_B and contact_force_W of its estimate (the
+            hf.last_force_W,  # estimate is the same between its readings)
         )
 
     def _on_error(self, exc: BaseException) -> Command:
