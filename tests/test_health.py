@@ -265,6 +265,7 @@ def test_a_jammed_counterweight_is_named_one_that_sticks_then_breaks_away_is_not
 
 def test_an_exception_in_a_tick_becomes_hold_then_estop(monkeypatch: pytest.MonkeyPatch) -> None:
     stack = started_stack()
+    stack._fused = None  # the planner in Python (the C stack tick has its own: below)
     stack.tick(good_state(0.01), OperatorIntent(0.01))
     assert stack.supervisor.mode == "flying"
 
@@ -279,6 +280,32 @@ def test_an_exception_in_a_tick_becomes_hold_then_estop(monkeypatch: pytest.Monk
     for i in range(DEFAULT_CONTROL.health.max_tick_errors):
         cmd = stack.tick(good_state(0.03 + 0.01 * i), OperatorIntent(0.03 + 0.01 * i))
     assert stack.supervisor.mode == "estop" and cmd.autopilot.motors_off
+    assert_safe(cmd)
+
+
+def test_an_exception_in_the_c_stack_ticks_glue_becomes_hold_and_flies_on(monkeypatch: pytest.MonkeyPatch) -> None:
+    stack = started_stack()
+    if stack._fused is None:
+        pytest.skip("the C stack tick does not build here")
+    for t in (0.005, 0.01):  # (the first tick is the reference's: the monitor has no good state yet)
+        stack.tick(good_state(t), OperatorIntent(t))
+    assert stack.supervisor.mode == "flying" and stack.fused_ticks == 1
+
+    def boom(*args: object) -> None:
+        raise RuntimeError("a bug in the glue")
+
+    monkeypatch.setattr(stack, "_fused_unpack", boom)
+    cmd = stack.tick(good_state(0.02), OperatorIntent(0.02))
+    assert stack.supervisor.mode == "hold" and not cmd.autopilot.motors_off
+    assert cmd.autopilot.horizontal_mode == "angle" and cmd.autopilot.roll == 0.0  # level on the autopilot
+    assert any("tick_error: RuntimeError: a bug in the glue" in e for _, e in stack.events)
+    assert_safe(cmd)
+    monkeypatch.undo()
+    for i in range(3):  # the fault gone, the next fresh intent flies again (part by part, then in C)
+        s = good_state(0.03 + 0.01 * i)
+        s.w_B = s.w_B + 1e-4 * i  # (a gyro that reads the same for long is stuck)
+        cmd = stack.tick(s, OperatorIntent(s.t_s))
+    assert stack.supervisor.mode == "flying" and stack.fused_ticks >= 2
     assert_safe(cmd)
 
 

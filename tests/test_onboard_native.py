@@ -476,6 +476,7 @@ def _recorded_monitor_inputs(ticks: int) -> list[tuple[RobotState, np.ndarray, n
         return check(state, refs, closure)
 
     stack.health.check = spy  # type: ignore[method-assign]
+    stack._fused = None  # every tick through health.check (the stack's C tick calls C's directly)
     st_ = sim.state()
     stack.start(st_)
     seq = Sequence(0.25)

@@ -227,7 +227,11 @@ class WrenchObserver:
         if code == 2:  # not finite: start again
             self.reset()
             return self.estimate
-        o = nat.out.copy()  # this tick's estimate (C's _estimate): fresh arrays, views of this copy
+        return self._take_native(t_s)
+
+    def _take_native(self, t_s: float) -> WrenchEstimate:
+        """The estimate of the C step that just ran (its code 0)."""
+        o = self._native.out.copy()  # this tick's estimate (C's _estimate): fresh arrays, views of this copy
         est = self.estimate
         est.t_s = t_s
         est.force_W, est.torque_B = o[0:3], o[3:6]
@@ -572,7 +576,12 @@ class HandForceEstimator:
             return False
         if not nat.update(self.mass_model.frames(q_lb), closure is not None, arms_ok):
             return False
-        est, o, st = self.estimate, nat.up_out, self._fs
+        self._take_native()
+        return True
+
+    def _take_native(self) -> None:
+        """The estimate from the C update that just ran (its out and the filter's state)."""
+        est, o, st = self.estimate, self._native.up_out, self._fs
         for side in range(2):
             if st[6 + side] != 0.0:  # read this time (the others keep their last force)
                 est.force_B[side] = o[3 * side : 3 * side + 3]
@@ -581,4 +590,3 @@ class HandForceEstimator:
         est.valid[:] = o[18:20] != 0.0
         self.last_torque_B = o[22:25].copy()
         self.last_force_W = o[25:28].copy()
-        return True

@@ -251,28 +251,40 @@ class HealthMonitor:
 
     def _c_tick(self, state: RobotState, motor_refs: Array | None, closure_cmd: Array | None) -> Health | None:
         """The tick in C, or None where the reference must run it (nothing changed then)."""
+        if not self._c_pack(state, motor_refs, closure_cmd) or not self._c.run():
+            return None
+        return self._c_health()
+
+    def _c_pack(self, state: RobotState, motor_refs: Array | None, closure_cmd: Array | None) -> bool:
+        """The C tick's inputs from this tick's readings, and its state handed to C; False where
+        the reference must run the tick (nothing changed then). The stack's own C tick
+        (sam_stack_tick) runs it after this, as ``_c_tick`` does."""
         c = self._c
+        if c is None or self.active or self._latched:
+            return False
         v = c.views
         t = getattr(state, "t_s", None)
         age = getattr(state, "mocap_age_s", None)
         tension = getattr(state, "tether_tension_n", None)
         if not (isinstance(t, float) and isinstance(age, float) and isinstance(tension, float)):
-            return None  # (np.float64 is a float; bools and ints take the reference)
+            return False  # (np.float64 is a float; bools and ints take the reference)
         if getattr(state, "mocap_valid", False) is not True:
-            return None
+            return False
         inp = c.inp
-        for name, key, shape in _ARRAYS:
-            if _put(getattr(state, name, None), v[key], shape) != 1.0:
-                return None  # missing, or not a float64 array of its shape
-        if _put(motor_refs, v["refs"], (12,)) != 1.0:
-            return None
+        arrays = [getattr(state, name, None) for name in _ARRAY_NAMES]
+        arrays.append(motor_refs)
+        for x, shape in zip(arrays, _ARRAY_SHAPES, strict=True):
+            if type(x) is not np.ndarray or x.dtype is not _F8 or x.shape != shape:
+                return False  # missing, or not a float64 array of its shape
+        # (native.HEALTH_IN lays their fields out in this order)
+        np.concatenate(arrays, out=c.block)  # type: ignore[arg-type]
         have = [_put(closure_cmd, v["cmd_c"], (2,)), _put(getattr(state, "ahrs_euler_rad", None), v["ahrs"], (3,))]
         rotors = [
             _put(getattr(state, "rotor_speed_frac", None), v["speed"], c.rotor_shape),
             _put(getattr(state, "rotor_cmd_frac", None), v["rcmd"], c.rotor_shape),
         ]
         if None in have or None in rotors:
-            return None
+            return False
         inp[c.have_cmd], inp[c.have_ahrs] = have
         inp[c.have_rotors] = 1.0 if rotors == [1.0, 1.0] else 0.0  # both, or skipped as the reference skips
         z_ref = self.z_ref
@@ -282,19 +294,25 @@ class HealthMonitor:
             inp[c.z_ref] = z_ref
             inp[c.have_z_ref] = 1.0
         else:
-            return None
+            return False
         inp[c.t] = t
         inp[c.age] = age
         inp[c.tension] = tension
-        f_t = self.tether_force_n
-        inp[c.f_t] = f_t
+        inp[c.f_t] = self.tether_force_n
         # the readings are the C tick's: the state between ticks goes to C (if it is not there)
-        if not (self._c_owns or self._push()) or not c.run():
-            return None
+        return self._c_owns or self._push()
+
+    def _c_health(self) -> Health:
+        """The Health of the C tick that just ran (on the inputs ``_c_pack`` put in)."""
+        c = self._c
         o = c.out.copy()
-        at = c.at_out
-        safe = _state_from(o[at["safe"]], float(t), float(o[at["tension"]][0]), mocap_age_s=float(age))
-        return Health(safe, tether="ok" if f_t > 0.0 else "none", tether_n=float(o[at["tether_n"]][0]))
+        i, v = c.at_out, o.tolist()
+        inp = c.inp
+        t, age, f_t = float(inp[c.t]), float(inp[c.age]), float(inp[c.f_t])
+        safe = _state_from(o[i["safe"]], t, v[i["tension"].start], mocap_age_s=age)
+        # every field given (the defaults' factories cost more than the rest of this)
+        ok = "ok" if f_t > 0.0 else "none"
+        return Health(safe, True, True, [True, True], True, [True, True], 0, 0, ok, v[i["tether_n"].start], np.zeros(2))
 
     def _push(self) -> bool:
         """Hand the state between ticks to C; False where C cannot keep it (a state only the
@@ -807,7 +825,8 @@ def _put(x: object, view: Array, shape: tuple[int, ...]) -> float | None:
     return None
 
 
-# the state's arrays the C tick takes: attribute, input field, shape
+# the state's arrays the C tick takes: attribute, input field, shape (the fields lie one after
+# the other in native.HEALTH_IN, in this order, then the motor references)
 _ARRAYS = (
     ("p_W", "p", (3,)),
     ("quat_WB", "quat", (4,)),
@@ -818,6 +837,8 @@ _ARRAYS = (
     ("q_motors_rad", "qm", (14,)),
     ("hand_closure", "closure", (2,)),
 )
+_ARRAY_NAMES = tuple(name for name, _, _ in _ARRAYS)
+_ARRAY_SHAPES = (*(shape for _, _, shape in _ARRAYS), (12,))
 
 
 def _natives(monitor: HealthMonitor, native: bool | None) -> tuple[Any, Any]:

@@ -86,16 +86,16 @@ SAFE = (
 SAFE_AT, SAFE_SIZE = field_slices(SAFE)
 HEALTH_IN = (
     ("t", 1),
-    ("p", 3),
-    ("quat", 4),
-    ("v", 3),
     ("age", 1),
+    ("p", 3),  # from here to refs: the state's arrays in health._ARRAYS' order, then the motor
+    ("quat", 4),  # references (one block: the tick copies them in at once)
+    ("v", 3),
     ("w", 3),
     ("q", 12),
     ("dq", 12),
     ("qm", 14),
-    ("refs", 12),
     ("closure", 2),
+    ("refs", 12),
     ("cmd_c", 2),
     ("have_cmd", 1),
     ("speed", MAX_ROTORS),
@@ -139,15 +139,143 @@ HEALTH_OUT = (("safe", SAFE_SIZE), ("tension", 1), ("age", 1), ("tether_n", 1))
 ZH_CAP = 1024  # the rigid-rope window's ring (1 s at 100 Hz takes 101); fuller: the reference
 
 
+# The whole stack's usual tick (onboard.c's sam_stack_tick; OnboardStack._fused_tick packs and
+# unpacks it): its constants, one tick's inputs (the operator's intent and the state the Python
+# objects keep between ticks: C keeps none of it) and its outputs, each a float64 array of named
+# fields as above. The parts' own arrays (the health monitor's, the attitude law's, the hand-force
+# estimate's, the observer's) are reached through the pointer table TICK_PTRS.
+TICK_CONSTS = (
+    ("dt", 1),
+    ("max_climb", 1),
+    ("band", 1),
+    ("max_yaw_rate", 1),
+    ("max_hand_speed", 1),
+    ("max_head_rate", 1),
+    ("reach", 1),
+    ("shoulders", 6),  # each arm's shoulder in {B} (the planner's workspace spheres)
+    ("mass", 1),
+    ("g", 1),
+    ("max_thrust", 1),
+    ("b1", 1),
+    ("k1", 1),
+    ("k_yaw", 1),
+    ("mounts_inv", 24),  # each arm's {B} -> arm base frame: R (9, row major), p (3)
+    ("mounts_R", 18),  # each arm's mount rotation (the palm's orientation in {B})
+    ("tilt_offset", 1),
+    ("head_lo", 2),
+    ("head_hi", 2),
+    ("hand_rate", 1),
+    ("F_pinv", 30),  # joint references to motor references (6 x 5, row major)
+    ("arm_lo", 5),
+    ("arm_hi", 5),
+    ("pose", 1),  # the arms' task: 1 pose, 0 position
+    ("rate_lim", 1),
+    ("yaw_lim", 1),
+    ("hand_every", 1),
+)
+TICK_IN = (
+    ("climb", 1),
+    ("yaw_rate", 1),
+    ("has_targets", 1),
+    ("targets", 6),
+    ("has_head", 1),
+    ("head", 2),
+    ("has_closure", 1),
+    ("closure", 2),
+    ("has_joints", 1),
+    ("joints", 10),
+    ("has_orient", 1),
+    ("orient", 18),
+    ("z_ref", 1),
+    ("psi_ref", 1),
+    ("hands_ref", 6),
+    ("head_ref", 2),
+    ("z0", 1),
+    ("q_arms", 10),
+    ("hand_cmd", 2),
+    ("f_t", 1),
+    ("hover", 1),
+    ("hover_bias", 1),
+    ("hold_thrust", 1),
+    ("hand_ticks", 1),
+    ("has_flown", 1),
+    ("flown", 3),
+    ("hand_torque", 3),
+    ("hand_force", 3),
+)
+TICK_OUT = (
+    ("z", 1),
+    ("psi", 1),
+    ("yaw_rate", 1),
+    ("hands", 6),
+    ("targets_ok", 1),
+    ("clamped", 2),
+    ("head", 2),
+    ("joints_ok", 1),
+    ("orient_ok", 1),
+    ("ap", 4),  # thrust fraction, roll rate, pitch rate, yaw rate (guarded)
+    ("saturated", 1),
+    ("q_arms", 10),
+    ("clik", 1),  # the arms stepped on the CLIK (1) or were set to joint targets (0)
+    ("diag", 6),  # each arm's sigma_min, w1, damping
+    ("motors", 12),
+    ("head_q", 2),
+    ("hand_cmd", 2),
+    ("closure", 2),
+    ("hover_bias", 1),
+    ("hold_thrust", 1),
+    ("ff", 3),
+    ("com", 3),
+    ("inertia", 9),
+    ("hand_ticks", 1),
+    ("hands_read", 1),
+    ("obs_code", 1),  # the observer's step: -1 none (its line not yet full), else its code
+)
+TICK_PTRS = (
+    "consts",
+    "in",
+    "out",
+    "health",
+    "health_in",
+    "health_st",
+    "health_zh",
+    "health_out",
+    "mass",
+    "att_in",
+    "att_out",
+    "frames",
+    "clik_left",
+    "clik_right",
+    "hands",
+    "hands_in",
+    "hands_st",
+    "hands_out",
+    "obs_in",
+    "obs_st",
+    "obs_out",
+)
+
+
 def health_header() -> str:
-    """The #defines through which onboard.c reads the health arrays."""
+    """The #defines through which onboard.c reads the health and the stack tick's arrays."""
     lines = []
-    tables = (("HC", HEALTH_CONSTS), ("HI", HEALTH_IN), ("HS", HEALTH_STATE), ("HO", HEALTH_OUT), ("HX", SAFE))
+    tables: tuple[tuple[str, tuple[tuple[str, int], ...]], ...] = (
+        ("HC", HEALTH_CONSTS),
+        ("HI", HEALTH_IN),
+        ("HS", HEALTH_STATE),
+        ("HO", HEALTH_OUT),
+        ("HX", SAFE),
+        ("TC", TICK_CONSTS),
+        ("TI", TICK_IN),
+        ("TO", TICK_OUT),
+    )
     for prefix, fields in tables:
         at, n = field_slices(fields)
         lines += [f"#define {prefix}_{name.upper()} {sl.start}" for name, sl in at.items()]
         lines.append(f"#define {prefix}_SIZE {n}")
     lines += [f"#define H_MAX_ROTORS {MAX_ROTORS}", f"#define H_ZH_CAP {ZH_CAP}"]
+    lines += [f"#define TP_{name.upper()} {k}" for k, name in enumerate(TICK_PTRS)]
+    lines.append(f"#define TP_SIZE {len(TICK_PTRS)}")
     return "\n".join(lines) + "\n"
 
 
@@ -424,6 +552,7 @@ class NativeHealth:
         self.inp, self.st, self.out = np.zeros(n_in), np.zeros(n_st), np.zeros(n_out)
         self.zh = np.zeros((ZH_CAP, 4))
         self.views = {name: self.inp[sl] for name, sl in self.at_in.items()}
+        self.block = self.inp[self.at_in["p"].start : self.at_in["refs"].stop]
         ix = {name: sl.start for name, sl in self.at_in.items()}
         self.t, self.age, self.tension, self.f_t, self.z_ref = ix["t"], ix["age"], ix["tension"], ix["f_t"], ix["z_ref"]
         self.have_cmd, self.have_rotors = ix["have_cmd"], ix["have_rotors"]
@@ -454,6 +583,41 @@ class NativeObserver:
     def step(self) -> int:
         """One tick on ``inp``: 0, ``out`` holds the estimate; 1, the first tick; 2, not finite."""
         return int(self._fn(*self._addrs))
+
+
+class NativeStack:
+    """OnboardStack's usual tick in C (sam_stack_tick) on the parts' own C objects: ``consts``
+    (TICK_CONSTS, filled by the caller), ``inp`` (TICK_IN) and ``out`` (TICK_OUT), with named
+    views of the first two (``c``, ``i``) and the starts of the last two (``ii``, ``oi``), and
+    ``frames``: where the attitude law leaves the mass model's frames at the tick's joints.
+    ``parts``: the pointers of TICK_PTRS after the first three and ``frames``, by name (handles
+    and arrays)."""
+
+    def __init__(self, parts: dict[str, Any], n_frames: int) -> None:
+        lib = library()
+        at_c, n_c = field_slices(TICK_CONSTS)
+        at_i, n_i = field_slices(TICK_IN)
+        at_o, n_o = field_slices(TICK_OUT)
+        self.consts, self.inp, self.out = np.zeros(n_c), np.zeros(n_i), np.zeros(n_o)
+        self.c = {k: self.consts[sl] for k, sl in at_c.items()}
+        self.i = {k: self.inp[sl] for k, sl in at_i.items()}
+        self.ii = {k: sl.start for k, sl in at_i.items()}  # where each input and output starts
+        self.oi = {k: sl.start for k, sl in at_o.items()}  # (out is copied before it is read)
+        self.frames = np.zeros((n_frames, 4, 4))
+        arrays = {"consts": self.consts, "in": self.inp, "out": self.out, "frames": self.frames}
+        addrs = []
+        for name in TICK_PTRS:
+            x = arrays.get(name, parts.get(name))
+            if x is None:
+                raise ValueError(f"the stack tick needs {name!r}")
+            addrs.append(_addr(x) if isinstance(x, np.ndarray) else int(x))
+        self._keep = parts  # the arrays and handles the table points into live as long as it
+        self._ptrs = (ctypes.c_void_p * len(TICK_PTRS))(*addrs)
+        self._fn = ctypes.CDLL(lib._name).sam_stack_tick  # (see NativeHealth)
+
+    def run(self) -> int:
+        """One tick on ``inp``: sam_stack_tick's code (0 all in ``out``; 1, 2, 3 see onboard.c)."""
+        return int(self._fn(self._ptrs))
 
 
 def main() -> int:

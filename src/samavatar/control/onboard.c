@@ -1285,3 +1285,225 @@ int sam_health_check(const void *handle, const double *in, double *st_io, double
   memcpy(st_io, st, sizeof st);
   return 0;
 }
+
+/* ------------------------------------------------------------ the whole stack's usual tick */
+
+static double clampd(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
+/* geometry.rotation_from_quat (normalised first); 1 for a zero quaternion */
+static int rot_from_quat(const double *q, double *R) {
+  double w = q[0], x = q[1], y = q[2], z = q[3];
+  double n = sqrt(w * w + x * x + y * y + z * z);
+  if (n < 1e-12) return 1;
+  w = w / n, x = x / n, y = y / n, z = z / n;
+  R[0] = 1 - 2 * (y * y + z * z), R[1] = 2 * (x * y - w * z), R[2] = 2 * (x * z + w * y);
+  R[3] = 2 * (x * y + w * z), R[4] = 1 - 2 * (x * x + z * z), R[5] = 2 * (y * z - w * x);
+  R[6] = 2 * (x * z - w * y), R[7] = 2 * (y * z + w * x), R[8] = 1 - 2 * (x * x + y * y);
+  return 0;
+}
+
+static void mat3_mul(const double *A, const double *B, double *C) {
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
+}
+
+/* OnboardStack.tick's usual tick in the proposed mode, in one call (stack.py is the reference
+ * and says what each step is): the health monitor's usual tick, then, for a fresh intent in
+ * flight with no fault, the planner, the base law (altitude, yaw, attitude), both arms (joint
+ * targets, or the CLIK toward the palm targets), the neck, the hands, the command's guard, and
+ * the observation (the hands' forces every hand_every-th tick, the wrench observer on the command
+ * the autopilot flies now). p: the pointer table (TP_*); its consts (TC_*), in (TI_*) and out
+ * (TO_*). C keeps no state of the stack's own: it comes in and goes out each tick; the parts'
+ * states (the health monitor's, the hands' filter, the observer's) are theirs as on their own.
+ * Returns 1: the health monitor's reference must run the tick (nothing changed); 2: the health
+ * tick ran (its out and state), the rest must run in the reference (a rare solve, a value that
+ * is not finite: nothing else changed); 3: the command is in out, its observation must run in the
+ * reference (nothing of it changed); 0: all of it in out. */
+int sam_stack_tick(void **p) {
+  const double *c = p[TP_CONSTS], *in = p[TP_IN];
+  double *out = p[TP_OUT];
+  if (sam_health_check(p[TP_HEALTH], p[TP_HEALTH_IN], p[TP_HEALTH_ST], p[TP_HEALTH_ZH], p[TP_HEALTH_OUT])) return 1;
+  const double *hin = p[TP_HEALTH_IN], *ho = p[TP_HEALTH_OUT];
+  const double *safe = ho + HO_SAFE;
+  const double *sp = safe + HX_P_W, *sv = safe + HX_V_W, *se = safe + HX_EULER_RAD, *sw = safe + HX_W_B;
+  const double *sj = safe + HX_Q_LB, *sm = safe + HX_Q_MOTORS_RAD, *sc = safe + HX_HAND_CLOSURE;
+  const double two_pi = 2.0 * 3.14159265358979323846;
+  double dt = c[TC_DT], R[9];
+  if (rot_from_quat(safe + HX_QUAT_WB, R)) return 2;
+
+  /* the planner (Planner.update) */
+  double climb = isfinite(in[TI_CLIMB]) ? in[TI_CLIMB] : 0.0;
+  climb = clampd(climb, -c[TC_MAX_CLIMB], c[TC_MAX_CLIMB]);
+  double z0 = in[TI_Z0], band = c[TC_BAND];
+  double z = clampd(in[TI_Z_REF] + climb * dt, z0 - band, z0 + band);
+  double yr = isfinite(in[TI_YAW_RATE]) ? in[TI_YAW_RATE] : 0.0;
+  yr = clampd(yr, -c[TC_MAX_YAW_RATE], c[TC_MAX_YAW_RATE]);
+  double psi = remainder(in[TI_PSI_REF] + yr * dt, two_pi);
+  double hands[6], clamped[2] = {0.0, 0.0};
+  memcpy(hands, in + TI_HANDS_REF, sizeof hands);
+  int targets_ok = in[TI_HAS_TARGETS] != 0.0 && finite_all(in + TI_TARGETS, 6);
+  if (targets_ok) {
+    double step = c[TC_MAX_HAND_SPEED] * dt, reach = c[TC_REACH];
+    for (int s = 0; s < 2; s++) {
+      const double *tg = in + TI_TARGETS + 3 * s, *sh = c + TC_SHOULDERS + 3 * s;
+      double d[3] = {tg[0] - sh[0], tg[1] - sh[1], tg[2] - sh[2]};
+      double n = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+      if (n > reach)
+        for (int i = 0; i < 3; i++) d[i] *= reach / n;
+      double goal[3], off[3], e[3];
+      for (int i = 0; i < 3; i++) {
+        goal[i] = sh[i] + d[i];
+        off[i] = goal[i] - tg[i];
+        e[i] = goal[i] - hands[3 * s + i];
+      }
+      clamped[s] = sqrt(off[0] * off[0] + off[1] * off[1] + off[2] * off[2]) > 1e-6 ? 1.0 : 0.0;
+      double m = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+      for (int i = 0; i < 3; i++) hands[3 * s + i] = m <= step ? goal[i] : hands[3 * s + i] + e[i] * (step / m);
+    }
+  }
+  double head[2] = {in[TI_HEAD_REF], in[TI_HEAD_REF + 1]};
+  if (in[TI_HAS_HEAD] != 0.0 && finite_all(in + TI_HEAD, 2)) {
+    double step = c[TC_MAX_HEAD_RATE] * dt;
+    for (int i = 0; i < 2; i++) head[i] += clampd(in[TI_HEAD + i] - head[i], -step, step);
+  }
+  int joints_ok = in[TI_HAS_JOINTS] != 0.0 && finite_all(in + TI_JOINTS, 10);
+  int orient_ok = in[TI_HAS_ORIENT] != 0.0 && finite_all(in + TI_ORIENT, 18);
+
+  /* the base law (OnboardStack._base_command, BaseController.__call__; proposed mode) */
+  double m = c[TC_MASS], g = c[TC_G];
+  double thrust = m * g - in[TI_F_T] + m * (-c[TC_B1] * sv[2] - c[TC_K1] * (sp[2] - z));
+  double raw = thrust / c[TC_MAX_THRUST];
+  double frac = clampd(raw, 0.0, 1.0);
+  int saturated = !(0.0 <= raw && raw <= 1.0);
+  double yaw = -c[TC_K_YAW] * remainder(se[2] - psi, two_pi) + yr;
+  double *ai = p[TP_ATT_IN], *ao = p[TP_ATT_OUT];
+  memcpy(ai, sj, 12 * sizeof(double));
+  memcpy(ai + 12, R, sizeof R);
+  ai[21] = se[0], ai[22] = se[1];
+  memcpy(ai + 23, sw, 3 * sizeof(double));
+  ai[26] = ai[27] = 0.0;                     /* roll and pitch references */
+  ai[42] = ai[43] = ai[44] = ai[45] = 0.0;   /* no stuck rotor's moment, nothing cancelled */
+  sam_attitude(p[TP_MASS], ai, p[TP_FRAMES], ao);
+  if (ao[2] != 0.0) saturated = 1;
+  double hover_bias = in[TI_HOVER_BIAS], hold = in[TI_HOLD_THRUST];
+  if (hin[HI_F_T] > 0.0 && isfinite(frac)) { /* the rope is there: learn the hover thrust */
+    hover_bias += 0.005 * (frac - in[TI_HOVER] - hover_bias);
+    hold = clampd(in[TI_HOVER] + hover_bias, 0.0, 1.0);
+  }
+
+  /* the arms (OnboardStack._drive_arms, ArmClik.reset and step) */
+  double qa[10], diag[6] = {0}, motors[12];
+  memcpy(qa, in + TI_Q_ARMS, sizeof qa);
+  const double *lo = c + TC_ARM_LO, *hi = c + TC_ARM_HI;
+  if (joints_ok) {
+    for (int s = 0; s < 2; s++)
+      for (int j = 0; j < 5; j++) qa[5 * s + j] = clampd(in[TI_JOINTS + 5 * s + j], lo[j], hi[j]);
+  } else {
+    int pose = c[TC_POSE] != 0.0;
+    for (int s = 0; s < 2; s++) {
+      const double *Ri = c + TC_MOUNTS_INV + 12 * s, *pi = Ri + 9, *hb = hands + 3 * s;
+      double xd[3], Rd[9] = {0}, dq[5];
+      for (int i = 0; i < 3; i++) xd[i] = Ri[3 * i] * hb[0] + Ri[3 * i + 1] * hb[1] + Ri[3 * i + 2] * hb[2] + pi[i];
+      if (pose) {
+        double RB[9];
+        if (orient_ok) {
+          memcpy(RB, in + TI_ORIENT + 9 * s, sizeof RB);
+        } else { /* the palm's orientation now: OnboardStack.palm_orientation_B */
+          double T[16], Rp[9];
+          sam_clik_pose(p[TP_CLIK_LEFT + s], qa + 5 * s, T);
+          for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) Rp[3 * i + j] = T[4 * i + j];
+          mat3_mul(c + TC_MOUNTS_R + 9 * s, Rp, RB);
+        }
+        mat3_mul(Ri, RB, Rd);
+      }
+      if (!finite_all(xd, 3) || (pose && !finite_all(Rd, 9))) return 2;
+      if (sam_clik_velocity(p[TP_CLIK_LEFT + s], qa + 5 * s, xd, Rd, pose, dq, diag + 3 * s)) return 2;
+      for (int j = 0; j < 5; j++) qa[5 * s + j] = clampd(qa[5 * s + j] + dq[j] * dt, lo[j], hi[j]);
+    }
+  }
+  const double *Fp = c + TC_F_PINV;
+  for (int s = 0; s < 2; s++)
+    for (int i = 0; i < 6; i++) {
+      double a = 0.0;
+      for (int j = 0; j < 5; j++) a += Fp[5 * i + j] * qa[5 * s + j];
+      motors[6 * s + i] = a;
+    }
+
+  /* the neck (HeadIK.joints) and the hands (HandCommand.step) */
+  double head_q[2] = {clampd(-head[0], c[TC_HEAD_LO], c[TC_HEAD_HI]),
+                      clampd(head[1] - c[TC_TILT_OFFSET], c[TC_HEAD_LO + 1], c[TC_HEAD_HI + 1])};
+  double hc[2] = {in[TI_HAND_CMD], in[TI_HAND_CMD + 1]};
+  if (in[TI_HAS_CLOSURE] != 0.0) {
+    double step = c[TC_HAND_RATE] * dt;
+    for (int i = 0; i < 2; i++) {
+      double tgt = in[TI_CLOSURE + i];
+      if (isfinite(tgt)) hc[i] += clampd(clampd(tgt, 0.0, 1.0) - hc[i], -step, step);
+    }
+  }
+
+  /* the guard (OnboardStack._guard): anything not finite goes to the reference, which says so */
+  double ap[4] = {frac, ao[0], ao[1], yaw};
+  if (!finite_all(ap, 4) || !finite_all(motors, 12) || !finite_all(head_q, 2) || !finite_all(hc, 2)) return 2;
+  ap[0] = clampd(ap[0], 0.0, 1.0);
+  ap[1] = clampd(ap[1], -c[TC_RATE_LIM], c[TC_RATE_LIM]);
+  ap[2] = clampd(ap[2], -c[TC_RATE_LIM], c[TC_RATE_LIM]);
+  ap[3] = clampd(ap[3], -c[TC_YAW_LIM], c[TC_YAW_LIM]);
+  for (int i = 0; i < 2; i++) head_q[i] = clampd(head_q[i], c[TC_HEAD_LO + i], c[TC_HEAD_HI + i]);
+
+  out[TO_Z] = z, out[TO_PSI] = psi, out[TO_YAW_RATE] = yr;
+  memcpy(out + TO_HANDS, hands, sizeof hands);
+  out[TO_TARGETS_OK] = targets_ok;
+  out[TO_CLAMPED] = clamped[0], out[TO_CLAMPED + 1] = clamped[1];
+  out[TO_HEAD] = head[0], out[TO_HEAD + 1] = head[1];
+  out[TO_JOINTS_OK] = joints_ok, out[TO_ORIENT_OK] = orient_ok;
+  memcpy(out + TO_AP, ap, sizeof ap);
+  out[TO_SATURATED] = saturated;
+  memcpy(out + TO_Q_ARMS, qa, sizeof qa);
+  out[TO_CLIK] = !joints_ok;
+  memcpy(out + TO_DIAG, diag, sizeof diag);
+  memcpy(out + TO_MOTORS, motors, sizeof motors);
+  memcpy(out + TO_HEAD_Q, head_q, sizeof head_q);
+  out[TO_HAND_CMD] = hc[0], out[TO_HAND_CMD + 1] = hc[1];
+  for (int i = 0; i < 2; i++) out[TO_CLOSURE + i] = clampd(hc[i], 0.0, 1.0);
+  out[TO_HOVER_BIAS] = hover_bias, out[TO_HOLD_THRUST] = hold;
+  memcpy(out + TO_FF, ao + 3, 15 * sizeof(double)); /* ff, c, I: TO_FF, TO_COM, TO_INERTIA in a row */
+
+  /* the observation (OnboardStack._observe): the hands' forces, the observer */
+  int any_inertia = 0;
+  for (int k = 0; k < 9; k++) any_inertia |= ao[9 + k] != 0.0;
+  if (!any_inertia || !isfinite(ho[HO_TETHER_N])) return 3;
+  double ticks = in[TI_HAND_TICKS] + 1.0;
+  int read = ticks >= c[TC_HAND_EVERY];
+  const double *torque = in + TI_HAND_TORQUE, *force = in + TI_HAND_FORCE;
+  if (read) {
+    double *hi_ = p[TP_HANDS_IN], *hout = p[TP_HANDS_OUT];
+    memcpy(hi_, R, sizeof R);
+    memcpy(hi_ + 9, sj, 12 * sizeof(double));
+    memcpy(hi_ + 21, sm, 12 * sizeof(double));
+    hi_[33] = sc[0], hi_[34] = sc[1];
+    hi_[35] = hi_[36] = hi_[37] = 1.0; /* the closure is there, both arms ok */
+    if (sam_hands_update(p[TP_HANDS], p[TP_FRAMES], hi_, p[TP_HANDS_ST], hout)) return 3;
+    ticks = 0.0;
+    torque = hout + 22, force = hout + 25;
+  }
+  double code = -1.0;
+  if (in[TI_HAS_FLOWN] != 0.0) {
+    double *oi = p[TP_OBS_IN];
+    memcpy(oi, R, sizeof R);
+    memcpy(oi + 9, sv, 3 * sizeof(double));
+    memcpy(oi + 12, sw, 3 * sizeof(double));
+    oi[15] = m;
+    memcpy(oi + 16, ao + 6, 12 * sizeof(double)); /* c (3), I (9) */
+    oi[28] = ho[HO_TETHER_N];
+    memcpy(oi + 29, in + TI_FLOWN, 3 * sizeof(double));
+    memcpy(oi + 49, torque, 3 * sizeof(double));
+    oi[52] = 1.0;
+    memcpy(oi + 53, force, 3 * sizeof(double));
+    code = sam_observer_step(oi, p[TP_OBS_ST], p[TP_OBS_OUT]);
+  }
+  out[TO_HAND_TICKS] = ticks;
+  out[TO_HANDS_READ] = read;
+  out[TO_OBS_CODE] = code;
+  return 0;
+}

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
@@ -32,7 +33,7 @@ from samavatar.control.estimation import HandForceEstimator, WrenchObserver
 from samavatar.control.hand import HandCommand
 from samavatar.control.head import HeadIK
 from samavatar.control.health import Health, HealthMonitor, number, vector
-from samavatar.control.planner import OperatorIntent, Planner
+from samavatar.control.planner import OperatorIntent, Planner, References
 from samavatar.control.supervisor import Supervisor
 from samavatar.geometry import Array
 from samavatar.interfaces import AutopilotCommand, Command, RobotState
@@ -103,6 +104,8 @@ class OnboardStack:
         self._tether_lp: float | None = None
         self.mounts = [mount_transform(robot.left_arm_mount), mount_transform(robot.right_arm_mount)]
         self._mounts_inv = [np.linalg.inv(T) for T in self.mounts]
+        self._fused = _native_stack(self)  # the usual tick in one C call (None: part by part)
+        self.fused_ticks = 0  # ticks that ran whole in that call
 
     @property
     def native(self) -> bool:
@@ -180,18 +183,197 @@ class OnboardStack:
     # ------------------------------------------------------------------ the tick
 
     def tick(self, state: RobotState, intent: OperatorIntent | None) -> Command:
-        """One control period. Never raises; the command it returns is always finite."""
-        try:
-            cmd = self._tick(state, intent)
-            self.errors_in_a_row = 0
-        except Exception as exc:  # the loop that flies must not die: hold, say so, go on
-            cmd = self._on_error(exc)
-        cmd = self._guard(cmd)
+        """One control period. Never raises; the command it returns is always finite.
+
+        Where the C stack tick is built (the proposed mode, every part in C), the usual tick (in
+        flight, a fresh intent, no fault) runs in one call into it (onboard.c's sam_stack_tick);
+        where that call hands a part back (a rare solve, a fault to name), the Python below
+        runs that part and the rest, as it does every other tick: it is the reference."""
+        code: int = 1
+        done: Command | Health | None = None
+        if self._fused is not None:
+            try:
+                code, done = self._fused_tick(state, intent)
+            except Exception as exc:  # as in the reference: hold, say so, go on
+                code, done = 4, self._guard(self._on_error(exc))
+        if code == 0:
+            assert isinstance(done, Command)
+            self.fused_ticks += 1
+            return done
+        if code in (3, 4):  # the command is C's (guarded), or the hold of an error; the observation is the reference's
+            assert isinstance(done, Command)
+            cmd = done
+        else:
+            try:
+                cmd = self._tick(state, intent, done if isinstance(done, Health) else None)
+                self.errors_in_a_row = 0
+            except Exception as exc:  # the loop that flies must not die: hold, say so, go on
+                cmd = self._on_error(exc)
+            cmd = self._guard(cmd)
         try:
             self._observe(cmd)
         except Exception as exc:  # an estimate that cannot be made is not used; the command stands
             self.observer.reset()
             self.events.append((self._last_t, f"estimation_error: {type(exc).__name__}: {exc}"[:200]))
+        return cmd
+
+    def _fused_tick(self, state: RobotState, intent: OperatorIntent | None) -> tuple[int, Command | Health | None]:
+        """The usual tick in C (sam_stack_tick): (0, the command) when it ran whole; (3, the
+        command) when its observation is left to the reference; (2, the Health of this tick)
+        when the health monitor's tick ran and the rest is left to the reference; (1, None)
+        when none of it ran (not a usual tick; nothing changed)."""
+        sup = self.supervisor
+        if sup.mode != "flying" or not sup.armed or sup.inhibited or self.reactions or intent is None:
+            return 1, None
+        if self._frozen_arms[0] is not None or self._frozen_arms[1] is not None:
+            return 1, None
+        t = getattr(state, "t_s", None)
+        if not isinstance(t, float) or t < self._tether_ff_until:
+            return 1, None
+        # the intent is fresh and keeps the supervisor flying (what _fresh_intent, intent_received
+        # and update would find: they are left to run below, where they change nothing then)
+        timeout = self.params.supervisor.watchdog_timeout_s
+        ti = number(getattr(intent, "t_s", None))
+        if ti is None or t - ti > timeout or ti > t + 0.05:
+            return 1, None
+        last = sup.last_intent_t
+        if (sup.stale_before is None or ti > sup.stale_before) and (last is None or ti > last):
+            last = ti
+        if last is None or t - last > timeout:
+            return 1, None
+        health = self.health
+        health.z_ref = self.planner.ref.z_m
+        try:
+            packed = self._fused_pack(intent) and health._c_pack(state, self._last_motors, self._last_closure)
+        except Exception:  # an intent the reference must judge (it says what is wrong with it)
+            packed = False
+        if not packed:
+            return 1, None
+        f = self._fused
+        assert f is not None
+        code = f.run()
+        if code == 1:
+            return 1, None
+        h = health._c_health()
+        if code == 2:
+            return 2, h
+        return code, self._fused_unpack(h, intent, code)
+
+    def _fused_pack(self, intent: OperatorIntent) -> bool:
+        """The intent and the stack's state into the C tick's inputs (False: the reference's tick)."""
+        f = self._fused
+        assert f is not None
+        x, i, ref = f.inp, f.ii, self.planner.ref
+        x[i["climb"]] = float(intent.climb_rate_m_s)
+        x[i["yaw_rate"]] = float(intent.yaw_rate_rad_s)
+        for key, value, shape in (
+            ("targets", intent.hand_targets_B, (2, 3)),
+            ("head", intent.head_yaw_pitch_rad, (2,)),
+            ("joints", intent.arm_joint_targets, (10,)),
+            ("orient", intent.hand_orientations_B, (2, 3, 3)),
+            ("closure", intent.hand_closure, (2,)),  # (HandCommand takes any shape of two)
+        ):
+            a = None if value is None else np.asarray(value, dtype=float)
+            if a is not None and key == "closure":
+                a = a.reshape(-1)
+            ok = a is not None and a.shape == shape
+            x[i["has_" + key]] = 1.0 if ok else 0.0
+            if ok:
+                f.i[key][:] = a.reshape(-1)  # type: ignore[union-attr]
+        v = f.i
+        x[i["z_ref"]] = ref.z_m
+        x[i["psi_ref"]] = ref.psi_rad
+        v["hands_ref"][:] = ref.hand_targets_B.reshape(-1)
+        v["head_ref"][:] = ref.head_yaw_pitch_rad
+        x[i["z0"]] = self.planner.z0
+        q = v["q_arms"]
+        q[:5] = self.arms[0].q
+        q[5:] = self.arms[1].q
+        v["hand_cmd"][:] = self.hands.closure
+        x[i["f_t"]] = self.model.tether_force_n
+        x[i["hover"]] = self._hover
+        x[i["hover_bias"]] = self._hover_bias
+        x[i["hold_thrust"]] = self._hold_thrust
+        x[i["hand_ticks"]] = self._hand_ticks
+        flown = self.observer._queue[0]
+        x[i["has_flown"]] = 0.0 if flown is None else 1.0
+        if flown is not None:
+            v["flown"][:] = flown
+        v["hand_torque"][:] = self.hand_forces.last_torque_B
+        v["hand_force"][:] = self.hand_forces.last_force_W
+        return True
+
+    def _fused_unpack(self, h: Health, intent: OperatorIntent, code: int) -> Command:
+        """What the C tick found, into the stack's parts (as their Python would have left them),
+        and the command; with ``code`` 0 the observation's too."""
+        f = self._fused
+        assert f is not None
+        o = f.out.copy()  # the arrays below are views of this copy: new each tick, as the reference's
+        v, i = o.tolist(), f.oi
+        t = h.state.t_s
+        self.last_health = h
+        self._last_t = t
+        self._stale_run = 0
+        self._stale_t = None
+        self.supervisor.intent_received(float(intent.t_s))
+        joints = np.asarray(intent.arm_joint_targets, dtype=float) if v[i["joints_ok"]] else None
+        orient = np.asarray(intent.hand_orientations_B, dtype=float) if v[i["orient_ok"]] else None
+        k, n = i["hands"], i["head"]
+        self.planner.ref = References(
+            v[i["z"]],
+            v[i["psi"]],
+            v[i["yaw_rate"]],
+            o[k : k + 6].reshape(2, 3),
+            joints,
+            o[n : n + 2],
+            intent.hand_closure,
+            orient,
+        )
+        if v[i["targets_ok"]]:
+            k = i["clamped"]
+            self.planner.clamped[:] = o[k : k + 2] != 0.0
+        base = self.base
+        base.tether_force_n = None
+        self._tether_lp = None
+        if base.moment_ff_B.tolist() != [0.0, 0.0]:  # (no stuck rotor: none to cancel)
+            base.moment_ff_B = np.zeros(2)
+        base.saturated = v[i["saturated"]] != 0.0
+        k = i["ff"]  # ff, com, inertia in a row
+        base.last_feedforward_B, base.last_com_B = o[k : k + 3], o[k + 3 : k + 6]
+        base.last_inertia_B = o[k + 6 : k + 15].reshape(3, 3)
+        k, d = i["q_arms"], i["diag"]
+        clik = v[i["clik"]] != 0.0
+        for side, arm in enumerate(self.arms):
+            arm.q = o[k + 5 * side : k + 5 * side + 5]
+            if clik:
+                arm.last_sigma_min, arm.last_w1, arm.last_damping = v[d + 3 * side : d + 3 * side + 3]
+        k = i["hand_cmd"]
+        self.hands.closure[:] = o[k : k + 2]
+        self._hover_bias = v[i["hover_bias"]]
+        self._hold_thrust = v[i["hold_thrust"]]
+        k, m, n, c = i["ap"], i["motors"], i["head_q"], i["closure"]
+        ap = AutopilotCommand(v[k], v[k + 1], v[k + 2], v[k + 3], "rate")
+        closure = o[c : c + 2]
+        cmd = Command(ap, o[m : m + 6], o[m + 6 : m + 12], o[n : n + 2], closure)
+        self._last_motors[:] = o[m : m + 12]
+        self._last_closure = closure.copy()
+        self.errors_in_a_row = 0
+        if code == 0:  # the observation
+            self._hand_ticks = int(v[i["hand_ticks"]])
+            hf, obs = self.hand_forces, self.observer
+            if v[i["hands_read"]]:
+                hf.estimate.t_s = t
+                hf._take_native()
+            obs._queue.append((ap.thrust_fraction * obs.max_thrust_n, ap.roll, ap.pitch))
+            obs._queue.popleft()
+            obs_code = v[i["obs_code"]]
+            if obs_code >= 0.0:
+                obs._started = True
+            if obs_code == 0.0:
+                obs._take_native(t)
+            elif obs_code == 2.0:  # not finite: start again
+                obs.reset()
+            base.estimate = obs.estimate
         return cmd
 
     def _observe(self, cmd: Command) -> None:
@@ -287,10 +469,13 @@ class OnboardStack:
                 self.events.append((t, f"{code}: {now[code]}"))
         self.reactions = now
 
-    def _tick(self, state: RobotState, intent: OperatorIntent | None) -> Command:
+    def _tick(self, state: RobotState, intent: OperatorIntent | None, h: Health | None = None) -> Command:
+        """The tick (its command before the guard); ``h``: the health monitor's for this tick,
+        already found (by the C stack tick, which left the rest to this)."""
         sup = self.supervisor
         self.health.z_ref = self.planner.ref.z_m
-        h = self.health.check(state, self._last_motors, self._last_closure)
+        if h is None:
+            h = self.health.check(state, self._last_motors, self._last_closure)
         self.last_health = h
         s = h.state
         t = s.t_s
@@ -512,3 +697,66 @@ def reaction_for(code: str) -> str:
         if code.startswith(prefix):
             return REACTIONS[prefix]
     return "hold"
+
+
+def _native_stack(stack: OnboardStack) -> Any:
+    """The C stack tick of ``stack`` (its constants filled in), or None where it does not apply:
+    a part not in C, a mode other than proposed, no command delay in the observer's model."""
+    if not stack.native or stack.base.mode != "proposed" or stack.observer._delay < 1:
+        return None
+    if stack.arms[0].task != stack.arms[1].task or not np.array_equal(stack.arms[0].F_pinv, stack.arms[1].F_pinv):
+        return None
+    from samavatar.control import native as nm
+
+    base, health, hf, obs = stack.base, stack.health, stack.hand_forces, stack.observer
+    hc, mass = health._c, base.mass_model._native
+    left, right = stack.arms[0]._native, stack.arms[1]._native
+    if hc is None or mass is None or base._native is None or hf._native is None or obs._native is None:
+        return None
+    if left is None or right is None:
+        return None
+    parts = {
+        "health": hc._h.ptr,
+        "health_in": hc.inp,
+        "health_st": hc.st,
+        "health_zh": hc.zh,
+        "health_out": hc.out,
+        "mass": mass._h.ptr,
+        "att_in": base._native.inp,
+        "att_out": base._native.out,
+        "clik_left": left._h.ptr,
+        "clik_right": right._h.ptr,
+        "hands": hf._native._h.ptr,
+        "hands_in": hf._native.up_in,
+        "hands_st": hf._native.up_st,
+        "hands_out": hf._native.up_out,
+        "obs_in": obs._native.inp,
+        "obs_st": obs._native.state,
+        "obs_out": obs._native.out,
+    }
+    f = nm.NativeStack(parts, mass.n_frames)
+    c, pl, p = f.c, stack.planner, stack.params
+    c["dt"][0] = stack.dt
+    c["max_climb"][0] = pl.p.max_climb_rate_m_s
+    c["band"][0] = pl.p.altitude_band_m
+    c["max_yaw_rate"][0] = pl.p.max_yaw_rate_rad_s
+    c["max_hand_speed"][0] = pl.p.max_hand_speed_m_s
+    c["max_head_rate"][0] = pl.p.max_head_rate_rad_s
+    c["reach"][0] = pl.reach
+    c["shoulders"][:] = np.concatenate([T[:3, 3] for T in pl.mounts])
+    c["mass"][0] = base.mass_kg
+    c["g"][0] = stack.model.robot.g
+    c["max_thrust"][0] = stack.model.max_thrust_n
+    c["b1"][0], c["k1"][0], c["k_yaw"][0] = base.p.b1, base.p.k1, base.p.k_yaw
+    c["mounts_inv"][:] = np.concatenate([np.concatenate([T[:3, :3].ravel(), T[:3, 3]]) for T in stack._mounts_inv])
+    c["mounts_R"][:] = np.concatenate([T[:3, :3].ravel() for T in stack.mounts])
+    c["tilt_offset"][0] = stack.head.tilt_offset
+    c["head_lo"][:], c["head_hi"][:] = stack.head.q_min, stack.head.q_max
+    c["hand_rate"][0] = stack.hands.max_rate
+    c["F_pinv"][:] = stack.arms[0].F_pinv.ravel()
+    c["arm_lo"][:], c["arm_hi"][:] = stack.arms[0].q_min, stack.arms[0].q_max
+    c["pose"][0] = 1.0 if stack.arms[0].task == "pose" else 0.0
+    c["rate_lim"][0] = p.base.max_tilt_rate_cmd_rad_s
+    c["yaw_lim"][0] = YAW_RATE_LIMIT_RAD_S
+    c["hand_every"][0] = stack._hand_every
+    return f
