@@ -9,6 +9,7 @@ import math
 import os
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -302,10 +303,63 @@ def test_the_whole_stack_in_c_flies_the_same_commands_as_the_reference(
         stack.start(flight[0][0])
         traces[nat] = np.array([_trace(stack.tick(st, it), stack) for st, it in flight])
         assert stack.tick_errors == 0 and stack.supervisor.mode == "flying"
+        if nat and mode == "proposed":  # the usual ticks ran whole in the C stack tick
+            assert stack.fused_ticks > 0.95 * len(flight), stack.fused_ticks
     a, b = traces[False], traces[True]
     assert a[-1, 27] == 1.0  # the observer is valid by the end: its residual was compared too
     assert np.abs(a[:, 16:18]).max() > 0.05 and np.abs(a[:, 28:34]).max() > 0.5  # the head turned, the hands pushed
     assert float((np.abs(a - b) / (1.0 + np.abs(a))).max()) < TOL
+
+
+def test_every_hand_over_between_the_c_stack_tick_and_the_reference_flies_the_same(
+    recorded: tuple[ControllerModel, list[tuple[RobotState, OperatorIntent]]],
+) -> None:
+    """The C stack tick made to hand each tick back in turn (after the health monitor's tick,
+    after the command, not at all), with a NaN joint now and then (the whole tick to the
+    reference) and joint targets for a while: the reference's commands and estimates, within
+    TOL, every way the state passes between C and Python."""
+    model, flight = recorded
+    traces = {}
+    counts: dict[int, int] = {}
+    for nat in (False, True):
+        stack = OnboardStack(model, "proposed", arm_task="pose", native=nat)
+        stack.start(flight[0][0])
+        rows = []
+        for k, (state, it) in enumerate(flight):
+            if 150 <= k < 220:  # joint targets (the arms reset, not on the CLIK)
+                it = replace(it, arm_joint_targets=np.array(state.q_lb[:10]) + 0.01)
+            if 300 <= k < 330:  # palms sent out of reach (pulled back in: clamped)
+                it = replace(it, hand_targets_B=np.asarray(it.hand_targets_B) + np.array([0.0, 0.0, -1.0]))
+            if k % 41 == 5:  # a NaN in the head's, the palms' or a hand's target (ignored)
+                bad = [np.array([math.nan, 0.1]), np.array([0.3, math.nan])]
+                it = replace(it, head_yaw_pitch_rad=bad[0], hand_closure=bad[1])
+            if k % 41 == 25:
+                it = replace(it, hand_targets_B=np.where(np.eye(2, 3) > 0, math.nan, np.asarray(it.hand_targets_B)))
+            if k % 37 == 11:
+                state = replace(state, q_lb=np.where(np.arange(12) == 3, math.nan, state.q_lb))
+            if nat:
+                assert stack._fused is not None
+                stack._fused.i["hand_back"][0] = (0.0, 2.0, 3.0)[k % 3]
+                run = stack._fused.run
+
+                def spy(_run: object = run) -> int:
+                    code = _run()  # type: ignore[operator]
+                    counts[code] = counts.get(code, 0) + 1
+                    return code
+
+                stack._fused.run = spy  # type: ignore[method-assign]
+            cmd = stack.tick(state, it)
+            extra = [stack._hold_thrust, stack._hover_bias, *stack.planner.clamped, float(stack.base.saturated)]
+            extra += [x for a in stack.arms for x in (a.last_sigma_min, a.last_w1, a.last_damping)]
+            extra += [*stack.base.last_com_B, *stack.base.last_feedforward_B, *stack.hands.closure]
+            rows.append(np.concatenate([_trace(cmd, stack), extra]))
+        assert stack.tick_errors == 0
+        traces[nat] = np.array(rows)
+    a, b = traces[False], traces[True]
+    assert float((np.abs(a - b) / (1.0 + np.abs(a))).max()) < TOL
+    assert counts.get(0, 0) > 100 and counts.get(2, 0) > 100 and counts.get(3, 0) > 100, counts
+    clamped = a[:, -17:-15]  # (the extra columns: hold, bias, clamped (2), saturated, 6 + 3 + 3 + 2)
+    assert clamped[300:330].all() and not clamped.all()  # the far palms were pulled back, the others not
 
 
 def test_without_a_compiler_the_stack_says_so_once_and_runs_the_reference(tmp_path: Path) -> None:
@@ -491,7 +545,6 @@ def test_the_health_monitors_usual_tick_in_c_gives_what_the_reference_gives() ->
     and an overloaded rope, a biased AHRS, a caught hand, a NaN joint, readings gone, the pose
     lost, a rigid rope) and good readings between them: every field of every tick's health, the
     events and the first sightings agree; C ran the good ticks and handed each fault back."""
-    from dataclasses import replace
 
     rec = _recorded_monitor_inputs(640)
     f_t = 147.1

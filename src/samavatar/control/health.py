@@ -271,13 +271,11 @@ class HealthMonitor:
         if getattr(state, "mocap_valid", False) is not True:
             return False
         inp = c.inp
-        arrays = [getattr(state, name, None) for name in _ARRAY_NAMES]
-        arrays.append(motor_refs)
-        for x, shape in zip(arrays, _ARRAY_SHAPES, strict=True):
+        for name, view, shape in c.arrays:
+            x = getattr(state, name, None) if name else motor_refs
             if type(x) is not np.ndarray or x.dtype is not _F8 or x.shape != shape:
                 return False  # missing, or not a float64 array of its shape
-        # (native.HEALTH_IN lays their fields out in this order)
-        np.concatenate(arrays, out=c.block)  # type: ignore[arg-type]
+            view[:] = x
         have = [_put(closure_cmd, v["cmd_c"], (2,)), _put(getattr(state, "ahrs_euler_rad", None), v["ahrs"], (3,))]
         rotors = [
             _put(getattr(state, "rotor_speed_frac", None), v["speed"], c.rotor_shape),
@@ -305,14 +303,12 @@ class HealthMonitor:
     def _c_health(self) -> Health:
         """The Health of the C tick that just ran (on the inputs ``_c_pack`` put in)."""
         c = self._c
-        o = c.out.copy()
-        i, v = c.at_out, o.tolist()
-        inp = c.inp
+        o, inp = c.out.copy(), c.inp
         t, age, f_t = float(inp[c.t]), float(inp[c.age]), float(inp[c.f_t])
-        safe = _state_from(o[i["safe"]], t, v[i["tension"].start], mocap_age_s=age)
+        safe = _state_from(o, t, float(o[c.o_tension]), mocap_age_s=age)
         # every field given (the defaults' factories cost more than the rest of this)
         ok = "ok" if f_t > 0.0 else "none"
-        return Health(safe, True, True, [True, True], True, [True, True], 0, 0, ok, v[i["tether_n"].start], np.zeros(2))
+        return Health(safe, True, True, [True, True], True, [True, True], 0, 0, ok, float(o[c.o_tether_n]), np.zeros(2))
 
     def _push(self) -> bool:
         """Hand the state between ticks to C; False where C cannot keep it (a state only the
@@ -785,22 +781,14 @@ _F8 = np.dtype(np.float64)
 
 
 def _state_from(a: Array, t_s: float, tension: float, **rest: Any) -> RobotState:
-    """A RobotState whose arrays are views of ``a``, laid out as the C tick's safe state (SAFE_AT)."""
-    at = SAFE_AT
-    return RobotState(
-        t_s,
-        a[at["p_W"]],
-        a[at["v_W"]],
-        a[at["quat_WB"]],
-        a[at["euler_rad"]],
-        a[at["w_B"]],
-        a[at["q_lb"]],
-        a[at["dq_lb"]],
-        a[at["q_motors_rad"]],
-        a[at["hand_closure"]],
-        tension,
-        **rest,
-    )
+    """A RobotState whose arrays are views of ``a``, laid out as the C tick's safe state (SAFE_AT),
+    from ``a``'s start (or from a health output's: HEALTH_OUT's safe state leads it)."""
+    p, v, q, e, w, j, dj, m, c = _SAFE_SLICES
+    return RobotState(t_s, a[p], a[v], a[q], a[e], a[w], a[j], a[dj], a[m], a[c], tension, **rest)
+
+
+_SAFE_SLICES = tuple(SAFE_AT[name] for name in ("p_W", "v_W", "quat_WB", "euler_rad", "w_B"))
+_SAFE_SLICES += tuple(SAFE_AT[name] for name in ("q_lb", "dq_lb", "q_motors_rad", "hand_closure"))
 
 
 # the runs C keeps: its state's field, the monitor's _Run
@@ -823,22 +811,6 @@ def _put(x: object, view: Array, shape: tuple[int, ...]) -> float | None:
         view[: shape[0]] = x
         return 1.0
     return None
-
-
-# the state's arrays the C tick takes: attribute, input field, shape (the fields lie one after
-# the other in native.HEALTH_IN, in this order, then the motor references)
-_ARRAYS = (
-    ("p_W", "p", (3,)),
-    ("quat_WB", "quat", (4,)),
-    ("v_W", "v", (3,)),
-    ("w_B", "w", (3,)),
-    ("q_lb", "q", (12,)),
-    ("dq_lb", "dq", (12,)),
-    ("q_motors_rad", "qm", (14,)),
-    ("hand_closure", "closure", (2,)),
-)
-_ARRAY_NAMES = tuple(name for name, _, _ in _ARRAYS)
-_ARRAY_SHAPES = (*(shape for _, _, shape in _ARRAYS), (12,))
 
 
 def _natives(monitor: HealthMonitor, native: bool | None) -> tuple[Any, Any]:

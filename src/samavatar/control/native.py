@@ -84,11 +84,23 @@ SAFE = (
     ("hand_closure", 2),
 )
 SAFE_AT, SAFE_SIZE = field_slices(SAFE)
+# the state's arrays the C tick takes (attribute, input field, shape; "" the motor references)
+STATE_ARRAYS = (
+    ("p_W", "p", (3,)),
+    ("quat_WB", "quat", (4,)),
+    ("v_W", "v", (3,)),
+    ("w_B", "w", (3,)),
+    ("q_lb", "q", (12,)),
+    ("dq_lb", "dq", (12,)),
+    ("q_motors_rad", "qm", (14,)),
+    ("hand_closure", "closure", (2,)),
+    ("", "refs", (12,)),
+)
 HEALTH_IN = (
     ("t", 1),
     ("age", 1),
-    ("p", 3),  # from here to refs: the state's arrays in health._ARRAYS' order, then the motor
-    ("quat", 4),  # references (one block: the tick copies them in at once)
+    ("p", 3),
+    ("quat", 4),
     ("v", 3),
     ("w", 3),
     ("q", 12),
@@ -202,6 +214,7 @@ TICK_IN = (
     ("flown", 3),
     ("hand_torque", 3),
     ("hand_force", 3),
+    ("hand_back", 1),  # 2 or 3: hand the tick back where C would with that code (the tests' lever)
 )
 TICK_OUT = (
     ("z", 1),
@@ -552,7 +565,11 @@ class NativeHealth:
         self.inp, self.st, self.out = np.zeros(n_in), np.zeros(n_st), np.zeros(n_out)
         self.zh = np.zeros((ZH_CAP, 4))
         self.views = {name: self.inp[sl] for name, sl in self.at_in.items()}
-        self.block = self.inp[self.at_in["p"].start : self.at_in["refs"].stop]
+        # the state's arrays (attribute, input view, shape; "" for the motor references)
+        self.arrays = tuple((attr, self.views[key], shape) for attr, key, shape in STATE_ARRAYS)
+        if self.at_out["safe"].start != 0:
+            raise ValueError("the safe state must lead the health output (health._state_from reads it so)")
+        self.o_tension, self.o_tether_n = self.at_out["tension"].start, self.at_out["tether_n"].start
         ix = {name: sl.start for name, sl in self.at_in.items()}
         self.t, self.age, self.tension, self.f_t, self.z_ref = ix["t"], ix["age"], ix["tension"], ix["f_t"], ix["z_ref"]
         self.have_cmd, self.have_rotors = ix["have_cmd"], ix["have_rotors"]

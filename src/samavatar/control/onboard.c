@@ -1329,7 +1329,7 @@ int sam_stack_tick(void **p) {
   const double *sj = safe + HX_Q_LB, *sm = safe + HX_Q_MOTORS_RAD, *sc = safe + HX_HAND_CLOSURE;
   const double two_pi = 2.0 * 3.14159265358979323846;
   double dt = c[TC_DT], R[9];
-  if (rot_from_quat(safe + HX_QUAT_WB, R)) return 2;
+  if (rot_from_quat(safe + HX_QUAT_WB, R) || in[TI_HAND_BACK] == 2.0) return 2;
 
   /* the planner (Planner.update) */
   double climb = isfinite(in[TI_CLIMB]) ? in[TI_CLIMB] : 0.0;
@@ -1472,7 +1472,7 @@ int sam_stack_tick(void **p) {
   /* the observation (OnboardStack._observe): the hands' forces, the observer */
   int any_inertia = 0;
   for (int k = 0; k < 9; k++) any_inertia |= ao[9 + k] != 0.0;
-  if (!any_inertia || !isfinite(ho[HO_TETHER_N])) return 3;
+  if (!any_inertia || !isfinite(ho[HO_TETHER_N]) || in[TI_HAND_BACK] == 3.0) return 3;
   double ticks = in[TI_HAND_TICKS] + 1.0;
   int read = ticks >= c[TC_HAND_EVERY];
   const double *torque = in + TI_HAND_TORQUE, *force = in + TI_HAND_FORCE;
