@@ -15,7 +15,8 @@
 - the onboard tick (health, supervisor, planner, base, both arms on the pose task, head, hands,
   both estimators) replayed over two recorded flights, the validation sequence (joint targets)
   and teleoperation (both palms moving: the CLIK at work): median and p99 (targets 50 us and
-  150 us), with the numerics in C (samavatar.control.native) and, beside them, in numpy;
+  150 us), the usual tick as one call into C (sam_stack_tick), beside it part by part in C
+  (``_parts``) and in numpy (``_reference``), with a bare physics step of the same minutes;
 - a sweep of ``--flights`` short validation flights on 2 workers against 1 (target at least 1.8x).
 
 One core for the single-run figures; medians of 3 where cheap. On a 2-core machine the sweep's
@@ -89,11 +90,15 @@ def _pose_flight(world: object) -> Recorded:
     return _fly_recorded(world, intent, "pose")
 
 
-def _tick_times(flight: Recorded, native: bool) -> list[float]:
+def _tick_times(flight: Recorded, native: bool, whole: bool = True) -> list[float]:
+    """Each tick's time over the replayed flight: the numerics in C (``native``), the usual tick
+    as one call into C (``whole``) or part by part, or all in numpy."""
     from samavatar.control.stack import OnboardStack
 
     model, rec, _ = flight
     stack = OnboardStack(model, "proposed", arm_task="pose", native=native)
+    if not whole:
+        stack._fused = None
     stack.start(rec[0][0])
     times = []
     for st, intent in rec:
@@ -223,14 +228,18 @@ def main() -> None:
     out["step_on_stop_over_bare"] = round(float(np.median(np.array(on_stop) / np.array(hover))), 2)
 
     for name, flight in (("validation", validation), ("pose", _pose_flight(world))):
-        times: dict[bool, list[float]] = {True: [], False: []}
+        ways = {"": (True, True), "_parts": (True, False), "_reference": (False, False)}
+        times: dict[str, list[float]] = {label: [] for label in ways}
+        bare_us = []
         for _ in range(3):
-            for nat in (True, False):
-                times[nat] += _tick_times(flight, nat)
-        for nat, label in ((True, ""), (False, "_reference")):
-            us = 1e6 * np.asarray(times[nat])
+            for label, (nat, whole) in ways.items():
+                times[label] += _tick_times(flight, nat, whole)
+            bare_us.append(1e6 * bare_step())
+        for label in ways:
+            us = 1e6 * np.asarray(times[label])
             out[f"onboard_tick_{name}{label}_us_p50"] = round(float(np.percentile(us, 50)), 1)
             out[f"onboard_tick_{name}{label}_us_p99"] = round(float(np.percentile(us, 99)), 1)
+        out[f"onboard_tick_{name}_bare_step_us"] = round(float(np.median(bare_us)), 1)  # this VM's speed then
 
     # 5. a sweep of short flights on 1 and 2 workers
     flights = [Flight("dji", s, 0.05, world) for s in range(args.flights)]

@@ -582,10 +582,15 @@ class HandForceEstimator:
     def _take_native(self) -> None:
         """The estimate from the C update that just ran (its out and the filter's state)."""
         est, o, st = self.estimate, self._native.up_out, self._fs
-        for side in range(2):
-            if st[6 + side] != 0.0:  # read this time (the others keep their last force)
-                est.force_B[side] = o[3 * side : 3 * side + 3]
-                est.force_W[side] = o[6 + 3 * side : 9 + 3 * side]
+        read = st[6:8].tolist()
+        if read == [1.0, 1.0]:  # both read this time (the usual case)
+            est.force_B[:] = o[0:6].reshape(2, 3)
+            est.force_W[:] = o[6:12].reshape(2, 3)
+        else:
+            for side in range(2):
+                if read[side] != 0.0:  # read this time (the other keeps its last force)
+                    est.force_B[side] = o[3 * side : 3 * side + 3]
+                    est.force_W[side] = o[6 + 3 * side : 9 + 3 * side]
         est.palm_B[:] = o[12:18].reshape(2, 3)
         est.valid[:] = o[18:20] != 0.0
         self.last_torque_B = o[22:25].copy()

@@ -300,11 +300,17 @@ class HealthMonitor:
         # the readings are the C tick's: the state between ticks goes to C (if it is not there)
         return self._c_owns or self._push()
 
-    def _c_health(self) -> Health:
-        """The Health of the C tick that just ran (on the inputs ``_c_pack`` put in)."""
+    def _c_taken(self) -> tuple[Array, float, float, float]:
+        """What the C tick that just ran found, kept: its output, t, the pose's age, F_t."""
         c = self._c
-        o, inp = c.out.copy(), c.inp
-        t, age, f_t = float(inp[c.t]), float(inp[c.age]), float(inp[c.f_t])
+        inp = c.inp
+        return c.out.copy(), float(inp[c.t]), float(inp[c.age]), float(inp[c.f_t])
+
+    def _c_health(self, taken: tuple[Array, float, float, float] | None = None) -> Health:
+        """The Health of the C tick that just ran (on the inputs ``_c_pack`` put in), or of the
+        one ``taken`` kept."""
+        c = self._c
+        o, t, age, f_t = self._c_taken() if taken is None else taken
         safe = _state_from(o, t, float(o[c.o_tension]), mocap_age_s=age)
         # every field given (the defaults' factories cost more than the rest of this)
         ok = "ok" if f_t > 0.0 else "none"

@@ -1,5 +1,7 @@
 """The onboard stack's numerics in C: the arm's CLIK, the whole-body mass properties, the
-attitude law, the hands' static forces, the wrench observer and the health monitor's usual tick.
+attitude law, the hands' forces, the wrench observer, the health monitor's usual tick, and the
+stack's whole usual tick (sam_stack_tick: one call for health, planner, base, arms, neck, hands,
+guard and observation; OnboardStack packs its state in and takes it back out each tick).
 
 ``onboard.c`` does, on fixed-size arrays, what :meth:`samavatar.control.arm.ArmClik.velocity`
 and :class:`samavatar.mass.MassModel` (``frames``, ``evaluate``) and the others do in numpy:
@@ -619,6 +621,9 @@ class NativeStack:
         self.c = {k: self.consts[sl] for k, sl in at_c.items()}
         self.i = {k: self.inp[sl] for k, sl in at_i.items()}
         self.ii = {k: sl.start for k, sl in at_i.items()}  # where each input and output starts
+        for key in ("targets", "head", "joints", "orient", "closure"):  # (the stack's pack reads them so)
+            if self.ii["has_" + key] != self.ii[key] - 1:
+                raise ValueError(f"has_{key} must lie just before {key} in TICK_IN")
         self.oi = {k: sl.start for k, sl in at_o.items()}  # (out is copied before it is read)
         self.frames = np.zeros((n_frames, 4, 4))
         arrays = {"consts": self.consts, "in": self.inp, "out": self.out, "frames": self.frames}

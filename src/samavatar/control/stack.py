@@ -17,12 +17,21 @@ It never raises and never lets a bad number out:
 5. the command is checked last: a non-finite value is replaced by the hold value and
    counted in :attr:`OnboardStack.blocked`, a finite one outside the autopilot's limits is
    clipped to them.
+
+The Python here is the reference. With the native numerics (``native``, the proposed mode), the
+usual tick (in flight, a fresh intent, no fault named or to name) runs in one call into C
+(onboard.c's ``sam_stack_tick``, through :meth:`OnboardStack._fused_tick`): the same steps in
+the same order, on the state the Python objects keep, packed in and taken back each tick, so
+any tick may go either way. Where C meets what only the reference does (a fault, a rare solve,
+a value that is not finite) it hands the tick back at that step and this code runs the rest;
+``tests/test_onboard_native.py`` holds the two equal, every hand-over included.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import replace
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -89,7 +98,8 @@ class OnboardStack:
         self.stale_intents = 0
         self._stale_run = 0
         self._stale_t: float | None = None
-        self.last_health: Health | None = None
+        self._last_health: Health | None = None
+        self._health_later: Any = None  # what builds last_health when it is read (the C tick's)
         self.reactions: dict[str, str] = {}  # active fault code -> what the stack does about it
         # the thrust that holds the robot still in the controller's model, and the mean of what
         # the altitude loop added to it lately (the model's error, learned slowly)
@@ -105,7 +115,19 @@ class OnboardStack:
         self.mounts = [mount_transform(robot.left_arm_mount), mount_transform(robot.right_arm_mount)]
         self._mounts_inv = [np.linalg.inv(T) for T in self.mounts]
         self._fused = _native_stack(self)  # the usual tick in one C call (None: part by part)
+        self._fused_arrays: tuple[Array | None, Array | None] = (None, None)
         self.fused_ticks = 0  # ticks that ran whole in that call
+
+    @property
+    def last_health(self) -> Health | None:
+        """The health monitor's finding of the last tick (after a C stack tick, built when read)."""
+        if self._health_later is not None:
+            self._last_health, self._health_later = self._health_later(), None
+        return self._last_health
+
+    @last_health.setter
+    def last_health(self, h: Health | None) -> None:
+        self._last_health, self._health_later = h, None
 
     @property
     def native(self) -> bool:
@@ -233,7 +255,7 @@ class OnboardStack:
         # the intent is fresh and keeps the supervisor flying (what _fresh_intent, intent_received
         # and update would find: they are left to run below, where they change nothing then)
         timeout = self.params.supervisor.watchdog_timeout_s
-        ti = number(getattr(intent, "t_s", None))
+        ti = intent.t_s if type(intent.t_s) is float else number(getattr(intent, "t_s", None))
         if ti is None or t - ti > timeout or ti > t + 0.05:
             return 1, None
         last = sup.last_intent_t
@@ -254,10 +276,10 @@ class OnboardStack:
         code = f.run()
         if code == 1:
             return 1, None
-        h = health._c_health()
+        taken = health._c_taken()
         if code == 2:
-            return 2, h
-        return code, self._fused_unpack(h, intent, code)
+            return 2, health._c_health(taken)
+        return code, self._fused_unpack(taken, intent, ti, code)
 
     def _fused_pack(self, intent: OperatorIntent) -> bool:
         """The intent and the stack's state into the C tick's inputs (False: the reference's tick)."""
@@ -266,21 +288,31 @@ class OnboardStack:
         x, i, ref = f.inp, f.ii, self.planner.ref
         x[i["climb"]] = float(intent.climb_rate_m_s)
         x[i["yaw_rate"]] = float(intent.yaw_rate_rad_s)
+        v = f.i
+        taken = []
         for key, value, shape in (
             ("targets", intent.hand_targets_B, (2, 3)),
             ("head", intent.head_yaw_pitch_rad, (2,)),
             ("joints", intent.arm_joint_targets, (10,)),
             ("orient", intent.hand_orientations_B, (2, 3, 3)),
-            ("closure", intent.hand_closure, (2,)),  # (HandCommand takes any shape of two)
         ):
-            a = None if value is None else np.asarray(value, dtype=float)
-            if a is not None and key == "closure":
-                a = a.reshape(-1)
-            ok = a is not None and a.shape == shape
-            x[i["has_" + key]] = 1.0 if ok else 0.0
-            if ok:
-                f.i[key][:] = a.reshape(-1)  # type: ignore[union-attr]
-        v = f.i
+            a = value if type(value) is np.ndarray and value.dtype is _F8 else None
+            if a is None and value is not None:
+                a = np.asarray(value, dtype=float)
+            taken.append(a)
+            if a is not None and a.shape == shape:
+                x[i[key] - 1] = 1.0  # (each has_ flag just before its field)
+                v[key][:] = a.reshape(-1)
+            else:
+                x[i[key] - 1] = 0.0
+        self._fused_arrays = (taken[2], taken[3])  # the joint targets and orientations, for the planner's ref
+        c = intent.hand_closure
+        a = None if c is None else np.asarray(c, dtype=float).reshape(-1)  # (HandCommand's: any two)
+        if a is not None and a.shape == (2,):
+            x[i["has_closure"]] = 1.0
+            v["closure"][:] = a
+        else:
+            x[i["has_closure"]] = 0.0
         x[i["z_ref"]] = ref.z_m
         x[i["psi_ref"]] = ref.psi_rad
         v["hands_ref"][:] = ref.hand_targets_B.reshape(-1)
@@ -303,21 +335,25 @@ class OnboardStack:
         v["hand_force"][:] = self.hand_forces.last_force_W
         return True
 
-    def _fused_unpack(self, h: Health, intent: OperatorIntent, code: int) -> Command:
+    def _fused_unpack(
+        self, taken: tuple[Array, float, float, float], intent: OperatorIntent, t_intent: float, code: int
+    ) -> Command:
         """What the C tick found, into the stack's parts (as their Python would have left them),
-        and the command; with ``code`` 0 the observation's too."""
+        and the command; with ``code`` 0 the observation's too. ``taken``: the health tick's
+        output (last_health, built from it when read); ``t_intent``: the intent's time."""
         f = self._fused
         assert f is not None
         o = f.out.copy()  # the arrays below are views of this copy: new each tick, as the reference's
         v, i = o.tolist(), f.oi
-        t = h.state.t_s
-        self.last_health = h
+        t = taken[1]
+        self._last_health, self._health_later = None, partial(self.health._c_health, taken)
         self._last_t = t
         self._stale_run = 0
         self._stale_t = None
-        self.supervisor.intent_received(float(intent.t_s))
-        joints = np.asarray(intent.arm_joint_targets, dtype=float) if v[i["joints_ok"]] else None
-        orient = np.asarray(intent.hand_orientations_B, dtype=float) if v[i["orient_ok"]] else None
+        self.supervisor.intent_received(t_intent)
+        joints, orient = self._fused_arrays  # the intent's, as the planner takes them
+        joints = joints if v[i["joints_ok"]] else None
+        orient = orient if v[i["orient_ok"]] else None
         k, n = i["hands"], i["head"]
         self.planner.ref = References(
             v[i["z"]],
@@ -330,8 +366,8 @@ class OnboardStack:
             orient,
         )
         if v[i["targets_ok"]]:
-            k = i["clamped"]
-            self.planner.clamped[:] = o[k : k + 2] != 0.0
+            k, clamped = i["clamped"], self.planner.clamped
+            clamped[0], clamped[1] = v[k] != 0.0, v[k + 1] != 0.0
         base = self.base
         base.tether_force_n = None
         self._tether_lp = None
@@ -342,11 +378,11 @@ class OnboardStack:
         base.last_feedforward_B, base.last_com_B = o[k : k + 3], o[k + 3 : k + 6]
         base.last_inertia_B = o[k + 6 : k + 15].reshape(3, 3)
         k, d = i["q_arms"], i["diag"]
-        clik = v[i["clik"]] != 0.0
-        for side, arm in enumerate(self.arms):
-            arm.q = o[k + 5 * side : k + 5 * side + 5]
-            if clik:
-                arm.last_sigma_min, arm.last_w1, arm.last_damping = v[d + 3 * side : d + 3 * side + 3]
+        left, right = self.arms
+        left.q, right.q = o[k : k + 5], o[k + 5 : k + 10]
+        if v[i["clik"]] != 0.0:
+            left.last_sigma_min, left.last_w1, left.last_damping = v[d : d + 3]
+            right.last_sigma_min, right.last_w1, right.last_damping = v[d + 3 : d + 6]
         k = i["hand_cmd"]
         self.hands.closure[:] = o[k : k + 2]
         self._hover_bias = v[i["hover_bias"]]
@@ -670,6 +706,7 @@ class OnboardStack:
 TETHER_SETTLE_S = 2.0
 TILT_LIMIT_RAD = math.radians(35.0)  # DJI onboard SDK horizontal angle limit
 YAW_RATE_LIMIT_RAD_S = math.radians(150.0)  # DJI onboard SDK yaw rate limit
+_F8 = np.dtype(np.float64)
 
 REACTIONS: dict[str, str] = {
     "mocap": "hold: level on the autopilot's AHRS (angle mode), thrust frozen at hover, arms frozen",
