@@ -290,7 +290,7 @@ def recorded() -> tuple[ControllerModel, list[tuple[RobotState, OperatorIntent]]
     return _recorded_flight()
 
 
-@pytest.mark.parametrize("mode", ["whole-body", "proposed"])
+@pytest.mark.parametrize("mode", ["whole-body", "proposed", "dji"])
 def test_the_whole_stack_in_c_flies_the_same_commands_as_the_reference(
     mode: str, recorded: tuple[ControllerModel, list[tuple[RobotState, OperatorIntent]]]
 ) -> None:
@@ -303,26 +303,33 @@ def test_the_whole_stack_in_c_flies_the_same_commands_as_the_reference(
         stack.start(flight[0][0])
         traces[nat] = np.array([_trace(stack.tick(st, it), stack) for st, it in flight])
         assert stack.tick_errors == 0 and stack.supervisor.mode == "flying"
-        if nat and mode == "proposed":  # the usual ticks ran whole in the C stack tick
+        if nat:  # the usual ticks ran whole in the C stack tick
             assert stack.fused_ticks > 0.95 * len(flight), stack.fused_ticks
     a, b = traces[False], traces[True]
-    assert a[-1, 27] == 1.0  # the observer is valid by the end: its residual was compared too
+    assert a[-1, 27] == (mode != "dji")  # the observer is valid by the end (not in angle mode): its residual compared
     assert np.abs(a[:, 16:18]).max() > 0.05 and np.abs(a[:, 28:34]).max() > 0.5  # the head turned, the hands pushed
     assert float((np.abs(a - b) / (1.0 + np.abs(a))).max()) < TOL
 
 
+@pytest.mark.parametrize("mode", ["whole-body", "proposed", "dji"])
 def test_every_hand_over_between_the_c_stack_tick_and_the_reference_flies_the_same(
-    recorded: tuple[ControllerModel, list[tuple[RobotState, OperatorIntent]]],
+    mode: str, recorded: tuple[ControllerModel, list[tuple[RobotState, OperatorIntent]]]
 ) -> None:
     """The C stack tick made to hand each tick back in turn (after the health monitor's tick,
     after the command, not at all), with a NaN joint now and then (the whole tick to the
-    reference) and joint targets for a while: the reference's commands and estimates, within
-    TOL, every way the state passes between C and Python."""
+    reference), joint targets for a while, palms out of reach, NaN targets and, in whole-body
+    mode, the rod at the rig's wall: the reference's commands and estimates, within TOL, every
+    way the state passes between C and Python."""
     model, flight = recorded
     traces = {}
     counts: dict[int, int] = {}
+    # whole-body: a wall margin that puts the rod at the rig's wall about half the time (the
+    # torque it cancels is then held within the model's account, with the state that keeps)
+    base = replace(DEFAULT_CONTROL.base, whole_body_wall_margin_m=0.042, whole_body_cancels_lift=True)
+    params = replace(DEFAULT_CONTROL, base=base)
+    at_wall = 0
     for nat in (False, True):
-        stack = OnboardStack(model, "proposed", arm_task="pose", native=nat)
+        stack = OnboardStack(model, mode, params, arm_task="pose", native=nat)  # type: ignore[arg-type]
         stack.start(flight[0][0])
         rows = []
         for k, (state, it) in enumerate(flight):
@@ -335,8 +342,10 @@ def test_every_hand_over_between_the_c_stack_tick_and_the_reference_flies_the_sa
                 it = replace(it, head_yaw_pitch_rad=bad[0], hand_closure=bad[1])
             if k % 41 == 25:
                 it = replace(it, hand_targets_B=np.where(np.eye(2, 3) > 0, math.nan, np.asarray(it.hand_targets_B)))
-            if k % 37 == 11:
+            if k in (111, 112, 400):  # (rarely: each restarts the observer, whose estimate whole-body needs)
                 state = replace(state, q_lb=np.where(np.arange(12) == 3, math.nan, state.q_lb))
+            if k == 380:  # a pose that jumps (to the rig's wall): the monitor's reference names it
+                state = replace(state, p_W=state.p_W + np.array([0.04, 0.0, 0.0]))
             if nat:
                 assert stack._fused is not None
                 stack._fused.i["hand_back"][0] = (0.0, 2.0, 3.0)[k % 3]
@@ -349,16 +358,20 @@ def test_every_hand_over_between_the_c_stack_tick_and_the_reference_flies_the_sa
 
                 stack._fused.run = spy  # type: ignore[method-assign]
             cmd = stack.tick(state, it)
+            at_wall += stack.base.at_rig_wall
             extra = [stack._hold_thrust, stack._hover_bias, *stack.planner.clamped, float(stack.base.saturated)]
             extra += [x for a in stack.arms for x in (a.last_sigma_min, a.last_w1, a.last_damping)]
             extra += [*stack.base.last_com_B, *stack.base.last_feedforward_B, *stack.hands.closure]
+            extra += [float(stack.base.at_rig_wall), stack.observer.estimate.t_s]
             rows.append(np.concatenate([_trace(cmd, stack), extra]))
         assert stack.tick_errors == 0
         traces[nat] = np.array(rows)
     a, b = traces[False], traces[True]
     assert float((np.abs(a - b) / (1.0 + np.abs(a))).max()) < TOL
     assert counts.get(0, 0) > 100 and counts.get(2, 0) > 100 and counts.get(3, 0) > 100, counts
-    clamped = a[:, -17:-15]  # (the extra columns: hold, bias, clamped (2), saturated, 6 + 3 + 3 + 2)
+    if mode == "whole-body":
+        assert 0.2 * len(flight) < at_wall < 1.8 * len(flight), at_wall  # (over both flights)
+    clamped = a[:, -19:-17]  # (the extra columns: hold, bias, clamped (2), saturated, 6 + 3 + 3 + 2 + 2)
     assert clamped[300:330].all() and not clamped.all()  # the far palms were pulled back, the others not
 
 

@@ -183,6 +183,8 @@ TICK_CONSTS = (
     ("arm_lo", 5),
     ("arm_hi", 5),
     ("pose", 1),  # the arms' task: 1 pose, 0 position
+    ("mode", 1),  # the base law: 0 dji (angle mode), 1 proposed, 2 whole-body
+    ("tilt_lim", 1),  # the guard's limits: angle mode, rate mode, yaw rate
     ("rate_lim", 1),
     ("yaw_lim", 1),
     ("hand_every", 1),
@@ -216,6 +218,7 @@ TICK_IN = (
     ("flown", 3),
     ("hand_torque", 3),
     ("hand_force", 3),
+    ("cancel", 2),  # whole-body: the observer's roll and pitch torque taken off (else zero)
     ("hand_back", 1),  # 2 or 3: hand the tick back where C would with that code (the tests' lever)
 )
 TICK_OUT = (
@@ -244,7 +247,7 @@ TICK_OUT = (
     ("inertia", 9),
     ("hand_ticks", 1),
     ("hands_read", 1),
-    ("obs_code", 1),  # the observer's step: -1 none (its line not yet full), else its code
+    ("obs_code", 1),  # the observer's step: -1 none (its line not yet full), -2 not ok (angle mode), else its code
 )
 TICK_PTRS = (
     "consts",

@@ -1307,7 +1307,7 @@ static void mat3_mul(const double *A, const double *B, double *C) {
     for (int j = 0; j < 3; j++) C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
 }
 
-/* OnboardStack.tick's usual tick in the proposed mode, in one call (stack.py is the reference
+/* OnboardStack.tick's usual tick, in one call (stack.py is the reference
  * and says what each step is): the health monitor's usual tick, then, for a fresh intent in
  * flight with no fault, the planner, the base law (altitude, yaw, attitude), both arms (joint
  * targets, or the CLIK toward the palm targets), the neck, the hands, the command's guard, and
@@ -1369,7 +1369,9 @@ int sam_stack_tick(void **p) {
   int joints_ok = in[TI_HAS_JOINTS] != 0.0 && finite_all(in + TI_JOINTS, 10);
   int orient_ok = in[TI_HAS_ORIENT] != 0.0 && finite_all(in + TI_ORIENT, 18);
 
-  /* the base law (OnboardStack._base_command, BaseController.__call__; proposed mode) */
+  /* the base law (OnboardStack._base_command, BaseController.__call__); in whole-body mode the
+   * caller's f_t holds the observer's lift and cancel its torque */
+  int mode = (int)c[TC_MODE];
   double m = c[TC_MASS], g = c[TC_G];
   double thrust = m * g - in[TI_F_T] + m * (-c[TC_B1] * sv[2] - c[TC_K1] * (sp[2] - z));
   double raw = thrust / c[TC_MAX_THRUST];
@@ -1377,14 +1379,19 @@ int sam_stack_tick(void **p) {
   int saturated = !(0.0 <= raw && raw <= 1.0);
   double yaw = -c[TC_K_YAW] * remainder(se[2] - psi, two_pi) + yr;
   double *ai = p[TP_ATT_IN], *ao = p[TP_ATT_OUT];
-  memcpy(ai, sj, 12 * sizeof(double));
-  memcpy(ai + 12, R, sizeof R);
-  ai[21] = se[0], ai[22] = se[1];
-  memcpy(ai + 23, sw, 3 * sizeof(double));
-  ai[26] = ai[27] = 0.0;                     /* roll and pitch references */
-  ai[42] = ai[43] = ai[44] = ai[45] = 0.0;   /* no stuck rotor's moment, nothing cancelled */
-  sam_attitude(p[TP_MASS], ai, p[TP_FRAMES], ao);
-  if (ao[2] != 0.0) saturated = 1;
+  double ap[4] = {frac, 0.0, 0.0, yaw}; /* dji: zero roll and pitch angles (the AHRS offset is zero) */
+  if (mode != 0) {
+    memcpy(ai, sj, 12 * sizeof(double));
+    memcpy(ai + 12, R, sizeof R);
+    ai[21] = se[0], ai[22] = se[1];
+    memcpy(ai + 23, sw, 3 * sizeof(double));
+    ai[26] = ai[27] = 0.0; /* roll and pitch references */
+    ai[42] = ai[43] = 0.0; /* no stuck rotor's moment */
+    ai[44] = in[TI_CANCEL], ai[45] = in[TI_CANCEL + 1];
+    sam_attitude(p[TP_MASS], ai, p[TP_FRAMES], ao);
+    if (ao[2] != 0.0) saturated = 1;
+    ap[1] = ao[0], ap[2] = ao[1];
+  }
   double hover_bias = in[TI_HOVER_BIAS], hold = in[TI_HOLD_THRUST];
   if (hin[HI_F_T] > 0.0 && isfinite(frac)) { /* the rope is there: learn the hover thrust */
     hover_bias += 0.005 * (frac - in[TI_HOVER] - hover_bias);
@@ -1443,11 +1450,11 @@ int sam_stack_tick(void **p) {
   }
 
   /* the guard (OnboardStack._guard): anything not finite goes to the reference, which says so */
-  double ap[4] = {frac, ao[0], ao[1], yaw};
   if (!finite_all(ap, 4) || !finite_all(motors, 12) || !finite_all(head_q, 2) || !finite_all(hc, 2)) return 2;
+  double lim = mode == 0 ? c[TC_TILT_LIM] : c[TC_RATE_LIM];
   ap[0] = clampd(ap[0], 0.0, 1.0);
-  ap[1] = clampd(ap[1], -c[TC_RATE_LIM], c[TC_RATE_LIM]);
-  ap[2] = clampd(ap[2], -c[TC_RATE_LIM], c[TC_RATE_LIM]);
+  ap[1] = clampd(ap[1], -lim, lim);
+  ap[2] = clampd(ap[2], -lim, lim);
   ap[3] = clampd(ap[3], -c[TC_YAW_LIM], c[TC_YAW_LIM]);
   for (int i = 0; i < 2; i++) head_q[i] = clampd(head_q[i], c[TC_HEAD_LO + i], c[TC_HEAD_HI + i]);
 
@@ -1467,12 +1474,14 @@ int sam_stack_tick(void **p) {
   out[TO_HAND_CMD] = hc[0], out[TO_HAND_CMD + 1] = hc[1];
   for (int i = 0; i < 2; i++) out[TO_CLOSURE + i] = clampd(hc[i], 0.0, 1.0);
   out[TO_HOVER_BIAS] = hover_bias, out[TO_HOLD_THRUST] = hold;
-  memcpy(out + TO_FF, ao + 3, 15 * sizeof(double)); /* ff, c, I: TO_FF, TO_COM, TO_INERTIA in a row */
+  if (mode != 0) memcpy(out + TO_FF, ao + 3, 15 * sizeof(double)); /* ff, c, I: TO_FF, TO_COM, TO_INERTIA */
 
-  /* the observation (OnboardStack._observe): the hands' forces, the observer */
+  /* the observation (OnboardStack._observe): the hands' forces, the observer (not in angle
+   * mode: the base law has no inertia then, and the observer needs the rate loop's moment) */
   int any_inertia = 0;
-  for (int k = 0; k < 9; k++) any_inertia |= ao[9 + k] != 0.0;
-  if (!any_inertia || !isfinite(ho[HO_TETHER_N]) || in[TI_HAND_BACK] == 3.0) return 3;
+  for (int k = 0; k < 9 && mode != 0; k++) any_inertia |= ao[9 + k] != 0.0;
+  if ((mode != 0 && !any_inertia) || !isfinite(ho[HO_TETHER_N]) || in[TI_HAND_BACK] == 3.0) return 3;
+  if (mode == 0) sam_mass_frames(p[TP_MASS], sj, p[TP_FRAMES]); /* the hands' (no attitude law ran) */
   double ticks = in[TI_HAND_TICKS] + 1.0;
   int read = ticks >= c[TC_HAND_EVERY];
   const double *torque = in + TI_HAND_TORQUE, *force = in + TI_HAND_FORCE;
@@ -1487,8 +1496,8 @@ int sam_stack_tick(void **p) {
     ticks = 0.0;
     torque = hout + 22, force = hout + 25;
   }
-  double code = -1.0;
-  if (in[TI_HAS_FLOWN] != 0.0) {
+  double code = mode == 0 ? -2.0 : -1.0;
+  if (mode != 0 && in[TI_HAS_FLOWN] != 0.0) {
     double *oi = p[TP_OBS_IN];
     memcpy(oi, R, sizeof R);
     memcpy(oi + 9, sv, 3 * sizeof(double));

@@ -18,7 +18,7 @@ It never raises and never lets a bad number out:
    counted in :attr:`OnboardStack.blocked`, a finite one outside the autopilot's limits is
    clipped to them.
 
-The Python here is the reference. With the native numerics (``native``, the proposed mode), the
+The Python here is the reference. With the native numerics (``native``), the
 usual tick (in flight, a fresh intent, no fault named or to name) runs in one call into C
 (onboard.c's ``sam_stack_tick``, through :meth:`OnboardStack._fused_tick`): the same steps in
 the same order, on the state the Python objects keep, packed in and taken back each tick, so
@@ -207,7 +207,7 @@ class OnboardStack:
     def tick(self, state: RobotState, intent: OperatorIntent | None) -> Command:
         """One control period. Never raises; the command it returns is always finite.
 
-        Where the C stack tick is built (the proposed mode, every part in C), the usual tick (in
+        Where the C stack tick is built (every part in C), the usual tick (in
         flight, a fresh intent, no fault) runs in one call into it (onboard.c's sam_stack_tick);
         where that call hands a part back (a rare solve, a fault to name), the Python below
         runs that part and the rest, as it does every other tick: it is the reference."""
@@ -263,17 +263,16 @@ class OnboardStack:
             last = ti
         if last is None or t - last > timeout:
             return 1, None
-        health = self.health
+        health, base = self.health, self.base
         health.z_ref = self.planner.ref.z_m
+        wall = (base._held_torque, base._hold_until, base.at_rig_wall, base.last_cancelled_B)
         try:
-            packed = self._fused_pack(intent) and health._c_pack(state, self._last_motors, self._last_closure)
+            packed = self._fused_pack(state, intent) and health._c_pack(state, self._last_motors, self._last_closure)
         except Exception:  # an intent the reference must judge (it says what is wrong with it)
             packed = False
-        if not packed:
-            return 1, None
-        f = self._fused
-        assert f is not None
-        code = f.run()
+        code = self._fused.run() if packed and self._fused is not None else 1
+        if code in (1, 2):  # the reference's base law runs this tick: the wall's state as it was
+            base._held_torque, base._hold_until, base.at_rig_wall, base.last_cancelled_B = wall
         if code == 1:
             return 1, None
         taken = health._c_taken()
@@ -281,11 +280,22 @@ class OnboardStack:
             return 2, health._c_health(taken)
         return code, self._fused_unpack(taken, intent, ti, code)
 
-    def _fused_pack(self, intent: OperatorIntent) -> bool:
-        """The intent and the stack's state into the C tick's inputs (False: the reference's tick)."""
+    def _fused_pack(self, state: RobotState, intent: OperatorIntent) -> bool:
+        """The intent and the stack's state into the C tick's inputs (False: the reference's tick).
+        In whole-body mode the observer's share of the base law too (from ``state``: the usual
+        tick's safe state is the same; the rig wall's state it changes is put back by the
+        caller where the reference then runs the law)."""
         f = self._fused
         assert f is not None
         x, i, ref = f.inp, f.ii, self.planner.ref
+        base, f_t = self.base, self.model.tether_force_n
+        x[i["cancel"]] = x[i["cancel"] + 1] = 0.0
+        est = base.estimate
+        if base.mode == "whole-body" and est is not None and est.valid:  # (BaseController.thrust_n, attitude_rates)
+            if base.p.whole_body_cancels_lift:
+                lim = base.p.whole_body_max_force_n
+                f_t += min(max(est.lift_n - f_t, -lim), lim)
+            x[i["cancel"] : i["cancel"] + 2] = base._cancelled_torque(state)
         x[i["climb"]] = float(intent.climb_rate_m_s)
         x[i["yaw_rate"]] = float(intent.yaw_rate_rad_s)
         v = f.i
@@ -322,7 +332,7 @@ class OnboardStack:
         q[:5] = self.arms[0].q
         q[5:] = self.arms[1].q
         v["hand_cmd"][:] = self.hands.closure
-        x[i["f_t"]] = self.model.tether_force_n
+        x[i["f_t"]] = f_t
         x[i["hover"]] = self._hover
         x[i["hover_bias"]] = self._hover_bias
         x[i["hold_thrust"]] = self._hold_thrust
@@ -374,9 +384,11 @@ class OnboardStack:
         if base.moment_ff_B.tolist() != [0.0, 0.0]:  # (no stuck rotor: none to cancel)
             base.moment_ff_B = np.zeros(2)
         base.saturated = v[i["saturated"]] != 0.0
-        k = i["ff"]  # ff, com, inertia in a row
-        base.last_feedforward_B, base.last_com_B = o[k : k + 3], o[k + 3 : k + 6]
-        base.last_inertia_B = o[k + 6 : k + 15].reshape(3, 3)
+        angle = base.mode == "dji"  # (no attitude law: its outputs stay as they were)
+        if not angle:
+            k = i["ff"]  # ff, com, inertia in a row
+            base.last_feedforward_B, base.last_com_B = o[k : k + 3], o[k + 3 : k + 6]
+            base.last_inertia_B = o[k + 6 : k + 15].reshape(3, 3)
         k, d = i["q_arms"], i["diag"]
         left, right = self.arms
         left.q, right.q = o[k : k + 5], o[k + 5 : k + 10]
@@ -388,7 +400,7 @@ class OnboardStack:
         self._hover_bias = v[i["hover_bias"]]
         self._hold_thrust = v[i["hold_thrust"]]
         k, m, n, c = i["ap"], i["motors"], i["head_q"], i["closure"]
-        ap = AutopilotCommand(v[k], v[k + 1], v[k + 2], v[k + 3], "rate")
+        ap = AutopilotCommand(v[k], v[k + 1], v[k + 2], v[k + 3], "angle" if angle else "rate")
         closure = o[c : c + 2]
         cmd = Command(ap, o[m : m + 6], o[m + 6 : m + 12], o[n : n + 2], closure)
         self._last_motors[:] = o[m : m + 12]
@@ -400,9 +412,14 @@ class OnboardStack:
             if v[i["hands_read"]]:
                 hf.estimate.t_s = t
                 hf._take_native()
-            obs._queue.append((ap.thrust_fraction * obs.max_thrust_n, ap.roll, ap.pitch))
-            obs._queue.popleft()
             obs_code = v[i["obs_code"]]
+            if obs_code == -2.0:  # not in angle mode (WrenchObserver.update's not-ok path)
+                if obs._started:
+                    obs.reset()
+                obs.estimate.t_s = t
+            else:
+                obs._queue.append((ap.thrust_fraction * obs.max_thrust_n, ap.roll, ap.pitch))
+                obs._queue.popleft()
             if obs_code >= 0.0:
                 obs._started = True
             if obs_code == 0.0:
@@ -738,8 +755,8 @@ def reaction_for(code: str) -> str:
 
 def _native_stack(stack: OnboardStack) -> Any:
     """The C stack tick of ``stack`` (its constants filled in), or None where it does not apply:
-    a part not in C, a mode other than proposed, no command delay in the observer's model."""
-    if not stack.native or stack.base.mode != "proposed" or stack.observer._delay < 1:
+    a part not in C, no command delay in the observer's model."""
+    if not stack.native or stack.observer._delay < 1:
         return None
     if stack.arms[0].task != stack.arms[1].task or not np.array_equal(stack.arms[0].F_pinv, stack.arms[1].F_pinv):
         return None
@@ -793,6 +810,8 @@ def _native_stack(stack: OnboardStack) -> Any:
     c["F_pinv"][:] = stack.arms[0].F_pinv.ravel()
     c["arm_lo"][:], c["arm_hi"][:] = stack.arms[0].q_min, stack.arms[0].q_max
     c["pose"][0] = 1.0 if stack.arms[0].task == "pose" else 0.0
+    c["mode"][0] = ("dji", "proposed", "whole-body").index(base.mode)
+    c["tilt_lim"][0] = TILT_LIMIT_RAD
     c["rate_lim"][0] = p.base.max_tilt_rate_cmd_rad_s
     c["yaw_lim"][0] = YAW_RATE_LIMIT_RAD_S
     c["hand_every"][0] = stack._hand_every
