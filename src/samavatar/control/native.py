@@ -623,6 +623,8 @@ class NativeStack:
         self.consts, self.inp, self.out = np.zeros(n_c), np.zeros(n_i), np.zeros(n_o)
         self.c = {k: self.consts[sl] for k, sl in at_c.items()}
         self.i = {k: self.inp[sl] for k, sl in at_i.items()}
+        for key, shape in (("targets", (2, 3)), ("orient", (2, 3, 3)), ("hands_ref", (2, 3))):
+            self.i[key] = self.i[key].reshape(shape)  # (a view: shaped as what is copied in)
         self.ii = {k: sl.start for k, sl in at_i.items()}  # where each input and output starts
         for key in ("targets", "head", "joints", "orient", "closure"):  # (the stack's pack reads them so)
             if self.ii["has_" + key] != self.ii[key] - 1:

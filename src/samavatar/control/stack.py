@@ -289,13 +289,14 @@ class OnboardStack:
         assert f is not None
         x, i, ref = f.inp, f.ii, self.planner.ref
         base, f_t = self.base, self.model.tether_force_n
-        x[i["cancel"]] = x[i["cancel"] + 1] = 0.0
-        est = base.estimate
-        if base.mode == "whole-body" and est is not None and est.valid:  # (BaseController.thrust_n, attitude_rates)
-            if base.p.whole_body_cancels_lift:
-                lim = base.p.whole_body_max_force_n
-                f_t += min(max(est.lift_n - f_t, -lim), lim)
-            x[i["cancel"] : i["cancel"] + 2] = base._cancelled_torque(state)
+        if base.mode == "whole-body":  # (BaseController.thrust_n, attitude_rates; the others: zero)
+            est = base.estimate
+            x[i["cancel"]] = x[i["cancel"] + 1] = 0.0
+            if est is not None and est.valid:
+                if base.p.whole_body_cancels_lift:
+                    lim = base.p.whole_body_max_force_n
+                    f_t += min(max(est.lift_n - f_t, -lim), lim)
+                x[i["cancel"] : i["cancel"] + 2] = base._cancelled_torque(state)
         x[i["climb"]] = float(intent.climb_rate_m_s)
         x[i["yaw_rate"]] = float(intent.yaw_rate_rad_s)
         v = f.i
@@ -312,12 +313,15 @@ class OnboardStack:
             taken.append(a)
             if a is not None and a.shape == shape:
                 x[i[key] - 1] = 1.0  # (each has_ flag just before its field)
-                v[key][:] = a.reshape(-1)
+                v[key][...] = a
             else:
                 x[i[key] - 1] = 0.0
         self._fused_arrays = (taken[2], taken[3])  # the joint targets and orientations, for the planner's ref
         c = intent.hand_closure
-        a = None if c is None else np.asarray(c, dtype=float).reshape(-1)  # (HandCommand's: any two)
+        if c is None or (type(c) is np.ndarray and c.dtype is _F8 and c.shape == (2,)):
+            a = c
+        else:
+            a = np.asarray(c, dtype=float).reshape(-1)  # (HandCommand's: any two)
         if a is not None and a.shape == (2,):
             x[i["has_closure"]] = 1.0
             v["closure"][:] = a
@@ -325,7 +329,7 @@ class OnboardStack:
             x[i["has_closure"]] = 0.0
         x[i["z_ref"]] = ref.z_m
         x[i["psi_ref"]] = ref.psi_rad
-        v["hands_ref"][:] = ref.hand_targets_B.reshape(-1)
+        v["hands_ref"][...] = ref.hand_targets_B
         v["head_ref"][:] = ref.head_yaw_pitch_rad
         x[i["z0"]] = self.planner.z0
         q = v["q_arms"]
@@ -340,7 +344,8 @@ class OnboardStack:
         flown = self.observer._queue[0]
         x[i["has_flown"]] = 0.0 if flown is None else 1.0
         if flown is not None:
-            v["flown"][:] = flown
+            k = i["flown"]
+            x[k], x[k + 1], x[k + 2] = flown
         v["hand_torque"][:] = self.hand_forces.last_torque_B
         v["hand_force"][:] = self.hand_forces.last_force_W
         return True
