@@ -30,7 +30,7 @@ from samavatar.mass import MassModel
 from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT, POSES
 from samavatar.sim.simulator import Simulator
 from samavatar.tendons import tendon_pinv
-from tests.test_health import hostile_state
+from tests.test_health import good_state, hostile_state, maybe_float, started_stack, vec
 
 if not native.available(verbose=False):
     if os.environ.get("CI"):  # CI installs a compiler: C numerics that do not build are a failure there
@@ -373,6 +373,54 @@ def test_every_hand_over_between_the_c_stack_tick_and_the_reference_flies_the_sa
         assert 0.2 * len(flight) < at_wall < 1.8 * len(flight), at_wall  # (over both flights)
     clamped = a[:, -19:-17]  # (the extra columns: hold, bias, clamped (2), saturated, 6 + 3 + 3 + 2 + 2)
     assert clamped[300:330].all() and not clamped.all()  # the far palms were pulled back, the others not
+
+
+@st.composite
+def _live_intent(draw: st.DrawFn, t: float) -> OperatorIntent:
+    """An intent of time ``t`` whose every other field may be anything an operator station
+    might send: good values, NaN and infinities, wrong shapes, wrong types."""
+    targets = st.lists(maybe_float, min_size=6, max_size=6).map(lambda v: np.reshape(v, (2, 3)))
+    orient = st.sampled_from([np.tile(np.eye(3), (2, 1, 1)), np.full((2, 3, 3), math.nan), np.eye(3), "junk"])
+    return OperatorIntent(
+        t,
+        draw(maybe_float),
+        draw(maybe_float),
+        draw(st.one_of(st.none(), targets)),
+        draw(st.one_of(st.none(), vec(2))),  # type: ignore[arg-type]
+        draw(st.one_of(st.none(), vec(2))),  # type: ignore[arg-type]
+        draw(st.one_of(st.none(), vec(10))),  # type: ignore[arg-type]
+        draw(st.one_of(st.none(), orient)),
+    )
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_any_intent_flies_the_same_through_the_c_stack_tick_as_part_by_part(data: st.DataObject) -> None:
+    """Good states (the usual tick's), intents with any content: the C stack tick and the stack
+    part by part (the same C numerics, the Python between them) give the same commands, and
+    neither raises."""
+    stacks = [started_stack(), started_stack()]
+    stacks[1]._fused = None
+    for k in range(8):
+        t = 0.01 * (k + 1)
+        s = good_state(t)
+        s.w_B = s.w_B + 1e-4 * k  # (a gyro that reads the same for long is stuck)
+        it = data.draw(_live_intent(t))
+        cmds = [stack.tick(s, it) for stack in stacks]
+        rows = []
+        for cmd in cmds:
+            ap = cmd.autopilot
+            assert cmd.left_arm_motors_rad is not None and cmd.right_arm_motors_rad is not None
+            head = np.full(2, -9.0) if cmd.head_rad is None else cmd.head_rad
+            closure = np.full(2, -9.0) if cmd.hand_closure is None else cmd.hand_closure
+            lead = [ap.thrust_fraction, ap.roll, ap.pitch, ap.yaw_rate, float(ap.motors_off)]
+            rows.append(np.concatenate([lead, cmd.left_arm_motors_rad, cmd.right_arm_motors_rad, head, closure]))
+            assert np.isfinite(rows[-1]).all()
+        assert cmds[0].autopilot.horizontal_mode == cmds[1].autopilot.horizontal_mode
+        assert float((np.abs(rows[0] - rows[1]) / (1.0 + np.abs(rows[1]))).max()) < TOL
+    assert stacks[0].tick_errors == stacks[1].tick_errors
+    assert stacks[0].supervisor.mode == stacks[1].supervisor.mode
+    assert stacks[0].fused_ticks > 0  # (the first tick is the reference's; the good ones after it are C's)
 
 
 def test_without_a_compiler_the_stack_says_so_once_and_runs_the_reference(tmp_path: Path) -> None:
