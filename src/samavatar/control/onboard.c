@@ -1,8 +1,10 @@
-/* The onboard stack's numerics in C: the arm's CLIK and the whole-body mass properties.
+/* The onboard stack's numerics in C: the arm's CLIK, the whole-body mass properties, the
+ * attitude law, the hands' forces, the wrench observer, the health monitor's usual tick, and the
+ * stack's whole usual tick on top of them (sam_stack_tick, at the end).
  *
- * samavatar.control.native loads this file's library; the Python code in arm.py (ArmClik's
- * velocity) and mass.py (MassModel's frames and evaluate) is the readable reference, and
- * tests/test_onboard_native.py holds both equal. The maths follows the reference step by step
+ * samavatar.control.native loads this file's library; the Python code (arm.py's ArmClik.velocity,
+ * mass.py's MassModel, base.py, estimation.py, health.py, stack.py) is the readable reference,
+ * and tests/test_onboard_native.py holds both equal. The maths follows the reference step by step
  * (the same products, in the same order, no fused multiply-adds) on fixed-size arrays; where the
  * reference would take its rare SVD path (a closed-form solve that is singular, a task with
  * more rows than free joints) the function returns 1 and the caller runs the reference.
