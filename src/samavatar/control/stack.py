@@ -255,7 +255,8 @@ class OnboardStack:
         # the intent is fresh and keeps the supervisor flying (what _fresh_intent, intent_received
         # and update would find: they are left to run below, where they change nothing then)
         timeout = self.params.supervisor.watchdog_timeout_s
-        ti = intent.t_s if type(intent.t_s) is float else number(getattr(intent, "t_s", None))
+        raw = getattr(intent, "t_s", None)
+        ti = raw if type(raw) is float else number(raw)
         if ti is None or t - ti > timeout or ti > t + 0.05:
             return 1, None
         last = sup.last_intent_t
