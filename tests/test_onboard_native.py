@@ -393,6 +393,7 @@ def _live_intent(draw: st.DrawFn, t: float) -> OperatorIntent:
     )
 
 
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")  # (the planner's numpy on 1e300 palms)
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.data())
 def test_any_intent_flies_the_same_through_the_c_stack_tick_as_part_by_part(data: st.DataObject) -> None:
