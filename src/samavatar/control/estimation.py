@@ -581,17 +581,18 @@ class HandForceEstimator:
 
     def _take_native(self) -> None:
         """The estimate from the C update that just ran (its out and the filter's state)."""
-        est, o, st = self.estimate, self._native.up_out, self._fs
+        est, nat, st = self.estimate, self._native, self._fs
+        o = nat.up_out
         read = st[6:8].tolist()
         if read == [1.0, 1.0]:  # both read this time (the usual case)
-            est.force_B[:] = o[0:6].reshape(2, 3)
-            est.force_W[:] = o[6:12].reshape(2, 3)
+            est.force_B[:] = nat.force_B
+            est.force_W[:] = nat.force_W
         else:
             for side in range(2):
                 if read[side] != 0.0:  # read this time (the other keeps its last force)
-                    est.force_B[side] = o[3 * side : 3 * side + 3]
-                    est.force_W[side] = o[6 + 3 * side : 9 + 3 * side]
-        est.palm_B[:] = o[12:18].reshape(2, 3)
-        est.valid[:] = o[18:20] != 0.0
+                    est.force_B[side] = nat.force_B[side]
+                    est.force_W[side] = nat.force_W[side]
+        est.palm_B[:] = nat.palm_B
+        est.valid[:] = nat.valid  # (0.0 or 1.0)
         self.last_torque_B = o[22:25].copy()
         self.last_force_W = o[25:28].copy()

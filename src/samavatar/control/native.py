@@ -494,6 +494,9 @@ class NativeHands:
         self.up_st = np.zeros(8)
         self.R, self.q_lb, self.q_m = self.up_in[0:9], self.up_in[9:21], self.up_in[21:33]
         self.closure = self.up_in[33:35]
+        o = self.up_out  # its fields, shaped as the estimate's
+        self.force_B, self.force_W, self.palm_B = o[0:6].reshape(2, 3), o[6:12].reshape(2, 3), o[12:18].reshape(2, 3)
+        self.valid = o[18:20]
         self._up_fn = ctypes.CDLL(lib._name).sam_hands_update
         self._up_args = (P(self._h.ptr), *(P(_addr(a)) for a in (self.up_in, self.up_st, self.up_out)))
 

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from functools import partial
 from typing import Any
 
 import numpy as np
@@ -99,7 +98,7 @@ class OnboardStack:
         self._stale_run = 0
         self._stale_t: float | None = None
         self._last_health: Health | None = None
-        self._health_later: Any = None  # what builds last_health when it is read (the C tick's)
+        self._health_later: Any = None  # what last_health is built from when it is read (the C tick's)
         self.reactions: dict[str, str] = {}  # active fault code -> what the stack does about it
         # the thrust that holds the robot still in the controller's model, and the mean of what
         # the altitude loop added to it lately (the model's error, learned slowly)
@@ -121,8 +120,8 @@ class OnboardStack:
     @property
     def last_health(self) -> Health | None:
         """The health monitor's finding of the last tick (after a C stack tick, built when read)."""
-        if self._health_later is not None:
-            self._last_health, self._health_later = self._health_later(), None
+        if self._health_later is not None:  # (what the C health tick found, kept)
+            self._last_health, self._health_later = self.health._c_health(self._health_later), None
         return self._last_health
 
     @last_health.setter
@@ -362,7 +361,7 @@ class OnboardStack:
         o = f.out.copy()  # the arrays below are views of this copy: new each tick, as the reference's
         v, i = o.tolist(), f.oi
         t = taken[1]
-        self._last_health, self._health_later = None, partial(self.health._c_health, taken)
+        self._last_health, self._health_later = None, taken
         self._last_t = t
         self._stale_run = 0
         self._stale_t = None
