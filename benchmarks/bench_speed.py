@@ -17,7 +17,8 @@
   and teleoperation (both palms moving: the CLIK at work): median and p99 (targets 50 us and
   150 us), the usual tick as one call into C (sam_stack_tick), beside it part by part in C
   (``_parts``) and in numpy (``_reference``), with a bare physics step of the same minutes;
-- a sweep of ``--flights`` short validation flights on 2 workers against 1 (target at least 1.8x).
+- a sweep of ``--flights`` short validation flights on 2 workers against 1 (target at least 1.8x),
+  ``--sweep-pairs`` times, each pair one after the other; the median pair's ratio.
 
 One core for the single-run figures; medians of 3 where cheap. On a 2-core machine the sweep's
 2-worker figure has no core to spare for anything else.
@@ -113,6 +114,7 @@ def _tick_times(flight: Recorded, native: bool, whole: bool = True) -> list[floa
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--flights", type=int, default=20, help="flights in the sweep")
+    ap.add_argument("--sweep-pairs", type=int, default=3, help="sweeps on 1 and then 2 workers (the median pair)")
     ap.add_argument("--engine", choices=["local", "ray"], default="local", help="the sweep's engine")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
@@ -241,17 +243,21 @@ def main() -> None:
             out[f"onboard_tick_{name}{label}_us_p99"] = round(float(np.percentile(us, 99)), 1)
         out[f"onboard_tick_{name}_bare_step_us"] = round(float(np.median(bare_us)), 1)  # this VM's speed then
 
-    # 5. a sweep of short flights on 1 and 2 workers
+    # 5. a sweep of short flights on 1 and 2 workers, in pairs one after the other (this VM's speed
+    # moves within minutes: each pair's ratio is taken in the same minute), the median pair
     flights = [Flight("dji", s, 0.05, world) for s in range(args.flights)]
-    walls = {}
-    for jobs in (1, 2):
-        t0 = time.perf_counter()
-        run_many(fly, flights, jobs=jobs, engine=args.engine)  # type: ignore[arg-type]
-        walls[jobs] = time.perf_counter() - t0
+    walls: dict[int, list[float]] = {1: [], 2: []}
+    for _ in range(args.sweep_pairs):
+        for jobs in (1, 2):
+            t0 = time.perf_counter()
+            run_many(fly, flights, jobs=jobs, engine=args.engine)  # type: ignore[arg-type]
+            walls[jobs].append(time.perf_counter() - t0)
+    ratios = np.array(walls[1]) / np.array(walls[2])
     out["sweep_engine"] = args.engine
-    out["sweep_1_worker_s"] = round(walls[1], 1)
-    out["sweep_2_workers_s"] = round(walls[2], 1)
-    out["sweep_speedup_2_over_1"] = round(walls[1] / walls[2], 2)
+    out["sweep_1_worker_s"] = [round(w, 1) for w in walls[1]]
+    out["sweep_2_workers_s"] = [round(w, 1) for w in walls[2]]
+    out["sweep_speedup_2_over_1"] = round(float(np.median(ratios)), 2)
+    out["sweep_speedup_pairs"] = [round(float(r), 2) for r in ratios]
     if args.json:
         print(json.dumps(out))
     else:
