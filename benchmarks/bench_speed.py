@@ -97,9 +97,7 @@ def _tick_times(flight: Recorded, native: bool, whole: bool = True) -> list[floa
     from samavatar.control.stack import OnboardStack
 
     model, rec, _ = flight
-    stack = OnboardStack(model, "proposed", arm_task="pose", native=native)
-    if not whole:
-        stack._fused = None
+    stack = OnboardStack(model, "proposed", arm_task="pose", native=native, one_call=whole)
     stack.start(rec[0][0])
     times = []
     for st, intent in rec:

@@ -32,8 +32,8 @@ def good_state(t: float = 0.0, z: float = 1.5) -> RobotState:
     return s
 
 
-def started_stack() -> OnboardStack:
-    stack = OnboardStack(ControllerModel.nominal(DEFAULT_ROBOT, F_T))
+def started_stack(one_call: bool = True) -> OnboardStack:
+    stack = OnboardStack(ControllerModel.nominal(DEFAULT_ROBOT, F_T), one_call=one_call)
     stack.start(good_state())
     return stack
 
@@ -264,8 +264,7 @@ def test_a_jammed_counterweight_is_named_one_that_sticks_then_breaks_away_is_not
 
 
 def test_an_exception_in_a_tick_becomes_hold_then_estop(monkeypatch: pytest.MonkeyPatch) -> None:
-    stack = started_stack()
-    stack._fused = None  # the planner in Python (the C stack tick has its own: below)
+    stack = started_stack(one_call=False)  # the planner in Python (the C stack tick has its own: below)
     stack.tick(good_state(0.01), OperatorIntent(0.01))
     assert stack.supervisor.mode == "flying"
 

@@ -400,8 +400,8 @@ def test_any_intent_flies_the_same_through_the_c_stack_tick_as_part_by_part(data
     """Good states (the usual tick's), intents with any content: the C stack tick and the stack
     part by part (the same C numerics, the Python between them) give the same commands, and
     neither raises."""
-    stacks = [started_stack(), started_stack()]
-    stacks[1]._fused = None
+    stacks = [started_stack(), started_stack(one_call=False)]
+    assert stacks[0]._fused is not None and stacks[1]._fused is None
     for k in range(8):
         t = 0.01 * (k + 1)
         s = good_state(t)
@@ -583,7 +583,8 @@ def _recorded_monitor_inputs(ticks: int) -> list[tuple[RobotState, np.ndarray, n
     from samavatar.sim.realism import load_world
 
     sim = Simulator("rig", seed=0, spec=load_world("paper-rig"))
-    stack = OnboardStack(ControllerModel.nominal(sim.cad, sim.cad_tether_force_n), "proposed")
+    # every tick through health.check (the stack's C tick calls C's directly)
+    stack = OnboardStack(ControllerModel.nominal(sim.cad, sim.cad_tether_force_n), "proposed", one_call=False)
     rec: list[tuple[RobotState, np.ndarray, np.ndarray, float]] = []
     check = stack.health.check
 
@@ -592,7 +593,6 @@ def _recorded_monitor_inputs(ticks: int) -> list[tuple[RobotState, np.ndarray, n
         return check(state, refs, closure)
 
     stack.health.check = spy  # type: ignore[method-assign]
-    stack._fused = None  # every tick through health.check (the stack's C tick calls C's directly)
     st_ = sim.state()
     stack.start(st_)
     seq = Sequence(0.25)

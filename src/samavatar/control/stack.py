@@ -57,9 +57,12 @@ class OnboardStack:
         params: ControlParams = DEFAULT_CONTROL,
         arm_task: ArmTask = "position",
         native: bool | None = None,
+        one_call: bool = True,
     ) -> None:
         """``native``: the numerics in C (samavatar.control.native) where they build (None),
-        always (True: an error where they do not) or never (False: the numpy reference)."""
+        always (True: an error where they do not) or never (False: the numpy reference).
+        ``one_call``: with them, the usual tick as one call into C (sam_stack_tick); False: part
+        by part, each C part called from the Python reference."""
         robot = model.robot
         self.params = params
         self.dt = 1.0 / params.supervisor.control_rate_hz
@@ -113,7 +116,7 @@ class OnboardStack:
         self._tether_lp: float | None = None
         self.mounts = [mount_transform(robot.left_arm_mount), mount_transform(robot.right_arm_mount)]
         self._mounts_inv = [np.linalg.inv(T) for T in self.mounts]
-        self._fused = _native_stack(self)  # the usual tick in one C call (None: part by part)
+        self._fused = _native_stack(self) if one_call else None  # the usual tick in one C call (None: part by part)
         self._fused_arrays: tuple[Array | None, Array | None] = (None, None)
         self.fused_ticks = 0  # ticks that ran whole in that call
 
