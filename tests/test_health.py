@@ -308,6 +308,31 @@ def test_an_exception_in_the_c_stack_ticks_glue_becomes_hold_and_flies_on(monkey
     assert_safe(cmd)
 
 
+@pytest.mark.parametrize("one_call", [True, False])
+def test_intents_from_before_a_lost_link_never_keep_the_robot_flying(one_call: bool) -> None:
+    """After a lost link, intents stamped before it (late, reordered) are stale for good even
+    when young enough for the watchdog: once the last good one is older than the timeout, the
+    robot holds, through the C stack tick as part by part."""
+    stack = started_stack(one_call=one_call)
+    modes = []
+    for k in range(1, 80):
+        t = 0.01 * k
+        s = good_state(t)
+        s.w_B = s.w_B + 1e-4 * k  # (a gyro that reads the same for long is stuck)
+        if k == 10:
+            stack.supervisor.link_lost(t)
+        # up to the loss and once after it, fresh intents; then ones from just before the loss
+        it = OperatorIntent(t if k <= 11 else 0.095)
+        stack.tick(s, it)
+        modes.append(stack.supervisor.mode)
+    timeout = DEFAULT_CONTROL.supervisor.watchdog_timeout_s
+    assert modes[10] == "flying" and modes[-1] == "hold"  # back after the link, held by the watchdog
+    first_hold = 11 + modes[11:].index("hold")
+    assert abs(0.01 * (first_hold + 1) - (0.11 + timeout)) < 0.015
+    if one_call:
+        assert stack.fused_ticks > 20
+
+
 def test_stale_intents_are_dropped_and_named() -> None:
     stack = started_stack()
     for i in range(1, 6):

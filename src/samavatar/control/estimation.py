@@ -563,7 +563,7 @@ class HandForceEstimator:
         arrays = (R_WB, q_lb, q_motors) if closure is None else (R_WB, q_lb, q_motors, closure)
         if not all(type(a) is np.ndarray for a in arrays):
             return False
-        if R_WB.shape != (3, 3) or q_lb.shape != (12,) or q_motors.shape[0] < 12:
+        if R_WB.shape != (3, 3) or q_lb.shape != (12,) or q_motors.ndim != 1 or q_motors.shape[0] < 12:
             return False
         nat.R[:] = R_WB.reshape(9)
         nat.q_lb[:] = q_lb

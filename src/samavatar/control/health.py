@@ -793,8 +793,7 @@ def _state_from(a: Array, t_s: float, tension: float, **rest: Any) -> RobotState
     return RobotState(t_s, a[p], a[v], a[q], a[e], a[w], a[j], a[dj], a[m], a[c], tension, **rest)
 
 
-_SAFE_SLICES = tuple(SAFE_AT[name] for name in ("p_W", "v_W", "quat_WB", "euler_rad", "w_B"))
-_SAFE_SLICES += tuple(SAFE_AT[name] for name in ("q_lb", "dq_lb", "q_motors_rad", "hand_closure"))
+_SAFE_SLICES = tuple(SAFE_AT.values())  # (SAFE lists RobotState's arrays in its own order)
 
 
 # the runs C keeps: its state's field, the monitor's _Run

@@ -86,17 +86,18 @@ SAFE = (
     ("hand_closure", 2),
 )
 SAFE_AT, SAFE_SIZE = field_slices(SAFE)
-# the state's arrays the C tick takes (attribute, input field, shape; "" the motor references)
+# the state's arrays the C tick takes (attribute, input field of HEALTH_IN, whose size is the
+# array's; "": the motor references)
 STATE_ARRAYS = (
-    ("p_W", "p", (3,)),
-    ("quat_WB", "quat", (4,)),
-    ("v_W", "v", (3,)),
-    ("w_B", "w", (3,)),
-    ("q_lb", "q", (12,)),
-    ("dq_lb", "dq", (12,)),
-    ("q_motors_rad", "qm", (14,)),
-    ("hand_closure", "closure", (2,)),
-    ("", "refs", (12,)),
+    ("p_W", "p"),
+    ("quat_WB", "quat"),
+    ("v_W", "v"),
+    ("w_B", "w"),
+    ("q_lb", "q"),
+    ("dq_lb", "dq"),
+    ("q_motors_rad", "qm"),
+    ("hand_closure", "closure"),
+    ("", "refs"),
 )
 HEALTH_IN = (
     ("t", 1),
@@ -574,7 +575,7 @@ class NativeHealth:
         self.zh = np.zeros((ZH_CAP, 4))
         self.views = {name: self.inp[sl] for name, sl in self.at_in.items()}
         # the state's arrays (attribute, input view, shape; "" for the motor references)
-        self.arrays = tuple((attr, self.views[key], shape) for attr, key, shape in STATE_ARRAYS)
+        self.arrays = tuple((attr, self.views[key], self.views[key].shape) for attr, key in STATE_ARRAYS)
         if self.at_out["safe"].start != 0:
             raise ValueError("the safe state must lead the health output (health._state_from reads it so)")
         self.o_tension, self.o_tether_n = self.at_out["tension"].start, self.at_out["tether_n"].start

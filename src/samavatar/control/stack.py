@@ -254,17 +254,11 @@ class OnboardStack:
         t = getattr(state, "t_s", None)
         if not isinstance(t, float) or t < self._tether_ff_until:
             return 1, None
-        # the intent is fresh and keeps the supervisor flying (what _fresh_intent, intent_received
-        # and update would find: they are left to run below, where they change nothing then)
-        timeout = self.params.supervisor.watchdog_timeout_s
-        raw = getattr(intent, "t_s", None)
-        ti = raw if type(raw) is float else number(raw)
-        if ti is None or t - ti > timeout or ti > t + 0.05:
-            return 1, None
-        last = sup.last_intent_t
-        if (sup.stale_before is None or ti > sup.stale_before) and (last is None or ti > last):
-            last = ti
-        if last is None or t - last > timeout:
+        # a fresh intent (what _fresh_intent would find): flying, the supervisor's last intent is
+        # then at least as young (it flew on one after any lost link or reset), so its watchdog
+        # keeps it flying; intent_received runs below, where it changes nothing else
+        ti = self._intent_time(intent, t)
+        if ti is None:
             return 1, None
         health, base = self.health, self.base
         health.z_ref = self.planner.ref.z_m
@@ -502,11 +496,21 @@ class OnboardStack:
         ap = AutopilotCommand(self._hold_thrust, 0.0, 0.0, 0.0, "angle")
         return Command(ap, self._last_motors[:6].copy(), self._last_motors[6:].copy(), None, self._last_closure.copy())
 
+    def _intent_time(self, intent: OperatorIntent, t: float) -> float | None:
+        """The intent's time if it is fresh at ``t`` (not older than the watchdog's timeout, not
+        from the future), else None."""
+        raw = getattr(intent, "t_s", None)
+        ti = raw if type(raw) is float else number(raw)
+        if ti is None or t - ti > self.params.supervisor.watchdog_timeout_s or ti > t + 0.05:
+            return None
+        return ti
+
     def _fresh_intent(self, intent: OperatorIntent | None, t: float, h: Health) -> OperatorIntent | None:
         if intent is None:
             return None
-        ti = number(getattr(intent, "t_s", None))
-        if ti is None or t - ti > self.params.supervisor.watchdog_timeout_s or ti > t + 0.05:
+        ti = self._intent_time(intent, t)
+        if ti is None:
+            ti = number(getattr(intent, "t_s", None))
             if ti != self._stale_t:  # a message that arrived stale (not the last one, ageing: the watchdog's)
                 self._stale_t = ti
                 self.stale_intents += 1
