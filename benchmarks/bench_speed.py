@@ -5,11 +5,11 @@
 - closed loop of the rig (1 ms physics, the 100 Hz hold controller) against the bare mj_step of
   the same scene (target: at most 1.25x), with the native inner loops and with the Python
   reference;
-- one fast validation flight (the onboard stack on, paper-rig world): real-time factor (target
-  at least 50x);
+- one fast validation flight (the onboard stack on, paper-rig world, the rig's own physics step:
+  2 ms, samavatar.sim.simulator.SCENE_STEP_S): real-time factor (target at least 50x);
 - one task run (power, the scripted operator): real-time factor (target at least 20x);
 - the physics step where a validation flight rests (on the rig's upper stop, arms out) against
-  the bare hover step;
+  the bare hover step of the same model (``rig_step_ms``);
 - where the closed loop's time goes per control period (controller, command, the physics call
   against 10 bare steps of the same state, the sensors' read, the log row);
 - the onboard tick (health, supervisor, planner, base, both arms on the pose task, head, hands,
@@ -212,8 +212,9 @@ def main() -> None:
     # is not timed): the validation sequence (joint targets) and teleoperation (both palms moving
     # on the pose task: the CLIK runs); the numerics in C and, beside them, the numpy reference
     # 2b. the physics step where a validation flight spends its record: resting on the rig's upper
-    # stop (the disc on the ring's faces, mjcf._ring), arms out, against the bare hover step; each
-    # round runs 300 steps from the flight's last state, beside 300 bare ones
+    # stop (the disc on the ring's faces, mjcf._ring), arms out, against the bare hover step of the
+    # same model (the rig's own step: SCENE_STEP_S); each round runs 300 steps from the flight's
+    # last state, beside 300 from the hover keyframe
     validation = _validation_flight(world)
     end = validation[2]
     spare = mujoco.MjData(end.model)
@@ -223,7 +224,11 @@ def main() -> None:
         t0 = time.perf_counter()
         mujoco.mj_step(end.model, spare, nstep=300)
         on_stop.append((time.perf_counter() - t0) / 300.0)
-        hover.append(bare_step())
+        mujoco.mj_resetDataKeyframe(end.model, spare, 0)
+        t0 = time.perf_counter()
+        mujoco.mj_step(end.model, spare, nstep=300)
+        hover.append((time.perf_counter() - t0) / 300.0)
+    out["rig_step_ms"] = round(1e3 * float(end.model.opt.timestep), 3)
     out["step_on_stop_us"] = round(1e6 * float(np.median(on_stop)), 1)
     out["step_on_stop_over_bare"] = round(float(np.median(np.array(on_stop) / np.array(hover))), 2)
 

@@ -6,7 +6,7 @@ Flies the fast validation sequence (paper-rig world) for each controller and see
 (at 2 ms the 200 Hz motor bus ticks on its own clock: 0, 6, 10, 16, 20 ms) and prints, per
 controller, each RMS figure's mean at both steps, its paired change seed for seed (in % and in
 units of the seed-to-seed spread), and the flights' wall time. The evidence for choosing a scene's
-step (issue 16, item 3); it changes no default.
+step (issue 16, item 3; samavatar.sim.simulator.SCENE_STEP_S says what it chose and why).
 """
 
 from __future__ import annotations

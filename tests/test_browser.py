@@ -469,8 +469,18 @@ def test_a_pressed_hand_shows_its_force_and_pulses_the_headsets_controller(serve
 
     from PIL import Image
 
-    # what the operator sees: the track's pixels are blue (#3b9be0) up to the force's share of 30 N
-    img = np.asarray(Image.open(io.BytesIO(page.locator("#f-r").locator("..").screenshot())).convert("RGB"), float)
+    # what the operator sees: the track's pixels are blue (#3b9be0) up to the force's share of 30 N;
+    # the page redraws with each telemetry message, so the figure is read on both sides of the
+    # screenshot and a pair that moved in between is taken again (once, on two busy cores, a
+    # screenshot showed no bar at all beside a figure of 12.2 N read before it)
+    for _ in range(10):
+        before = page.inner_text("#t-force-r")
+        png = page.locator("#f-r").locator("..").screenshot()
+        if page.inner_text("#t-force-r") == before and before.endswith(" N"):
+            break
+    shown = float(before.split()[0])
+    assert shown == pytest.approx(12.0, abs=2.0)
+    img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), float)
     blue_cols = ((img[..., 2] > 180) & (img[..., 0] < 110)).any(axis=0)
     assert blue_cols.mean() == pytest.approx(shown / 30.0, abs=0.06)
     # the headset: the right controller pulses with the force, capped; the left one does not

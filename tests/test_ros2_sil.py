@@ -327,7 +327,8 @@ def test_onboard_flies_the_sim_over_ros2_like_in_process_and_each_side_survives_
         procs.append(a)
         flight = a.json()
         assert flight["mode"] == "flying" and flight["link_losses"] == 0, a.err()
-        assert 1400 <= int(str(flight["ticks"])) <= 1475, flight  # a late tick answers the newest period
+        n = round((settle_s(0.25) + Sequence(0.25).duration_s) / 0.01)  # the fast flight's 100 Hz periods
+        assert n - 75 <= int(str(flight["ticks"])) <= n, flight  # a late tick answers the newest period
         sim.wait_for(r"autopilot failsafe \(no control authority\)")
         # 2. an onboard side killed mid-flight: the simulated autopilot's own failsafe
         b = Proc(["ros2", "onboard", *link, "--sequence", "hold", "--duration", "30"], tmp_path, "onboard_b")

@@ -82,34 +82,42 @@ def test_control_period_is_a_whole_number_of_steps() -> None:
 
 
 def test_each_scene_steps_at_the_step_chosen_for_it() -> None:
-    """Every scene at 1 ms (samavatar.sim.simulator.SCENE_STEP_S gives the evidence; the guard
-    of the rig's choice is the test below); an explicit SimParams wins."""
+    """The rig at 2 ms, the rig with a task's props, crane and free at 1 ms
+    (samavatar.sim.simulator.SCENE_STEP_S gives the evidence; the tests below keep a sample of
+    it); an explicit SimParams wins."""
     from dataclasses import replace
 
     from samavatar.sim.simulator import physics_step_s
     from samavatar.tasks.scenes import build
 
-    assert Simulator("rig").dt == Simulator("crane").dt == Simulator("free").dt == 0.001
+    assert Simulator("rig").dt == 0.002
+    assert Simulator("crane").dt == Simulator("free").dt == 0.001
     layout = build("power", 0)
     assert physics_step_s("rig", layout.props_xml, layout.extra_xml) == 0.001
+    assert Simulator("rig", sim=DEFAULT_SIM).dt == 0.001
     assert Simulator("rig", sim=replace(DEFAULT_SIM, physics_dt_s=0.002)).dt == 0.002
 
 
-def test_the_rig_keeps_1_ms_its_climb_to_the_stop_changes_at_2_ms() -> None:
-    """The guard of the rig's 1 ms step: validate --fast's first proposed flight climbs to the rig's
-    padded upper stop more slowly at 2 ms (the calibrated rope's 4 ms time constant is MuJoCo's floor
-    there: SCENE_STEP_S) and hits it inside the record (the rope force jumps by ~50 N, the
-    counterweight's peak acceleration passes the paper's 0.7 m/s^2), while at 1 ms it stays under
-    the bound. The day a 2 ms step flies this flight as 1 ms does, this test fails and the rig may
-    take 2 ms."""
+# flights of the fast sequence (flight_seeds(0, mode, 30)[i]) that recorded the climb's arrival at
+# the rig's upper stop (|a_c| 1.1-1.7 m/s^2) while the fast settle was 4 s: at 1 ms proposed 7 and 23,
+# whole-body 11; at 2 ms proposed 0, 7 and 23, whole-body 27
+ARRIVALS = (("proposed", 0), ("proposed", 7), ("proposed", 23), ("whole-body", 11), ("whole-body", 27))
+
+
+@pytest.mark.parametrize("dt", [0.001, 0.002])
+def test_the_fast_settle_keeps_the_climb_to_the_stop_out_of_the_record(dt: float) -> None:
+    """The guard of the fast settle (SETTLE_FAST_S) at both steps: a climb may turn back short of
+    the rig's upper stop and reach it seconds later, and which flights do so flips with the step
+    or the rope's figures (SCENE_STEP_S). Each flight that once let that arrival into its record
+    now settles first: |a_c| at most 0.42 m/s^2, under the paper's 0.7. With a 4 s settle three of
+    them fail at either step (1.09-1.74)."""
     from samavatar.experiments.validation import Flight, flight_seeds, fly
     from samavatar.sim.realism import load_world
 
     world = load_world("paper-rig")
-    seed = flight_seeds(0, "proposed", 2)[0]
-    a, b = (fly(Flight("proposed", seed, 0.25, world, physics_dt_s=dt)) for dt in (0.001, 0.002))
-    assert a["max_counterweight_accel_m_s2"] < 0.7 < b["max_counterweight_accel_m_s2"]
-    assert b["theta_deg"] == pytest.approx(a["theta_deg"], rel=0.05)  # the RMS figures still agree
+    for mode, i in ARRIVALS:
+        r = fly(Flight(mode, flight_seeds(0, mode, 30)[i], 0.25, world, physics_dt_s=dt))
+        assert r["max_counterweight_accel_m_s2"] < 0.7, (mode, i, dt, r["max_counterweight_accel_m_s2"])
 
 
 def test_bad_commands_are_rejected_and_the_run_goes_on() -> None:

@@ -218,7 +218,7 @@ class _Viewer(SceneSink):
 def test_a_live_view_follows_a_validation_flight() -> None:
     """`validate --foxglove`: the flight's every tick (settle and record) reaches the live view,
     and the flight's figures are those of the same flight without one."""
-    from samavatar.experiments.validation import Sequence, rms_metrics, run_controller
+    from samavatar.experiments.validation import Sequence, rms_metrics, run_controller, settle_s
 
     world = load_world("paper-rig")
     viewer = _Viewer()
@@ -226,7 +226,7 @@ def test_a_live_view_follows_a_validation_flight() -> None:
     log, _, ref = run_controller("dji", seq, seed=1, world=world, live=viewer)
     plain, _, _ = run_controller("dji", seq, seed=1, world=world)
     assert viewer.events == ["validation flight: dji, seed 1"]
-    assert len(viewer.rows) == round((4.0 + seq.duration_s) / 0.01)  # the fast settle, then the record
+    assert len(viewer.rows) == round((settle_s(seq.time_scale) + seq.duration_s) / 0.01)  # the settle, then the record
     assert rms_metrics(log, ref) == rms_metrics(plain, ref)
 
 

@@ -61,8 +61,11 @@ MOVE_S, HOLD_S, LEAD_S = 5.0, 3.0, 3.0
 RIGHT_LAG_S = 1.5  # the right arm runs this much behind the left: c_y swings during each move
 SETTLE_S = 8.0  # each flight settles at home for this long before the record starts: a mismatched
 # compensation floats the robot onto the rig's upper stop within ~4-5 s, and that arrival is no part of the test
-SETTLE_FAST_S = 4.0  # the fast mode's settle (the tests'): in paper-rig the robot is on the stop 1.5 s after
-# the start (z traced every 0.5 s, 2 seeds, dji and proposed) and the arrival's pitch bump is over by 4 s
+SETTLE_FAST_S = 8.0  # the fast mode's settle (the tests'): the same. A 4 s settle (its first evidence: 2 seeds
+# on the stop 1.5 s after the start) let 3 of 90 fast flights (flight_seeds(0, mode, 30) of each controller)
+# record the arrival: a climb that turns back short of the stop and reaches it 4.4 s in, |a_c| 1.1-1.7
+# m/s^2 against the paper's 0.7 (at a 1 ms step: proposed 7 and 23, whole-body 11; at 2 ms: proposed
+# 0, 7, 23, whole-body 27); with 8 s none of the 90 at either step (peaks at most 0.59)
 
 
 def settle_s(time_scale: float) -> float:
@@ -175,7 +178,7 @@ class Flight:
     com_scale: float = 1.0  # model-error sweep: its c(q)
     log_path: Path | None = None
     keep_log: bool = False
-    # the simulator's step [s]; None: the rig's (samavatar.sim.simulator.SCENE_STEP_S: 1 ms, and
+    # the simulator's step [s]; None: the rig's (samavatar.sim.simulator.SCENE_STEP_S: 2 ms, and
     # why; benchmarks/bench_step.py compares 1 and 2 ms)
     physics_dt_s: float | None = None
 

@@ -170,21 +170,24 @@ class Truth:
 
 
 # The physics step each scene is simulated at, chosen from evidence (issue 16, item 3).
-# - rig: 1 ms. At 2 ms the validation's RMS figures hold (benchmarks/bench_step.py: seeds 0-4,
-#   three controllers, every figure within 0.2 % seed for seed, whole-body p_y 1 %), but the climb
-#   to the rig's padded upper stop does not: in one of validate --fast's six flights (proposed, its
-#   first seed) the robot is 3 cm lower when the record starts (1.552 m against 1.584 m at 1 ms, 5-8 cm
-#   with 1-2 s less settling), reaches the stop 0.4 s into the record, the rope force jumps
-#   160 -> 214 N and the counterweight's peak acceleration is 1.63 m/s^2 (1 ms: 0.26, the paper's
-#   bound 0.7); tests/test_sim_scenes.py keeps that flight as the guard. The cause is the rope: the
-#   paper-rig world's calibrated rope time constant (4 ms) is MuJoCo's floor for a 2 ms step (twice
-#   the step), where the rope acts softer; the same flight at 1 ms with an 8 ms rope gives what 2 ms
-#   gives (peak 1.64 m/s^2, theta 1.4168 deg against 1.4167), and with it the guide's stiction
-#   (2 N) holds the climb a while. A 2 ms step needs a rope model that holds at 2 ms first.
+# - rig: 2 ms. The validation's 30 flights (samavatar validate: 10 per controller, the full
+#   sequence) at 1 and 2 ms: every mean of the table within 0.3 %, every spread within 2 % (dji
+#   theta 1.9164 +-0.1356 against 1.9166 +-0.1357 deg, proposed 1.2122 +-0.1007 against 1.2122
+#   +-0.1005, whole-body 0.3653 against 0.3663; p_z the same to 0.1 mm), max |a_c| 0.640 / 0.530 /
+#   0.537 against 0.623 / 0.524 / 0.583 m/s^2 (all 60 flights under the paper's 0.7). The fast
+#   sequence: 90 flights at each step (30 per controller), the RMS means within 0.1 %
+#   (benchmarks/bench_step.py; tests/test_sim_scenes.py keeps a sample).
+#   The calibrated rope's 4 ms time constant is MuJoCo's floor at 2 ms (twice the step), where its
+#   damping takes the rope's stretch rate out in one step (B dt = 1; 0.5 at 1 ms). That picks,
+#   flight by flight, whether a climb rests on the rig's upper stop at once or turns back and
+#   reaches it seconds later, and so do an 8 ms rope at 1 ms or other rope figures (validate
+#   --fast's first proposed flight flips with each): the arrival was in the record of 2-3 % of
+#   fast flights at either step while the fast settle was 4 s
+#   (experiments.validation.SETTLE_FAST_S, now 8 s as the full mode's).
 # - the rig with a task's props, crane, free: 1 ms. The tasks' grasps and pushes are contact
 #   throughout and their outcomes change seed by seed at 2 ms; crane and free have no evidence
 #   gathered at 2 ms.
-SCENE_STEP_S: dict[str, float] = {"rig": 0.001, "crane": 0.001, "free": 0.001}
+SCENE_STEP_S: dict[str, float] = {"rig": 0.002, "crane": 0.001, "free": 0.001}
 
 
 def physics_step_s(scene: str, props_xml: str = "", extra_xml: str = "") -> float:
