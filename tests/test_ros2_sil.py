@@ -360,9 +360,9 @@ def test_onboard_flies_the_sim_over_ros2_like_in_process_and_each_side_survives_
     ref_log, _, ref = run_controller("proposed", seq, seed=0, world=world)
     sil, inproc = rms_metrics(log, ref), rms_metrics(ref_log, ref)
     assert log.t_s.size == ref_log.t_s.size
-    # the run-to-run family: seeds 1-7 in process beside seed 0 (py 4.4-12.5 mm, theta 0.74-1.43 deg
+    # the run-to-run family: seeds 1-7 in process beside seed 0 (py 6.9-12.4 mm, theta 0.73-1.62 deg
     # over seeds 0-9); three seeds were too few to bound a flight that is another one (CI saw py
-    # 5.1 mm over the link against seeds 0-2 at 5.6-9.8 mm)
+    # 5.1 mm over the link against seeds 0-2 at 5.6-9.8 mm, at a 1 ms step and a 4 s settle)
     others = [rms_metrics(*run_controller("proposed", seq, seed=s, world=world)[::2]) for s in range(1, 8)]
     # A loaded machine delivers a sample late now and then: the stack holds on a stale pose (or on
     # the rope's jolt after a late period) for a tick and flies on. Each stale-pose episode takes
@@ -376,7 +376,7 @@ def test_onboard_flies_the_sim_over_ros2_like_in_process_and_each_side_survives_
         # the same seed over the link: 0.04 % apart on an idle machine; a loaded one answers a period
         # late now and then, which makes it another flight: then one of the seeds' family, inside
         # their range widened by half of it on each side (the paper's baseline flown instead lands
-        # outside: theta 2.17 deg against a band of 0.43-1.69, pz 82.5 mm against 83.3-84.1)
+        # outside on p_z: 83.0 mm against a band of 83.3-84.2)
         family = [m[k] for m in [inproc, *others]]
         lo, hi = min(family), max(family)
         near_seed = abs(sil[k] - inproc[k]) <= 0.10 * inproc[k]
