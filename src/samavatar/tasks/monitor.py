@@ -58,6 +58,8 @@ class TaskMonitor:
             bodies = {m.body(f"{s}_link5").id} | {m.body(f"{s}_{f}_{k}").id for f in FINGERS for k in (1, 2)}
             self.side_geoms.append({g for g in range(m.ngeom) if m.geom_bodyid[g] in bodies})
         self.hand_geoms = self.side_geoms[0] | self.side_geoms[1]
+        self._is_hand = np.zeros(m.ngeom, dtype=bool)  # the same set, indexed by geom
+        self._is_hand[list(self.hand_geoms)] = True
         self._hold_sites = {
             role: [k for k in range(m.nsite) if m.site(k).name.startswith(f"{name}_grip")]
             for role, name in layout.objects.items()
@@ -82,11 +84,16 @@ class TaskMonitor:
         d, m, body = self.sim.data, self.sim.model, self.body[role]
         hand = self.side_geoms[side]
         touching = set()
-        for i in range(d.ncon):
-            g1, g2 = int(d.contact[i].geom1), int(d.contact[i].geom2)
-            if m.geom_bodyid[g1] == body and g2 in hand:
+        if not d.ncon:
+            return 0
+        geom = d.contact.geom
+        on = m.geom_bodyid[geom] == body  # (ncon, 2): which side of each contact is the object's
+        for g1, g2, on1, on2 in zip(
+            geom[:, 0].tolist(), geom[:, 1].tolist(), on[:, 0].tolist(), on[:, 1].tolist(), strict=True
+        ):
+            if on1 and g2 in hand:
                 touching.add(g2)
-            elif m.geom_bodyid[g2] == body and g1 in hand:
+            elif on2 and g1 in hand:
                 touching.add(g1)
         return len(touching)
 
@@ -185,10 +192,10 @@ class TaskMonitor:
         t = tr.tether_tension_n
         self.tension_range = [min(self.tension_range[0], t), max(self.tension_range[1], t)]
         force = 0.0
-        for i in range(d.ncon):
-            con = d.contact[i]
-            if con.geom1 in self.hand_geoms or con.geom2 in self.hand_geoms:
-                f = np.zeros(6)
+        if d.ncon:
+            geom = d.contact.geom  # (ncon, 2): the hands' contacts picked out at once
+            f = np.zeros(6)
+            for i in np.flatnonzero(self._is_hand[geom[:, 0]] | self._is_hand[geom[:, 1]]).tolist():
                 mujoco.mj_contactForce(sim.model, d, i, f)
                 force += abs(f[0])
         self.peak_hand_force_n = max(self.peak_hand_force_n, force)
@@ -208,7 +215,7 @@ class TaskMonitor:
                 self.sim.model.qpos_spring[self.sim.model.jnt_qposadr[self._switch]] = SWITCH_UP_RAD
                 self.events.append((sim.time, "switch_on"))
             self.sim.model.geom_rgba[self._bulb] = (1.0, 0.95, 0.4, 1.0) if on else (0.3, 0.3, 0.3, 1.0)
-        ok = self.satisfied()
+        ok = self.satisfied(float(tr.euler_rad[2]))
         if ok and self.success_since is None:
             self.success_since = sim.time
             self.events.append((sim.time, "success"))
@@ -224,8 +231,8 @@ class TaskMonitor:
         tip = d.site_xpos[m.site("lever_tip").id]
         return bool(tip[2] - d.xpos[self.body["lever"]][2] > self.layout.params["on_height"])
 
-    def satisfied(self) -> bool:
-        """The task's condition at this instant."""
+    def satisfied(self, yaw_rad: float | None = None) -> bool:
+        """The task's condition at this instant (``yaw_rad``: the body's true yaw now, if already read)."""
         task, d = self.layout.task, self.sim.data
         if task == "debris":
             return not self.covered("connector_a") and not self.covered("connector_b")
@@ -242,7 +249,8 @@ class TaskMonitor:
             hooked = bool(self._eq["hooked"] >= 0 and d.eq_active[self._eq["hooked"]])
             return hooked and raised and self.flags["handed_over"]
         if task == "power":
-            yaw = math.degrees(abs(math.remainder(float(self.sim.truth().euler_rad[2]) - math.pi, 2 * math.pi)))
+            psi = float(self.sim.truth().euler_rad[2]) if yaw_rad is None else yaw_rad
+            yaw = math.degrees(abs(math.remainder(psi - math.pi, 2 * math.pi)))
             return yaw < 30.0 and self.switch_on()
         raise ValueError(task)
 
