@@ -8,6 +8,8 @@
 - one fast validation flight (the onboard stack on, paper-rig world, the rig's own physics step:
   2 ms, samavatar.sim.simulator.SCENE_STEP_S): real-time factor (target at least 50x);
 - one task run (power, the scripted operator): real-time factor (target at least 20x);
+- both again with every mj_step call timed: the physics' share of each and the real-time factor
+  its steps alone would allow (``*_physics_share``, ``*_physics_only_rtf``);
 - the physics step where a validation flight rests (on the rig's upper stop, arms out) against
   the bare hover step of the same model (``rig_step_ms``);
 - where the closed loop's time goes per control period (controller, command, the physics call
@@ -29,6 +31,8 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from collections.abc import Callable
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -107,6 +111,33 @@ def _tick_times(flight: Recorded, native: bool, whole: bool = True) -> list[floa
     if stack.tick_errors or stack.supervisor.mode != "flying":
         raise RuntimeError(f"the replayed flight did not fly: {stack.events[:3]}")
     return times
+
+
+def _task_s(world: object) -> float:
+    from samavatar.tasks.runner import run_task
+
+    return float(run_task("power", seed=0, world=world)["sim_seconds"])  # type: ignore[arg-type]
+
+
+def _timing_steps(run_it: Callable[[], float]) -> tuple[float, float, float]:
+    """(wall s, simulated s, s inside mujoco.mj_step) of one run with every mj_step call timed."""
+    step, spent = mujoco.mj_step, [0.0]
+
+    def timed(*args: Any, **kwargs: Any) -> Any:
+        t0 = time.perf_counter()
+        try:
+            return step(*args, **kwargs)
+        finally:
+            spent[0] += time.perf_counter() - t0
+
+    mujoco.mj_step = timed
+    try:
+        t0 = time.perf_counter()
+        sim_s = run_it()
+        wall = time.perf_counter() - t0
+    finally:
+        mujoco.mj_step = step
+    return wall, sim_s, spent[0]
 
 
 def main() -> None:
@@ -207,6 +238,13 @@ def main() -> None:
     task = run_task("power", seed=0, world=world)
     out["task_power_rtf"] = round(task["sim_seconds"] / (time.perf_counter() - t0), 1)
     out["task_power_loop_rtf"] = round(task["sim_seconds"] / task["wall_seconds"], 1)  # the loop alone
+
+    # 3b. how much of each the physics is: both flown again with every mj_step call timed (the
+    # steps with the native inner loops in them); the real-time factor the steps alone would allow
+    for name, again in (("validate_flight", lambda: fly(f)["sim_s"]), ("task_power", lambda: _task_s(world))):
+        wall, sim_s, in_steps = _timing_steps(again)
+        out[f"{name}_physics_share"] = round(in_steps / wall, 2)
+        out[f"{name}_physics_only_rtf"] = round(sim_s / in_steps, 1)
 
     # 4. the onboard tick over a recorded flight (states and intents replayed, so the simulator
     # is not timed): the validation sequence (joint targets) and teleoperation (both palms moving
