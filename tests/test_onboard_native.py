@@ -421,7 +421,12 @@ def test_any_intent_flies_the_same_through_the_c_stack_tick_as_part_by_part(data
         assert float((np.abs(rows[0] - rows[1]) / (1.0 + np.abs(rows[1]))).max()) < TOL
     assert stacks[0].tick_errors == stacks[1].tick_errors
     assert stacks[0].supervisor.mode == stacks[1].supervisor.mode
-    assert stacks[0].fused_ticks > 0  # (the first tick is the reference's; the good ones after it are C's)
+    named = [e for _, e in stacks[0].events]
+    assert named == [e for _, e in stacks[1].events]
+    # the first tick is the reference's, the good ones after it are C's; a fault named and reacted
+    # to (joint targets far from the static encoders read as stalled motors) sends every tick after
+    # it to the reference
+    assert stacks[0].fused_ticks > 0 or named, named
 
 
 def test_without_a_compiler_the_stack_says_so_once_and_runs_the_reference(tmp_path: Path) -> None:

@@ -82,7 +82,7 @@ def test_control_period_is_a_whole_number_of_steps() -> None:
 
 
 def test_each_scene_steps_at_the_step_chosen_for_it() -> None:
-    """The rig at 2 ms, the rig with a task's props, crane and free at 1 ms
+    """The rig and the crane at 2 ms, the rig with a task's props and the free scene at 1 ms
     (samavatar.sim.simulator.SCENE_STEP_S gives the evidence; the tests below keep a sample of
     it); an explicit SimParams wins."""
     from dataclasses import replace
@@ -90,8 +90,8 @@ def test_each_scene_steps_at_the_step_chosen_for_it() -> None:
     from samavatar.sim.simulator import physics_step_s
     from samavatar.tasks.scenes import build
 
-    assert Simulator("rig").dt == 0.002
-    assert Simulator("crane").dt == Simulator("free").dt == 0.001
+    assert Simulator("rig").dt == Simulator("crane").dt == 0.002
+    assert Simulator("free").dt == 0.001
     layout = build("power", 0)
     assert physics_step_s("rig", layout.props_xml, layout.extra_xml) == 0.001
     assert Simulator("rig", sim=DEFAULT_SIM).dt == 0.001
@@ -118,6 +118,34 @@ def test_the_fast_settle_keeps_the_climb_to_the_stop_out_of_the_record(dt: float
     for mode, i in ARRIVALS:
         r = fly(Flight(mode, flight_seeds(0, mode, 30)[i], 0.25, world, physics_dt_s=dt))
         assert r["max_counterweight_accel_m_s2"] < 0.7, (mode, i, dt, r["max_counterweight_accel_m_s2"])
+
+
+@pytest.mark.parametrize("world", ["paper-rig", "ideal"])
+def test_the_crane_flies_at_2_ms_as_at_1_ms(world: str) -> None:
+    """The guard of the crane's 2 ms step: the validation's arm motions flown there (two seeds,
+    the paper's controller) give the same roll, pitch and horizontal RMS and the same largest tilt
+    within 1 % seed for seed (bench_step --scene crane over 4 seeds and both controllers: 0.5 %)."""
+    from samavatar.experiments.validation import scene_flight
+    from samavatar.sim.realism import load_world
+
+    spec = load_world(world)
+    for seed in (0, 1):
+        a, b = (scene_flight("crane", "proposed", seed, spec, physics_dt_s=dt) for dt in (0.001, 0.002))
+        for k in ("theta_deg", "phi_deg", "px_m", "py_m", "max_tilt_deg"):
+            assert b[k] == pytest.approx(a[k], rel=0.01), (world, seed, k)
+
+
+def test_the_free_scene_keeps_1_ms_a_runaway_flight_goes_another_way_at_2_ms() -> None:
+    """The guard of the free scene's 1 ms step: in paper-rig the free robot, tilted by the build's
+    CoM error, accelerates away, and its first seed's flight at 2 ms is another one (the largest
+    tilt 10.2 deg at 1 ms, 19.4 at 2 ms). The day it is not, the free scene may take 2 ms."""
+    from samavatar.experiments.validation import scene_flight
+    from samavatar.sim.realism import load_world
+
+    spec = load_world("paper-rig")
+    a, b = (scene_flight("free", "proposed", 0, spec, physics_dt_s=dt) for dt in (0.001, 0.002))
+    assert a["px_m"] > 10.0 and b["px_m"] > 10.0  # away from where it started, both
+    assert b["max_tilt_deg"] > 1.5 * a["max_tilt_deg"]
 
 
 def test_bad_commands_are_rejected_and_the_run_goes_on() -> None:

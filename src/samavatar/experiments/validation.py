@@ -46,6 +46,7 @@ from samavatar.kinematics import mirror_arm_q
 from samavatar.mass import MassModel
 from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT, DEFAULT_SIM, POSES, ControlParams
 from samavatar.sim.loop import RunLog, run
+from samavatar.sim.mjcf import SceneName
 from samavatar.sim.realism import WorldSpec, load_world
 from samavatar.sim.simulator import Simulator
 
@@ -203,12 +204,14 @@ def run_controller(
     progress: bool = False,
     live: Any = None,
     physics_dt_s: float | None = None,
+    scene: SceneName = "rig",
 ) -> tuple[RunLog, float, Array]:
-    """One validation flight in the rig scene; returns its log, its wall time and the position
-    reference (the rig axis at the nominal height; z: the altitude reference). ``live``: a live
-    view (:class:`samavatar.sim.live.FoxgloveLive`) that follows the flight in real time."""
+    """One validation flight in the rig scene (or in ``scene``: :func:`scene_flight`); returns its
+    log, its wall time and the position reference (the rig axis at the nominal height; z: the
+    altitude reference). ``live``: a live view (:class:`samavatar.sim.live.FoxgloveLive`) that
+    follows the flight in real time."""
     params = None if physics_dt_s is None else replace(DEFAULT_SIM, physics_dt_s=physics_dt_s)
-    sim = Simulator("rig", seed=seed, spec=world, sim=params)  # None: the rig's step
+    sim = Simulator(scene, seed=seed, spec=world, sim=params)  # None: the scene's step
     if model is None:
         model = ControllerModel.nominal(sim.cad, sim.cad_tether_force_n)
     stack = OnboardStack(model, mode, control)
@@ -240,6 +243,27 @@ def run_controller(
     )
     log.data["t_s"] = log.t_s - t0
     return log, wall, ref
+
+
+def scene_flight(
+    scene: SceneName,
+    mode: BaseMode,
+    seed: int,
+    world: WorldSpec | None,
+    physics_dt_s: float | None = None,
+    time_scale: float = 0.25,
+) -> dict[str, float]:
+    """The validation's arm motions flown in any scene by the stack with that scene's design model
+    (the evidence for a scene's physics step, SCENE_STEP_S): after the settle, the RMS of roll and
+    pitch about zero, of yaw and of the position about where the record starts, the largest tilt
+    [deg], and the flight's wall time."""
+    seq = Sequence(time_scale)
+    log, wall, _ = run_controller(mode, seq, seed=seed, world=world, physics_dt_s=physics_dt_s, scene=scene)
+    eul = log["euler_rad"]
+    out = rms_metrics(log, None, psi_ref=float(eul[0, 2]))
+    out["max_tilt_deg"] = float(np.degrees(np.max(np.abs(eul[:, :2]))))
+    out["wall_s"] = wall
+    return out
 
 
 def fly(f: Flight, live: Any = None) -> dict[str, Any]:

@@ -184,10 +184,20 @@ class Truth:
 #   --fast's first proposed flight flips with each): the arrival was in the record of 2-3 % of
 #   fast flights at either step while the fast settle was 4 s
 #   (experiments.validation.SETTLE_FAST_S, now 8 s as the full mode's).
-# - the rig with a task's props, crane, free: 1 ms. The tasks' grasps and pushes are contact
-#   throughout and their outcomes change seed by seed at 2 ms; crane and free have no evidence
-#   gathered at 2 ms.
-SCENE_STEP_S: dict[str, float] = {"rig": 0.002, "crane": 0.001, "free": 0.001}
+# - crane: 2 ms. The validation's arm motions flown there (benchmarks/bench_step.py --scene crane:
+#   experiments.validation.scene_flight, 4 seeds, proposed and dji, worlds paper-rig and ideal):
+#   roll, pitch and yaw RMS within 1 % seed for seed, horizontal within 0.5 % but for one dji
+#   flight (p_x +4.7 %, p_y -1.5 %), the largest tilt within 0.3 %, p_z (1-16 mm) within 5.4 %.
+#   No contact in the scene.
+# - free: 1 ms. A free robot that holds its attitude flies the same at 2 ms (ideal world, the
+#   paper's controller: within 1 %, p_y and p_z, a few mm, 5 %), but one that tilts away
+#   accelerates off (the DJI baseline under the arms' CoM shift in ideal, 33 m RMS in the record;
+#   both controllers in paper-rig, tilted by the build's CoM error on an autopilot without an
+#   integrator, 57-77 m), and such flights go another way at 2 ms (ideal, dji: a largest tilt
+#   +64 % in one flight; paper-rig, proposed seed 0: 10.2 -> 19.4 deg).
+# - the rig with a task's props: 1 ms. The tasks' grasps and pushes are contact throughout and
+#   their outcomes change seed by seed at 2 ms.
+SCENE_STEP_S: dict[str, float] = {"rig": 0.002, "crane": 0.002, "free": 0.001}
 
 
 def physics_step_s(scene: str, props_xml: str = "", extra_xml: str = "") -> float:
