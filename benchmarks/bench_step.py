@@ -83,6 +83,8 @@ def main() -> None:
                 "largest_change_pct": round(float(change[np.argmax(np.abs(change))]), 2),
                 "paired_change_in_spreads": round(float(np.mean(y - x)) / spread, 3) if spread > 0 else None,
             }
+        if args.scene == "rig":  # flights whose counterweight passed the paper's bound (0.7 m/s^2)
+            row["over_0.7_m_s2"] = {f"{1000 * dt:g}ms": sum(r[KEYS[-1]] > 0.7 for r in by[dt]) for dt in STEPS}
         walls = {dt: float(np.mean([r["flight_wall_s"] for r in by[dt]])) for dt in STEPS}
         row["flight_wall_s"] = {f"{1000 * dt:g}ms": round(w, 2) for dt, w in walls.items()}
         out[m] = row
@@ -92,7 +94,8 @@ def main() -> None:
     print(f"scene {args.scene}, world {args.world}, {args.seeds} seeds")
     for m in modes:
         row = out[m]
-        print(f"{m}: flight wall {row['flight_wall_s']}")
+        over = f", over 0.7 m/s^2: {row['over_0.7_m_s2']}" if "over_0.7_m_s2" in row else ""
+        print(f"{m}: flight wall {row['flight_wall_s']}{over}")
         for k in keys:
             r = row[k]
             print(

@@ -63,10 +63,10 @@ RIGHT_LAG_S = 1.5  # the right arm runs this much behind the left: c_y swings du
 SETTLE_S = 8.0  # each flight settles at home for this long before the record starts: a mismatched
 # compensation floats the robot onto the rig's upper stop within ~4-5 s, and that arrival is no part of the test
 SETTLE_FAST_S = 8.0  # the fast mode's settle (the tests'): the same. A 4 s settle (its first evidence: 2 seeds
-# on the stop 1.5 s after the start) let 3 of 90 fast flights (flight_seeds(0, mode, 30) of each controller)
-# record the arrival: a climb that turns back short of the stop and reaches it 4.4 s in, |a_c| 1.1-1.7
-# m/s^2 against the paper's 0.7 (at a 1 ms step: proposed 7 and 23, whole-body 11; at 2 ms: proposed
-# 0, 7, 23, whole-body 27); with 8 s none of the 90 at either step (peaks at most 0.59)
+# on the stop 1.5 s after the start) let 3 of the 90 flights of validate --fast --flights 30 record the
+# arrival: a climb that turns back short of the stop and reaches it 4.4 s in, |a_c| 1.1-1.7 m/s^2 against
+# the paper's 0.7 (flown with this set to 4 s; at a 1 ms step: proposed 7 and 23, whole-body 11; at 2 ms:
+# proposed 0, 7, 23, whole-body 27). With 8 s: max |a_c| 0.591 over the 90 (validate --fast --flights 30)
 
 
 def settle_s(time_scale: float) -> float:

@@ -175,8 +175,8 @@ class Truth:
 #   theta 1.9164 +-0.1356 against 1.9166 +-0.1357 deg, proposed 1.2122 +-0.1007 against 1.2122
 #   +-0.1005, whole-body 0.3653 against 0.3663; p_z the same to 0.1 mm), max |a_c| 0.640 / 0.530 /
 #   0.537 against 0.623 / 0.524 / 0.583 m/s^2 (all 60 flights under the paper's 0.7). The fast
-#   sequence: 90 flights at each step (30 per controller), the RMS means within 0.1 %
-#   (benchmarks/bench_step.py; tests/test_sim_scenes.py keeps a sample).
+#   sequence (benchmarks/bench_step.py --seeds 30: 90 flights at each step): every RMS mean within
+#   0.3 %, no flight over 0.7 at either step (tests/test_sim_scenes.py keeps a sample).
 #   The calibrated rope's 4 ms time constant is MuJoCo's floor at 2 ms (twice the step), where its
 #   damping takes the rope's stretch rate out in one step (B dt = 1; 0.5 at 1 ms). That picks,
 #   flight by flight, whether a climb rests on the rig's upper stop at once or turns back and
