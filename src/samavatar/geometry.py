@@ -39,12 +39,12 @@ def skew(v: ArrayLike) -> Array:
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
-_F8 = np.dtype(np.float64)
+F8 = np.dtype(np.float64)  # float64 itself (``x.dtype is F8``: the hot paths' quick check)
 
 
 def cross_rows(a: Array, b: Array) -> Array:
     """Cross product of (..., 3) arrays, broadcast row by row (np.cross costs ~15 us on small arrays)."""
-    if a.shape == (3,) and b.shape == (3,) and a.dtype is _F8 and b.dtype is _F8:
+    if a.shape == (3,) and b.shape == (3,) and a.dtype is F8 and b.dtype is F8:
         # two vectors (the usual case in a tick) in Python floats: the same products, a tenth of
         # the indexing's cost
         a0, a1, a2 = a.tolist()

@@ -50,7 +50,7 @@ import numpy as np
 
 from samavatar.cbuild import field_slices
 from samavatar.control.native import SAFE_AT
-from samavatar.geometry import Array
+from samavatar.geometry import F8, Array
 from samavatar.interfaces import RobotState
 from samavatar.params import DEFAULT_CONTROL, HealthParams, RobotParams
 from samavatar.tendons import tendon_matrix
@@ -273,7 +273,7 @@ class HealthMonitor:
         inp = c.inp
         for name, view, shape in c.arrays:
             x = getattr(state, name, None) if name else motor_refs
-            if type(x) is not np.ndarray or x.dtype is not _F8 or x.shape != shape:
+            if type(x) is not np.ndarray or x.dtype is not F8 or x.shape != shape:
                 return False  # missing, or not a float64 array of its shape
             view[:] = x
         have = [_put(closure_cmd, v["cmd_c"], (2,)), _put(getattr(state, "ahrs_euler_rad", None), v["ahrs"], (3,))]
@@ -783,9 +783,6 @@ class HealthMonitor:
                 h.tether = "overload"
 
 
-_F8 = np.dtype(np.float64)
-
-
 def _state_from(a: Array, t_s: float, tension: float, **rest: Any) -> RobotState:
     """A RobotState whose arrays are views of ``a``, laid out as the C tick's safe state (SAFE_AT),
     from ``a``'s start (or from a health output's: HEALTH_OUT's safe state leads it)."""
@@ -812,7 +809,7 @@ def _put(x: object, view: Array, shape: tuple[int, ...]) -> float | None:
     it is anything but a float64 array of ``shape`` (the reference judges it)."""
     if x is None:
         return 0.0
-    if type(x) is np.ndarray and x.dtype is _F8 and x.shape == shape:
+    if type(x) is np.ndarray and x.dtype is F8 and x.shape == shape:
         view[: shape[0]] = x
         return 1.0
     return None

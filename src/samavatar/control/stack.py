@@ -43,7 +43,7 @@ from samavatar.control.head import HeadIK
 from samavatar.control.health import Health, HealthMonitor, number, vector
 from samavatar.control.planner import OperatorIntent, Planner, References
 from samavatar.control.supervisor import Supervisor
-from samavatar.geometry import Array
+from samavatar.geometry import F8, Array
 from samavatar.interfaces import AutopilotCommand, Command, RobotState
 from samavatar.kinematics import mount_transform
 from samavatar.params import DEFAULT_CONTROL, ControlParams
@@ -304,7 +304,7 @@ class OnboardStack:
             ("joints", intent.arm_joint_targets, (10,)),
             ("orient", intent.hand_orientations_B, (2, 3, 3)),
         ):
-            a = value if type(value) is np.ndarray and value.dtype is _F8 else None
+            a = value if type(value) is np.ndarray and value.dtype is F8 else None
             if a is None and value is not None:
                 a = np.asarray(value, dtype=float)
             taken.append(a)
@@ -315,7 +315,7 @@ class OnboardStack:
                 x[i[key] - 1] = 0.0
         self._fused_arrays = (taken[2], taken[3])  # the joint targets and orientations, for the planner's ref
         c = intent.hand_closure
-        if c is None or (type(c) is np.ndarray and c.dtype is _F8 and c.shape == (2,)):
+        if c is None or (type(c) is np.ndarray and c.dtype is F8 and c.shape == (2,)):
             a = c
         else:
             a = np.asarray(c, dtype=float).reshape(-1)  # (HandCommand's: any two)
@@ -735,7 +735,6 @@ class OnboardStack:
 TETHER_SETTLE_S = 2.0
 TILT_LIMIT_RAD = math.radians(35.0)  # DJI onboard SDK horizontal angle limit
 YAW_RATE_LIMIT_RAD_S = math.radians(150.0)  # DJI onboard SDK yaw rate limit
-_F8 = np.dtype(np.float64)
 
 REACTIONS: dict[str, str] = {
     "mocap": "hold: level on the autopilot's AHRS (angle mode), thrust frozen at hover, arms frozen",
