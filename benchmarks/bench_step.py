@@ -1,6 +1,7 @@
-"""The physics step a validation flight can afford: the same flights at 1 ms and at 2 ms.
+"""The physics step a scene can afford: the same flights (or tasks) at 1 ms and at 2 ms.
 
     .venv/bin/python benchmarks/bench_step.py [--seeds 5] [--jobs 2] [--scene rig|crane|free] [--world W]
+    .venv/bin/python benchmarks/bench_step.py --tasks [--seeds 30] [--world ideal]
 
 Flies the fast validation sequence (paper-rig world) for each controller and seed at both steps
 (at 2 ms the 200 Hz motor bus ticks on its own clock: 0, 6, 10, 16, 20 ms) and prints, per
@@ -8,8 +9,11 @@ controller, each RMS figure's mean at both steps, its paired change seed for see
 units of the seed-to-seed spread; for the crane and the free scene also the largest), and the
 flights' wall time. In the crane and the free scene the same arm motions are flown by the stack
 with that scene's design model (samavatar.experiments.validation.scene_flight), the errors about
-where the record starts. The evidence for choosing a scene's step (issue 16, item 3;
-samavatar.sim.simulator.SCENE_STEP_S says what it chose and why).
+where the record starts. With ``--tasks``, the five tasks (the rig with their props, the scripted
+operators) at both steps instead: per task the successes, the seeds that failed, the largest
+tilt and hand contact, MuJoCo's warnings and the runs' real-time factor. The evidence for
+choosing a scene's step (issue 16, item 3; samavatar.sim.simulator.SCENE_STEP_S says what it
+chose and why).
 """
 
 from __future__ import annotations
@@ -42,14 +46,59 @@ def _fly_scene(job: tuple[str, str, int, float, str]) -> dict[str, Any]:
     return {**r, "flight_wall_s": time.perf_counter() - t0}
 
 
+def _task(job: tuple[str, int, float, str]) -> dict[str, Any]:
+    from samavatar.tasks.runner import run_task
+
+    task, seed, dt, world = job
+    return run_task(task, seed=seed, world=load_world(world), physics_dt_s=dt)
+
+
+def _tasks(args: argparse.Namespace) -> None:
+    from samavatar.tasks.scenes import TASKS
+
+    plan = [(t, s, dt, args.world) for t in TASKS for dt in STEPS for s in range(args.seeds)]
+    res = run_many(_task, plan, jobs=args.jobs)
+    out: dict[str, Any] = {"world": args.world, "seeds": args.seeds}
+    for t in TASKS:
+        row = {}
+        for dt in STEPS:
+            runs = [r for j, r in zip(plan, res, strict=True) if j[0] == t and j[2] == dt]
+            row[f"{1000 * dt:g}ms"] = {
+                "successes": sum(bool(r["success"]) for r in runs),
+                "failed_seeds": [r["seed"] for r in runs if not r["success"]],
+                "peak_tilt_deg": max(r["peak_tilt_deg"] for r in runs),
+                "peak_hand_contact_n": max(r["peak_hand_contact_n"] for r in runs),
+                "mujoco_warnings": sorted({w for r in runs for w in r["mujoco_warnings"]}),
+                "sim_s_per_wall_s": round(
+                    sum(r["sim_seconds"] for r in runs) / sum(r["wall_seconds"] for r in runs), 1
+                ),
+            }
+        out[t] = row
+    if args.json:
+        print(json.dumps(out))
+        return
+    print(f"tasks, world {args.world}, seeds 0-{args.seeds - 1}")
+    for t in TASKS:
+        for step, r in out[t].items():
+            print(
+                f"  {t:13s} {step}: {r['successes']:3d}/{args.seeds} failed {r['failed_seeds']}"
+                f"  peak tilt {r['peak_tilt_deg']:.2f} deg, hand contact {r['peak_hand_contact_n']:.0f} N,"
+                f" {r['sim_s_per_wall_s']}x real time, warnings {r['mujoco_warnings'] or 'none'}"
+            )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--scene", choices=["rig", "crane", "free"], default="rig")
     ap.add_argument("--world", default="paper-rig", help="the world the flights are flown in")
+    ap.add_argument("--tasks", action="store_true", help="the five tasks instead of validation flights")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
+    if args.tasks:
+        _tasks(args)
+        return
     world = load_world(args.world)
     modes: tuple[str, ...] = ("dji", "proposed", "whole-body")
     keys = KEYS

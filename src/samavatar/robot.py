@@ -26,6 +26,7 @@ import time
 from abc import ABC, abstractmethod
 from collections import deque
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +36,7 @@ from samavatar.control.arm import ArmTask
 from samavatar.control.base import BaseMode, ControllerModel
 from samavatar.control.stack import OnboardStack
 from samavatar.interfaces import AutopilotCommand, Command, RobotState
+from samavatar.params import DEFAULT_SIM
 from samavatar.sim.loop import McapSink, SceneSink, tick_row
 from samavatar.sim.mjcf import SceneName
 from samavatar.sim.realism import WorldSpec
@@ -125,7 +127,8 @@ class RobotSide:
     time by a thread: what teleoperation, the task runner and the scripted operators drive.
 
     ``robot`` is the robot to fly; without one, a :class:`SimRobot` is built from ``scene``,
-    ``seed``, ``props_xml``, ``extra_xml`` and ``world``. :attr:`sim` is the simulator behind a
+    ``seed``, ``props_xml``, ``extra_xml`` and ``world``, at ``physics_dt_s`` (None: the scene's
+    step, samavatar.sim.simulator.physics_step_s). :attr:`sim` is the simulator behind a
     simulated robot (None for another robot): logs of the true state, camera images and task
     referees need it."""
 
@@ -140,9 +143,13 @@ class RobotSide:
         world: WorldSpec | None = None,
         controller: BaseMode = "proposed",
         robot: Robot | None = None,
+        physics_dt_s: float | None = None,
     ) -> None:
         if robot is None:
-            robot = SimRobot(Simulator(scene, seed=seed, props_xml=props_xml, extra_xml=extra_xml, spec=world))
+            params = None if physics_dt_s is None else replace(DEFAULT_SIM, physics_dt_s=physics_dt_s)
+            robot = SimRobot(
+                Simulator(scene, seed=seed, props_xml=props_xml, extra_xml=extra_xml, spec=world, sim=params)
+            )
         self.robot = robot
         self.sim: Simulator | None = robot.sim if isinstance(robot, SimRobot) else None
         # the onboard software flies the robot as designed, never the plant's true figures

@@ -195,8 +195,15 @@ class Truth:
 #   both controllers in paper-rig, tilted by the build's CoM error on an autopilot without an
 #   integrator, 57-77 m), and such flights go another way at 2 ms (ideal, dji: a largest tilt
 #   +64 % in one flight; paper-rig, proposed seed 0: 10.2 -> 19.4 deg).
-# - the rig with a task's props: 1 ms. The tasks' grasps and pushes are contact throughout and
-#   their outcomes change seed by seed at 2 ms.
+# - the rig with a task's props: 1 ms. The five tasks, seeds 0-29 at both steps (benchmarks/
+#   bench_step.py --tasks --seeds 30 [--world ideal]): in the ideal world (the tasks' own) debris,
+#   retrieval and securing 30/30 at either step, power 15/30 and 16/30, but reconnection 29/30 at
+#   1 ms and 25/30 at 2 ms, the four seeds that changed all for the worse; in paper-rig (the
+#   default) power 8/30 at 1 ms and 3/30 at 2 ms (six seeds lost, one gained), debris 30/30, the
+#   others 0/30 at 1 ms (securing 1/30 at 2 ms). The scripted operators close their loops on
+#   what they see, and at 2 ms a grasp goes another way: reconnection seed 4 in the ideal world
+#   (tests/test_sim_scenes.py) takes its male plug askew and ends 16 deg off the sleeve's axis
+#   (the latch takes 15). 2 ms would give power 17.5x real time against 13.1x (two workers).
 SCENE_STEP_S: dict[str, float] = {"rig": 0.002, "crane": 0.002, "free": 0.001}
 
 
