@@ -140,16 +140,17 @@ def split_q_lb(q_lb: ArrayLike, robot: RobotParams = DEFAULT_ROBOT) -> tuple[Arr
     return q[:n], q[n : 2 * n], q[2 * n :]
 
 
+MIRROR_SIGNS = np.array([-1.0, 1.0, 1.0, 1.0, -1.0])  # mirror_arm_q as a product (exact: a sign flip)
+
+
 def mirror_arm_q(q_arm: ArrayLike) -> Array:
     """The joint vector that puts the other arm in the mirror pose about the body x-z plane.
 
     Both arms share one DH chain and mount rotation; reflecting across the plane normal
-    to the elbow axes keeps the elbow angles and negates the two twists q1 and q5.
+    to the elbow axes keeps the elbow angles and negates the two twists q1 and q5
+    (``q * MIRROR_SIGNS`` for a vector already checked).
     """
-    q = as_vector("q_arm", q_arm, 5).copy()
-    q[0] = -q[0]
-    q[4] = -q[4]
-    return q
+    return as_vector("q_arm", q_arm, 5) * MIRROR_SIGNS
 
 
 @dataclass(frozen=True)

@@ -42,7 +42,7 @@ from samavatar.control.base import BASE_MODES, BaseMode, ControllerModel
 from samavatar.control.planner import OperatorIntent
 from samavatar.control.stack import OnboardStack
 from samavatar.geometry import Array
-from samavatar.kinematics import mirror_arm_q
+from samavatar.kinematics import MIRROR_SIGNS
 from samavatar.mass import MassModel
 from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT, DEFAULT_SIM, POSES, ControlParams
 from samavatar.sim.loop import RunLog, run
@@ -107,7 +107,7 @@ class Sequence:
         for _, wp in WAYPOINTS:
             if t_rel < MOVE_S:
                 a = 0.5 - 0.5 * math.cos(math.pi * t_rel / MOVE_S)
-                return np.array(prev + a * (wp - prev))
+                return prev + a * (wp - prev)
             t_rel -= MOVE_S
             if t_rel < HOLD_S:
                 return wp.copy()
@@ -116,8 +116,13 @@ class Sequence:
         return prev.copy()
 
     def joints(self, t: float) -> Array:
-        q_right = self.left(max(t - RIGHT_LAG_S * self.time_scale, 0.0))
-        return np.concatenate([self.left(t), mirror_arm_q(q_right)])
+        """Both arms' targets (10,): the left arm's, then the right's (mirror_arm_q of the left's
+        RIGHT_LAG_S earlier)."""
+        q = np.empty(10)
+        q[:5] = self.left(t)
+        q[5:] = self.left(max(t - RIGHT_LAG_S * self.time_scale, 0.0))
+        q[5:] *= MIRROR_SIGNS
+        return q
 
 
 METRICS = ("theta_deg", "phi_deg", "psi_deg", "px_m", "py_m", "pz_m")

@@ -609,8 +609,8 @@ class Simulator:
             self.servos.ref[12:14] = np.minimum(np.maximum(head, self._head_lo), self._head_hi)  # np.clip
         hands = self._vector("hand_closure", cmd.hand_closure, 2)
         if hands is not None:
-            lo, hi = float(hands.min()), float(hands.max())
-            if lo < 0.0 or hi > 1.0:
+            a, b = hands.tolist()
+            if min(a, b) < 0.0 or max(a, b) > 1.0:
                 self.rejections["hand_closure: out of [0, 1]"] += 1
                 hands = np.minimum(np.maximum(hands, 0.0), 1.0)
             self._hand_target[:] = hands
