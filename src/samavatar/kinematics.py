@@ -150,7 +150,8 @@ def mirror_arm_q(q_arm: ArrayLike) -> Array:
     to the elbow axes keeps the elbow angles and negates the two twists q1 and q5
     (``q * MIRROR_SIGNS`` for a vector already checked).
     """
-    return as_vector("q_arm", q_arm, 5) * MIRROR_SIGNS
+    q: Array = as_vector("q_arm", q_arm, 5) * MIRROR_SIGNS
+    return q
 
 
 @dataclass(frozen=True)

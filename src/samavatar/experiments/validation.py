@@ -107,7 +107,8 @@ class Sequence:
         for _, wp in WAYPOINTS:
             if t_rel < MOVE_S:
                 a = 0.5 - 0.5 * math.cos(math.pi * t_rel / MOVE_S)
-                return prev + a * (wp - prev)
+                q: Array = prev + a * (wp - prev)
+                return q
             t_rel -= MOVE_S
             if t_rel < HOLD_S:
                 return wp.copy()
