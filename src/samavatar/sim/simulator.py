@@ -202,8 +202,9 @@ class Truth:
 #   default) power 8/30 at 1 ms and 3/30 at 2 ms (six seeds lost, one gained), debris 30/30, the
 #   others 0/30 at 1 ms (securing 1/30 at 2 ms). The scripted operators close their loops on
 #   what they see, and at 2 ms a grasp goes another way: reconnection seed 4 in the ideal world
-#   (tests/test_sim_scenes.py) takes its male plug askew and ends 16 deg off the sleeve's axis
-#   (the latch takes 15). 2 ms would give power 17.5x real time against 13.1x (two workers).
+#   (tests/test_sim_scenes.py) takes its male plug askew: 8.9 mm into the sleeve it is 15.7 deg off
+#   the sleeve's axis (the latch takes 8 mm and 15 deg). 2 ms would give power 17.5x real time
+#   against 13.1x (two workers).
 SCENE_STEP_S: dict[str, float] = {"rig": 0.002, "crane": 0.002, "free": 0.001}
 
 
