@@ -10,6 +10,9 @@
 - one task run (power, the scripted operator): real-time factor (target at least 20x);
 - both again with every mj_step call timed: the physics' share of each and the real-time factor
   its steps alone would allow (``*_physics_share``, ``*_physics_only_rtf``);
+- a validation flight's physics step with the C inner loops in it against the same step of a
+  bare copy of its state, run just before it (the cache as the Python between periods leaves
+  it) and just after (warm) (``validate_step_{armed,bare_cold,bare_warm}_us``);
 - the physics step where a validation flight rests (on the rig's upper stop, arms out) against
   the bare hover step of the same model (``rig_step_ms``);
 - where the closed loop's time goes per control period (controller, command, the physics call
@@ -245,6 +248,40 @@ def main() -> None:
         wall, sim_s, in_steps = _timing_steps(again)
         out[f"{name}_physics_share"] = round(in_steps / wall, 2)
         out[f"{name}_physics_only_rtf"] = round(sim_s / in_steps, 1)
+
+    # 3c. what a period's physics call costs beyond the bare steps: in a validation flight, every
+    # 5th period's state copied into a spare mjData and stepped as far (no inner loops armed on
+    # it) just before the flight's own call, and again just after; per step, medians. Before:
+    # the cache as the Python between periods leaves it; after: warm. The flight's own call has
+    # the C inner loops in it
+    step_fn = mujoco.mj_step
+    per_step: dict[str, list[float]] = {"armed": [], "bare_cold": [], "bare_warm": []}
+    spares: dict[int, mujoco.MjData] = {}
+
+    def compared(m: mujoco.MjModel, d: mujoco.MjData, nstep: int = 1) -> None:
+        s = spares.setdefault(id(m), mujoco.MjData(m))
+        every = len(per_step["armed"]) % 5 == 0
+        if every:
+            mujoco.mj_copyData(s, m, d)
+            t0 = time.perf_counter()
+            step_fn(m, s, nstep=nstep)
+            per_step["bare_cold"].append((time.perf_counter() - t0) / nstep)
+        t0 = time.perf_counter()
+        step_fn(m, d, nstep=nstep)
+        per_step["armed"].append((time.perf_counter() - t0) / nstep)
+        if every:
+            mujoco.mj_copyData(s, m, d)
+            t0 = time.perf_counter()
+            step_fn(m, s, nstep=nstep)
+            per_step["bare_warm"].append((time.perf_counter() - t0) / nstep)
+
+    mujoco.mj_step = compared
+    try:
+        fly(f)
+    finally:
+        mujoco.mj_step = step_fn
+    for k, v in per_step.items():
+        out[f"validate_step_{k}_us"] = round(1e6 * float(np.median(v)), 1)
 
     # 4. the onboard tick over a recorded flight (states and intents replayed, so the simulator
     # is not timed): the validation sequence (joint targets) and teleoperation (both palms moving
