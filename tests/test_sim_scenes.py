@@ -150,8 +150,8 @@ def test_the_free_scene_keeps_1_ms_a_runaway_flight_goes_another_way_at_2_ms() -
 
 def test_a_task_keeps_1_ms_its_grasp_goes_another_way_at_2_ms() -> None:
     """The guard of the props' 1 ms step: in the ideal world (the tasks' own) reconnection seed 4
-    mates at 1 ms; at 2 ms its palms reach the plugs 0.6 s sooner, the sink and the grasp come
-    sooner, the male plug is taken askew, and 8.9 mm into the sleeve (the latch takes 8) it is
+    mates at 1 ms; at 2 ms the sink to the grasp starts 0.6 s sooner, the hands close sooner,
+    the male plug is taken askew, and 8.9 mm into the sleeve (the latch takes 8) it is
     15.7 deg off its axis (the latch takes 15); then it slides back. The day it mates at 2 ms too,
     run the sweep in SCENE_STEP_S's comment again (benchmarks/bench_step.py --tasks)."""
     from samavatar.sim.realism import load_world
