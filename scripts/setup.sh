@@ -34,8 +34,20 @@ fi
 if [ ! -x .venv/bin/python ]; then
     "$PYTHON" -m venv .venv
 fi
-.venv/bin/python -m pip install --quiet --upgrade pip >/dev/null 2>&1 || true
-.venv/bin/python -m pip install --quiet -e '.[dev]' 2>&1 | grep -v "is ignored: it is neither a file nor a directory" || true
+# Exactly the lock (requirements/lock.txt: every package pinned, with its hashes; refreshed
+# by scripts/update-lock.sh), then the project itself on top of it, editable, resolving nothing.
+pip_quiet() {
+    local out
+    if ! out=$(.venv/bin/python -m pip "$@" 2>&1); then
+        echo "$out" | grep -v "is ignored: it is neither a file nor a directory" >&2
+        return 1
+    fi
+    echo "$out" | grep -v "is ignored: it is neither a file nor a directory" || true
+}
+pip_quiet install --quiet --require-hashes --no-deps -r requirements/lock.txt
+.venv/bin/python scripts/lock.py prune  # what the lock does not list (an older setup's leftovers)
+pip_quiet install --quiet --no-deps --no-build-isolation -e .
+pip_quiet check >/dev/null
 .venv/bin/python -c "import samavatar, mujoco" # fails loudly if the install did not take
 .venv/bin/python -m samavatar.sim.native  # builds the native inner loops once, or says why it cannot
 .venv/bin/python -m samavatar.control.native  # the onboard stack's numerics in C, likewise

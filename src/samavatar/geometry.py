@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
+Index = NDArray[np.intp]  # indices into a model's arrays (qpos addresses, actuator ids)
 
 
 def all_finite(x: Array) -> bool:

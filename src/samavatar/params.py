@@ -681,6 +681,13 @@ class HandModel:
     joint_range_rad: float = 1.6
     joint_stiffness: float = 0.05  # opening spring [N m/rad]
     joint_damping: float = 0.004
+    # Each joint's share of the synergy motor's reflected inertia [kg m^2]. MuJoCo (4.2 on)
+    # integrates a tendon's damping explicitly where the tendon spans several kinematic branches,
+    # as the synergy does (its implicit derivative would couple the fingers): the motor loop's
+    # damping then stays stable only while n kv dt / armature is well under 2 (n = 6 joints, the
+    # rig's 2 ms step: 0.48 here; 0.0001, as before, gave 2.4, a chatter at the step's Nyquist
+    # frequency that shook the arms and made every trajectory chaotic).
+    joint_armature: float = 0.0005
     friction: float = 2.0  # silicone-covered pads: rubber on dry wood or plastic reaches 1-2
     synergy_length_closed: float = 8.4  # tendon length (sum of the six joint angles) at closure 1
     synergy_kp: float = 2.0  # motor position loop on the tendon [N m per rad of tendon]

@@ -203,7 +203,8 @@ class ArmClik:
         """One control period: integrate dq_ad and return the new q_ad (5,)."""
         dq = self.velocity(x_d, R_d)
         self.q = np.minimum(np.maximum(self.q + dq * self.dt, self.q_min), self.q_max)  # np.clip, cheaper
-        return self.q.copy()
+        out: Array = self.q.copy()
+        return out
 
     def motors(self, q_ad: ArrayLike | None = None) -> Array:
         """q_md = F^+ q_ad (6,)."""

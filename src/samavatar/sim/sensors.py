@@ -145,4 +145,5 @@ class MotionCapture:
 def noisy(rng: np.random.Generator, value: Array, sigma: float) -> Array:
     if sigma <= 0.0:
         return np.array(value, dtype=float)
-    return np.asarray(value, dtype=float) + rng.normal(0.0, sigma, np.shape(value))
+    out: Array = np.asarray(value, dtype=float) + rng.normal(0.0, sigma, np.shape(value))
+    return out

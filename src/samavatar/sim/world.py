@@ -15,7 +15,7 @@ import numpy as np
 
 from samavatar.compensation import nominal_tether_force
 from samavatar.dynamics import RigidBody, hover_equilibrium
-from samavatar.geometry import Array
+from samavatar.geometry import Array, Index
 from samavatar.params import DEFAULT_ROBOT, DEFAULT_SIM, POSES, RobotParams, SimParams
 from samavatar.sim.autopilot import mixer_matrix
 from samavatar.sim.mjcf import (
@@ -46,18 +46,18 @@ class Indices:
     base_body: int
     base_qpos: int  # 7 entries: pos, quat
     base_qvel: int  # 6 entries: linear (world), angular (body)
-    arm_qpos: Array  # (10,) left q1..q5, right q1..q5
-    arm_qvel: Array
-    head_qpos: Array  # (2,)
-    head_qvel: Array
-    finger_qpos: Array  # (2, 6)
-    rotor_act: Array  # (6,) actuator ids
-    arm_act: Array  # (10,)
-    head_act: Array  # (2,)
-    hand_act: Array  # (2,)
+    arm_qpos: Index  # (10,) left q1..q5, right q1..q5
+    arm_qvel: Index
+    head_qpos: Index  # (2,)
+    head_qvel: Index
+    finger_qpos: Index  # (2, 6)
+    rotor_act: Index  # (6,) actuator ids
+    arm_act: Index  # (10,)
+    head_act: Index  # (2,)
+    hand_act: Index  # (2,)
     spring_act: int  # -1 without springs
-    palm_sites: Array  # (2,)
-    grasp_sites: Array  # (2,)
+    palm_sites: Index  # (2,)
+    grasp_sites: Index  # (2,)
     attach_site: int
     ring_point_site: int  # -1 without rod
     gyro_adr: int
