@@ -32,10 +32,10 @@ from tests.test_teleop_link import _masked_frame, _raw_upgrade  # noqa: E402
 from tests.test_teleop_server import _input, _messages  # noqa: E402
 from websockets.sync.client import connect  # noqa: E402
 
-from samavatar.robot import RobotSide  # noqa: E402
-from samavatar.sim.loop import read_log  # noqa: E402
+from samavatar.record.log import read_log  # noqa: E402
 from samavatar.teleop.protocol import encode  # noqa: E402
 from samavatar.teleop.server import TeleopServer, VideoConfig  # noqa: E402
+from samavatar.teleop.side import RobotSide  # noqa: E402
 
 
 def bad_clients() -> dict[str, Any]:

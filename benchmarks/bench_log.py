@@ -15,8 +15,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from samavatar.sim.loop import McapSink, SceneSink, tick_row
-from samavatar.sim.ros2_log import Ros2BagSink
+from samavatar.record.log import McapSink, SceneSink, tick_row
+from samavatar.record.rosbag import Ros2BagSink
 from samavatar.sim.simulator import Simulator
 
 

@@ -81,7 +81,7 @@ def main() -> None:
         )
         wall = time.perf_counter() - t0
         out, _ = sim.communicate(timeout=60)
-        from samavatar.sim.loop import read_log
+        from samavatar.record.log import read_log
 
         settle = settle_s(seq.time_scale)
         sil_log = read_log(os.path.join(d, "sim.mcap")).window(settle + 0.005, settle + seq.duration_s)

@@ -18,7 +18,7 @@ from pathlib import Path
 import mujoco
 
 from samavatar.cli import hold_controller_for
-from samavatar.sim.loop import run
+from samavatar.record.loop import run
 from samavatar.sim.simulator import Simulator
 
 

@@ -155,7 +155,8 @@ def main() -> None:
     from samavatar.experiments.validation import Flight, fly
     from samavatar.parallel import run_many
     from samavatar.params import DEFAULT_SIM
-    from samavatar.sim.loop import ROW_WIDTH, fill_row, run
+    from samavatar.record.log import ROW_WIDTH, fill_row
+    from samavatar.record.loop import run
     from samavatar.sim.realism import load_world
     from samavatar.sim.simulator import Simulator
     from samavatar.tasks.runner import run_task

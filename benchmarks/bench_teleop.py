@@ -29,9 +29,9 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 
 import numpy as np
 
-from samavatar.robot import RobotSide
 from samavatar.teleop.headless import CHROMIUM, HEADLESS_ARGS
 from samavatar.teleop.server import TeleopServer, VideoConfig
+from samavatar.teleop.side import RobotSide
 
 
 def _pct(xs: list[float], q: float) -> float | None:

@@ -7,7 +7,8 @@ import numpy as np
 from samavatar.cli import hold_controller_for
 from samavatar.control.hold import HoldController
 from samavatar.interfaces import Command
-from samavatar.sim.loop import RunLog, run
+from samavatar.record.log import RunLog
+from samavatar.record.loop import run
 from samavatar.sim.simulator import Simulator
 
 

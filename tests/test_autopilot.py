@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
+from samavatar.description import rotor_layout
 from samavatar.geometry import rotation_from_euler
 from samavatar.interfaces import AutopilotCommand
 from samavatar.params import DEFAULT_ROBOT, DEFAULT_SIM
 from samavatar.sim.autopilot import DJIAutopilot, mixer_matrix
-from samavatar.sim.mjcf import rotor_layout
 
 
 @pytest.fixture

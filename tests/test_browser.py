@@ -26,9 +26,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from samavatar.robot import RobotSide
 from samavatar.teleop.headless import CHROMIUM, HEADLESS_ARGS, WEBGL_ARGS
 from samavatar.teleop.server import TeleopServer, VideoConfig
+from samavatar.teleop.side import RobotSide
 
 # one test process runs the module (pytest-xdist): one browser, and the pages' real-time loops do not compete
 pytestmark = pytest.mark.xdist_group("browser")

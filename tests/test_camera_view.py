@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from samavatar.params import DEFAULT_ROBOT
-from samavatar.robot import RobotSide
 from samavatar.teleop.local import LocalOperator
+from samavatar.teleop.side import RobotSide
 
 W, H = 320, 180  # 16:9, as the operator's stream
 MIN_PIXELS = 150  # a hand covers at least this much of an eye (0.26 % of the image)

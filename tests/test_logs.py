@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from samavatar.sim.loop import read_log
+from samavatar.record.log import read_log
 
 
 def test_a_killed_logging_run_keeps_all_but_the_last_second(tmp_path: Path) -> None:
@@ -53,7 +53,7 @@ def test_a_finished_log_reads_whole(tmp_path: Path) -> None:
 
 
 def test_teleop_robot_logs_every_tick(tmp_path: Path) -> None:
-    from samavatar.robot import RobotSide
+    from samavatar.teleop.side import RobotSide
 
     robot = RobotSide("rig")
     path = tmp_path / "teleop.mcap"

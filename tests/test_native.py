@@ -23,8 +23,9 @@ from samavatar.experiments.validation import Sequence
 from samavatar.interfaces import Command, RobotState
 from samavatar.params import DEFAULT_SIM, SimParams
 from samavatar.sim import native
+from samavatar.sim.core import StepClock
 from samavatar.sim.realism import load_world
-from samavatar.sim.simulator import Simulator, StepClock
+from samavatar.sim.simulator import Simulator
 
 if not native.available(verbose=False):
     if os.environ.get("CI"):  # CI installs a compiler: a native path that does not build is a failure there
@@ -239,7 +240,7 @@ def test_the_log_row_in_c_is_tick_row() -> None:
     against tick_row's, signal by signal, with the onboard stack's estimates, native and
     reference, a push's periods (the reference flying, the row written in Python) among them: the
     same numbers (the radial distance to the last bit: libm's hypot against Python's)."""
-    from samavatar.sim.loop import ROW_WIDTH, SIGNALS, fill_row, row_signals, tick_row
+    from samavatar.record.log import ROW_WIDTH, SIGNALS, fill_row, row_signals, tick_row
 
     world = load_world("paper-rig")
     seq = Sequence(0.25)

@@ -146,7 +146,7 @@ def test_the_mass_model_in_c_equals_the_reference() -> None:
     rng = np.random.default_rng(3)
     robots = (DEFAULT_ROBOT, DEFAULT_ROBOT.without_rod())
     for robot in robots:
-        ref, nat = MassModel(robot, native=False), MassModel(robot, native=True)
+        ref, nat = MassModel(robot), native.mass_model(robot, True)
         assert nat.native and not ref.native
         for _ in range(200):
             q = rng.uniform(LO, HI)
@@ -161,8 +161,8 @@ def test_the_mass_model_in_c_equals_the_reference() -> None:
 def test_the_hands_static_forces_in_c_equal_the_reference() -> None:
     rng = np.random.default_rng(5)
     p = DEFAULT_CONTROL.estimation
-    ref = HandForceEstimator(DEFAULT_ROBOT, p, 0.02, MassModel(native=False), native=False)
-    nat = HandForceEstimator(DEFAULT_ROBOT, p, 0.02, MassModel(native=True), native=True)
+    ref = HandForceEstimator(DEFAULT_ROBOT, p, 0.02, MassModel(), native=False)
+    nat = HandForceEstimator(DEFAULT_ROBOT, p, 0.02, native.mass_model(DEFAULT_ROBOT, True), native=True)
     F_pinv = tendon_pinv(DEFAULT_ROBOT.arm.tendons.ratio)
     localised = 0
     for k in range(300):
@@ -187,7 +187,10 @@ def test_the_hand_force_update_in_c_gives_what_the_reference_gives() -> None:
     closure there or not, a NaN reading (the reference's zeroing), every output compared."""
     rng = np.random.default_rng(11)
     p = DEFAULT_CONTROL.estimation
-    est = {nat: HandForceEstimator(DEFAULT_ROBOT, p, 0.02, MassModel(native=nat), native=nat) for nat in (False, True)}
+    est = {
+        nat: HandForceEstimator(DEFAULT_ROBOT, p, 0.02, native.mass_model(DEFAULT_ROBOT, nat), native=nat)
+        for nat in (False, True)
+    }
     F_pinv = tendon_pinv(DEFAULT_ROBOT.arm.tendons.ratio)
     q = rng.uniform(LO, HI)
     in_c = 0

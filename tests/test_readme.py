@@ -369,7 +369,7 @@ def run_sim_json(cwd: Path) -> None:
 def run_sim_log(cwd: Path) -> None:
     out = _cli("sim", "--scene", "crane", "--log", "runs/crane.mcap", cwd=cwd)
     assert out.returncode == 0, out.stderr
-    from samavatar.sim.loop import read_log
+    from samavatar.record.log import read_log
 
     log = read_log(cwd / "runs/crane.mcap")
     assert len(log.t_s) >= 900  # 10 s at 100 Hz
@@ -537,7 +537,7 @@ def run_tasks_fault(cwd: Path) -> None:
     )
     r = json.loads(out.stdout)["retrieval"]
     assert "hand_stuck_left" in r["faults_seen"] and not r["success"]  # the left hand could not close
-    from samavatar.sim.loop import read_log
+    from samavatar.record.log import read_log
 
     assert len(read_log(cwd / "runs/retrieval.mcap").t_s) >= 900
 
@@ -555,7 +555,7 @@ def run_teleop_fault(cwd: Path) -> None:  # the fault 20 s in as written; 1 s in
             raise AssertionError("the page was never told")
     finally:
         s.stop()
-    from samavatar.sim.loop import read_log
+    from samavatar.record.log import read_log
 
     assert len(read_log(cwd / "runs/teleop.mcap").t_s) > 100
 

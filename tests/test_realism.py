@@ -13,7 +13,6 @@ import pytest
 from samavatar.control.base import ControllerModel
 from samavatar.interfaces import AutopilotCommand, Command
 from samavatar.params import DEFAULT_ROBOT, G, ParameterError
-from samavatar.robot import RobotSide
 from samavatar.sim.realism import (
     IDEAL,
     WORLDS_DIR,
@@ -24,6 +23,7 @@ from samavatar.sim.realism import (
     world_names,
 )
 from samavatar.sim.simulator import Simulator
+from samavatar.teleop.side import RobotSide
 
 
 def test_shipped_worlds_load_with_their_provenance() -> None:

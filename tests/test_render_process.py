@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from samavatar.sim.render_process import RenderProcessError, StereoRenderProcess
+from samavatar.record.render_process import RenderProcessError, StereoRenderProcess
 from samavatar.sim.simulator import Simulator
 
 
@@ -39,7 +39,7 @@ def test_a_run_in_real_time_gets_its_eyes_from_the_render_process_without_waitin
     was asked at (as the simulator draws them), one JPEG each."""
     import time
 
-    from samavatar.sim.loop import _Eyes
+    from samavatar.record.loop import _Eyes
 
     sim = Simulator("rig", seed=0)
     eyes = _Eyes(sim, (160, 90), in_process=True)

@@ -309,7 +309,7 @@ class Proc:
 
 def test_onboard_flies_the_sim_over_ros2_like_in_process_and_each_side_survives_the_other(tmp_path: Path) -> None:
     from samavatar.experiments.validation import Sequence, rms_metrics, run_controller, settle_s
-    from samavatar.sim.loop import read_log
+    from samavatar.record.log import read_log
     from samavatar.sim.realism import load_world
 
     endpoint = _free_endpoint()

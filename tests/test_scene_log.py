@@ -17,7 +17,8 @@ from PIL import Image
 
 from samavatar.cli import hold_controller_for
 from samavatar.geometry import rotation_from_quat
-from samavatar.sim.loop import read_log, run
+from samavatar.record.log import read_log
+from samavatar.record.loop import run
 from samavatar.sim.simulator import Simulator
 from samavatar.urdf import urdf_text
 
@@ -122,7 +123,7 @@ def test_the_frame_tree_at_any_attitude_and_joint_angles(rng: np.random.Generato
     from samavatar.geometry import rotation_from_euler
     from samavatar.kinematics import hand_poses_B
     from samavatar.params import DEFAULT_ROBOT
-    from samavatar.sim.scene_log import SceneEncoder
+    from samavatar.record.scene import SceneEncoder
 
     enc = SceneEncoder(DEFAULT_ROBOT)
     fixed = {j.child: (j.parent, j.origin) for j in enc.fixed}
@@ -158,7 +159,7 @@ def test_a_live_foxglove_viewer_gets_the_frames_and_the_eyes() -> None:
     from mcap.records import Schema
     from websockets.sync.client import connect
 
-    from samavatar.sim.live import FoxgloveLive
+    from samavatar.record.live import FoxgloveLive
 
     sim = Simulator("rig", seed=2)
     live = FoxgloveLive(sim.robot, port=0)
@@ -230,7 +231,7 @@ def test_teleops_robot_serves_its_ticks_and_events_live() -> None:
     """`samavatar teleop --foxglove`: the robot side's live view gets every tick and the events."""
     from websockets.sync.client import connect
 
-    from samavatar.robot import RobotSide
+    from samavatar.teleop.side import RobotSide
 
     robot = RobotSide("rig")
     url = robot.start_live(port=0)

@@ -9,7 +9,8 @@ import pytest
 
 from samavatar.interfaces import AutopilotCommand, Command
 from samavatar.params import DEFAULT_ROBOT, DEFAULT_SIM
-from samavatar.sim.loop import read_log, run
+from samavatar.record.log import read_log
+from samavatar.record.loop import run
 from samavatar.sim.simulator import Simulator
 from samavatar.tendons import motors_from_joints
 
@@ -87,7 +88,7 @@ def test_each_scene_steps_at_the_step_chosen_for_it() -> None:
     it); an explicit SimParams wins."""
     from dataclasses import replace
 
-    from samavatar.sim.simulator import physics_step_s
+    from samavatar.sim.core import physics_step_s
     from samavatar.tasks.scenes import build
 
     assert Simulator("rig").dt == Simulator("crane").dt == 0.002

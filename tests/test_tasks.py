@@ -11,7 +11,6 @@ import mujoco
 import numpy as np
 import pytest
 
-from samavatar.robot import RobotSide
 from samavatar.sim.realism import load_world
 from samavatar.sim.simulator import Simulator
 from samavatar.tasks.monitor import TaskMonitor
@@ -19,6 +18,7 @@ from samavatar.tasks.runner import run_task
 from samavatar.tasks.scenes import HOOK_OPENING, PIN_LEN, PLUG_HALF_LEN, SECURE_GRIPS, TASKS, build
 from samavatar.tasks.scripts import SCRIPTS
 from samavatar.teleop.local import LocalOperator
+from samavatar.teleop.side import RobotSide
 
 
 def _setup(task: str, seed: int = 0) -> tuple[Simulator, TaskMonitor]:
@@ -273,7 +273,7 @@ def test_tasks_run_writes_a_video(tmp_path: Path) -> None:
 
 
 def test_video_options_are_checked() -> None:
-    from samavatar.sim.video import VideoRecorder
+    from samavatar.record.video import VideoRecorder
 
     sim = Simulator("rig")
     with pytest.raises(ValueError, match="camera"):

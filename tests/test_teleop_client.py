@@ -6,9 +6,9 @@ import time
 
 import numpy as np
 
-from samavatar.robot import RobotSide
 from samavatar.teleop.client import OperatorClient
 from samavatar.teleop.server import TeleopServer, VideoConfig
+from samavatar.teleop.side import RobotSide
 
 
 def test_scripted_operator_moves_a_hand_and_closes_it() -> None:

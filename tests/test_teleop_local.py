@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from samavatar.geometry import rotation_from_quat
-from samavatar.robot import RobotSide
 from samavatar.teleop.local import LocalOperator
+from samavatar.teleop.side import RobotSide
 
 
 def test_moves_the_real_palm_where_it_wants_through_the_protocol() -> None:

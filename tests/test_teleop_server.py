@@ -17,10 +17,10 @@ import pytest
 from websockets.exceptions import InvalidMessage
 from websockets.sync.client import connect
 
-from samavatar.robot import RobotSide
 from samavatar.teleop.protocol import ControllerState, InputMessage, Pose, decode_frame, encode, input_json
 from samavatar.teleop.replay import replay
 from samavatar.teleop.server import TeleopServer, VideoConfig
+from samavatar.teleop.side import RobotSide
 
 NO_VIDEO = VideoConfig(enabled=False)
 

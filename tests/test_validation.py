@@ -24,7 +24,7 @@ from samavatar.experiments.validation import (
 )
 from samavatar.mass import com
 from samavatar.params import DEFAULT_ROBOT
-from samavatar.sim.loop import SceneSink
+from samavatar.record.log import SceneSink
 from samavatar.sim.realism import load_world
 from samavatar.sim.simulator import Simulator
 

@@ -46,7 +46,7 @@ def hold_controller_for(sim: Simulator) -> HoldController:
 def _cmd_sim(args: argparse.Namespace) -> int:
     if args.log_images > 0.0 and (args.log or args.log_ros2 or args.foxglove or args.ros2):
         _default_gl_backend()  # the eyes' images
-    from samavatar.sim.loop import hover_summary, run
+    from samavatar.record.loop import hover_summary, run
     from samavatar.sim.simulator import Simulator
     from samavatar.sim.world import write_assets
 
@@ -60,7 +60,7 @@ def _cmd_sim(args: argparse.Namespace) -> int:
     controller = hold_controller_for(sim)
     lives: list[Any] = []
     if args.foxglove:
-        from samavatar.sim.live import FoxgloveLive
+        from samavatar.record.live import FoxgloveLive
 
         lives.append(FoxgloveLive(sim.robot, port=args.foxglove_port))
         sys.stderr.write(f"Foxglove: open connection {lives[-1].url} (the run keeps to real time)\n")
@@ -256,7 +256,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     live = None
     if args.foxglove:
         from samavatar.params import DEFAULT_ROBOT
-        from samavatar.sim.live import FoxgloveLive
+        from samavatar.record.live import FoxgloveLive
 
         live = FoxgloveLive(DEFAULT_ROBOT, port=args.foxglove_port)
         sys.stderr.write(f"Foxglove: open connection {live.url} (the first flight of each controller, in real time)\n")
@@ -356,8 +356,8 @@ def robot_side_for(
     controller: BaseMode = "proposed",
 ) -> Any:
     """The robot for `samavatar teleop --scene`: a plain scene, or a task scene in the rig."""
-    from samavatar.robot import RobotSide
     from samavatar.tasks.scenes import TASKS, build
+    from samavatar.teleop.side import RobotSide
 
     if scene in TASKS:
         from samavatar.tasks.monitor import TaskMonitor

@@ -13,15 +13,26 @@ plus the parallel-axis term). q_lb is (12,): left arm (5), right arm (5), head (
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from samavatar.cbuild import BuildError
 from samavatar.geometry import Array, as_vector
 from samavatar.kinematics import DHChain, mount_transform
 from samavatar.params import DEFAULT_ROBOT, Inertial, RobotParams
+
+
+class MassBackend(Protocol):
+    """What computes a mass model's frames and properties elsewhere (the C one:
+    :class:`samavatar.control.native.NativeMass`)."""
+
+    n_frames: int
+
+    def frames(self, q: Array) -> Array: ...
+
+    def evaluate(self, F: Array) -> Array: ...
+
 
 # Where a body is attached: ("body", 0) is fixed in {B}; ("left_arm", i), ("right_arm", i)
 # and ("head", i) are DH frame i of that chain (0 = the chain's base frame).
@@ -39,7 +50,7 @@ class MassProperties:
 class MassModel:
     """Precomputed body list of one robot; ``evaluate(q_lb)`` gives its mass properties."""
 
-    def __init__(self, robot: RobotParams = DEFAULT_ROBOT, native: bool | None = False) -> None:
+    def __init__(self, robot: RobotParams = DEFAULT_ROBOT) -> None:
         self.robot = robot
         attached: list[tuple[str, int, Inertial]] = [(_FIXED, 0, robot.airframe.inertial)]
         if robot.rod is not None:
@@ -78,22 +89,30 @@ class MassModel:
         # frames 0..n of each arm in {B} (the mount, then its DH frames): the hand-force estimator's
         self.arm_frame_slots = np.array([np.arange(s, s + n + 1) for s, _, n, _ in self._chains[:2]])
         self._memo: tuple[list[float], Array] | None = None  # (q_lb as a list, frames) of the last call
-        # the same frames and properties in C (samavatar.control.native): True, or None (where
-        # it builds: the onboard stack's choice); False, the default: numpy
-        self._native = self._make_native() if native is not False else None
-        if native and self._native is None:
-            raise BuildError("the native mass model is not available here")
+        # the same frames and properties in C where the onboard stack asks for them
+        # (samavatar.control.native.mass_model, through use_native); numpy otherwise
+        self._native: MassBackend | None = None
 
     @property
     def native(self) -> bool:
         """Whether ``frames`` and ``evaluate`` run in C (the numpy reference otherwise)."""
         return self._native is not None
 
-    def _make_native(self) -> Any:
-        from samavatar.control import native
+    @property
+    def backend(self) -> MassBackend | None:
+        """What runs ``frames`` and ``evaluate`` outside numpy (None: numpy)."""
+        return self._native
 
-        if not native.available():
-            return None
+    def use_native(self, backend: MassBackend) -> bool:
+        """Run ``frames`` and ``evaluate`` through ``backend``, built from :meth:`native_constants`;
+        refused (False, numpy goes on) where its frames are not this model's."""
+        if backend.n_frames != self._n_frames:
+            return False
+        self._native = backend
+        return True
+
+    def native_constants(self) -> tuple[Array, Array]:
+        """(ints, doubles): this model's bodies and chains as the C mass model takes them."""
         chains = [v for s, j, n, _ in self._chains for v in (s, j, n)]
         ints = np.array([len(self.masses), self._n_joints, len(self._chains), *chains, *self._frame_index])
         doubles = np.concatenate(
@@ -109,8 +128,7 @@ class MassModel:
                 [self.mass_kg],
             ]
         )
-        nat = native.NativeMass(ints, doubles)
-        return nat if nat.n_frames == self._n_frames else None
+        return ints, doubles
 
     def frames(self, q_lb: ArrayLike) -> Array:
         """(1 + 6 + 6 + 3, 4, 4): identity, then each chain's frames 0..n in {B} (read-only)."""

@@ -860,7 +860,7 @@ class SimParams:
                 f"sim.control_rate_hz ({rate} Hz) must make its period a whole multiple of the physics step ({dt} s)"
             )
         # the on-board clocks tick at the first step at or after each of their times
-        # (samavatar.sim.simulator.StepClock): a period of at least one step
+        # (samavatar.sim.core.StepClock): a period of at least one step
         for name, hz in (
             ("autopilot.inner_rate_hz", self.autopilot.inner_rate_hz),
             ("arm_compliance.motor_bus_rate_hz", self.arm.motor_bus_rate_hz),

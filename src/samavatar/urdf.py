@@ -1,5 +1,5 @@
 """URDF of SAM-A for RViz, Foxglove and other ROS tools, generated from :mod:`samavatar.params`
-(the same figures the MJCF of :mod:`samavatar.sim.mjcf` is built from).
+(the same figures and :mod:`samavatar.description` the MJCF of :mod:`samavatar.sim.mjcf` is built from).
 
 ``samavatar export --urdf DIR`` writes ``DIR/sam_a.urdf``.
 
@@ -32,10 +32,10 @@ from pathlib import Path
 
 import numpy as np
 
+from samavatar.description import FINGERS, rotor_layout
 from samavatar.geometry import Array
 from samavatar.kinematics import dh_transform, mount_transform
 from samavatar.params import DEFAULT_ROBOT, DEFAULT_SIM, ChainParams, Inertial, RobotParams, SimParams
-from samavatar.sim.mjcf import FINGERS, rotor_layout
 
 ROBOT_NAME = "sam_a"
 URDF_FILE = f"{ROBOT_NAME}.urdf"

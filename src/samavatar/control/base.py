@@ -45,9 +45,9 @@ import numpy as np
 
 from samavatar.control.design import AttitudeDesign, design_attitude
 from samavatar.control.estimation import WrenchEstimate
+from samavatar.control.native import mass_model as native_mass_model
 from samavatar.geometry import Array, cross_rows
 from samavatar.interfaces import AutopilotCommand, RobotState
-from samavatar.mass import MassModel
 from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT, BaseControlParams, ParameterError, RobotParams
 
 BaseMode = Literal["proposed", "dji", "whole-body"]
@@ -108,7 +108,7 @@ class BaseController:
         self.model = model
         self.mode: BaseMode = mode
         self.p = params
-        self.mass_model = MassModel(model.robot, native=native)  # in C where it builds (None)
+        self.mass_model = native_mass_model(model.robot, native)  # in C where it builds (None)
         self.mass_kg = self.mass_model.mass_kg * model.mass_scale
         self._com_offset = np.array(model.com_offset_B, dtype=float)
         self._b = np.array(params.rate_gain_nms_rad)
@@ -274,11 +274,11 @@ class BaseController:
 
 def _native_attitude(base: BaseController) -> Any:
     """The attitude law in C on the mass model's C twin (None where the mass model runs numpy)."""
-    nm = base.mass_model._native
-    if nm is None:
-        return None
     from samavatar.control import native
 
+    nm = base.mass_model.backend
+    if not isinstance(nm, native.NativeMass):
+        return None
     nat = native.NativeAttitude(nm)
     x, m, p = nat.inp, base.model, base.p
     x[28] = m.com_scale

@@ -27,6 +27,8 @@ from typing import Any
 import numpy as np
 
 from samavatar.cbuild import BuildError, build_main, compile_library, field_slices
+from samavatar.mass import MassModel
+from samavatar.params import RobotParams
 
 P = ctypes.c_void_p
 CLIK_CONSTS = 264
@@ -455,6 +457,15 @@ class NativeMass:
         """(21,): CoM (3), inertia about O' (9), about the CoM (9), row major, on frames F."""
         self._eval_fn(self._h.ptr, _addr(F), self._out_addr)
         return self.out
+
+
+def mass_model(robot: RobotParams, native: bool | None) -> MassModel:
+    """A mass model whose frames and properties run in C: ``native`` None where the library builds
+    (numpy otherwise), True or a BuildError, False never."""
+    model = MassModel(robot)
+    if wanted(native, "mass model") and not model.use_native(NativeMass(*model.native_constants())) and native:
+        raise BuildError("the native mass model does not fit this robot")
+    return model
 
 
 class NativeAttitude:

@@ -774,9 +774,15 @@ def _native_stack(stack: OnboardStack) -> Any:
     from samavatar.control import native as nm
 
     base, health, hf, obs = stack.base, stack.health, stack.hand_forces, stack.observer
-    hc, mass = health._c, base.mass_model._native
+    hc, mass = health._c, base.mass_model.backend
     left, right = stack.arms[0]._native, stack.arms[1]._native
-    if hc is None or mass is None or base._native is None or hf._native is None or obs._native is None:
+    if (
+        hc is None
+        or not isinstance(mass, nm.NativeMass)
+        or base._native is None
+        or hf._native is None
+        or obs._native is None
+    ):
         return None
     if left is None or right is None:
         return None

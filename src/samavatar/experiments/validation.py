@@ -45,7 +45,8 @@ from samavatar.geometry import Array
 from samavatar.kinematics import MIRROR_SIGNS
 from samavatar.mass import MassModel
 from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT, DEFAULT_SIM, POSES, ControlParams
-from samavatar.sim.loop import RunLog, run
+from samavatar.record.log import RunLog
+from samavatar.record.loop import run
 from samavatar.sim.mjcf import SceneName
 from samavatar.sim.realism import WorldSpec, load_world
 from samavatar.sim.simulator import Simulator
@@ -214,7 +215,7 @@ def run_controller(
 ) -> tuple[RunLog, float, Array]:
     """One validation flight in the rig scene (or in ``scene``: :func:`scene_flight`); returns its
     log, its wall time and the position reference (the rig axis at the nominal height; z: the
-    altitude reference). ``live``: a live view (:class:`samavatar.sim.live.FoxgloveLive`) that
+    altitude reference). ``live``: a live view (:class:`samavatar.record.live.FoxgloveLive`) that
     follows the flight in real time."""
     params = None if physics_dt_s is None else replace(DEFAULT_SIM, physics_dt_s=physics_dt_s)
     sim = Simulator(scene, seed=seed, spec=world, sim=params)  # None: the scene's step
@@ -485,7 +486,7 @@ def validate(
 ) -> dict[str, Any]:
     """Fly both controllers ``flights`` times each in ``world``; write the figure, JSON and the
     first flight's logs under ``out_dir``; return the summary. ``live``: a live view
-    (:class:`samavatar.sim.live.FoxgloveLive`) that follows the first flight of each controller,
+    (:class:`samavatar.record.live.FoxgloveLive`) that follows the first flight of each controller,
     flown here in real time one after the other (the rest fly as before)."""
     spec = load_world(world) if isinstance(world, str) else world
     n = flights if flights is not None else (3 if fast else 10)

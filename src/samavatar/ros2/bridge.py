@@ -35,11 +35,11 @@ import numpy as np
 from samavatar.control.base import ControllerModel
 from samavatar.geometry import euler_from_rotation, quat_from_euler, rotation_from_quat
 from samavatar.interfaces import AutopilotCommand, Command, RobotState
+from samavatar.record.scene import joint_names
 from samavatar.robot import Robot, design_model
 from samavatar.ros2 import rmw_zenoh as rz
 from samavatar.ros2.live import Ros2LiveSink
 from samavatar.sim.mjcf import SceneName
-from samavatar.sim.scene_log import joint_names
 from samavatar.sim.simulator import Simulator
 
 # DJI Onboard-SDK flag bits (dji_control.hpp): the modes the paper flies
@@ -267,7 +267,7 @@ class SimBridge(Ros2LiveSink):
     """The simulator as the real robot on ROS 2 (node ``samavatar_sim``): its sensors, the
     frames, eyes and events of :class:`~samavatar.ros2.live.Ros2LiveSink`, and the commands.
 
-    :meth:`controller` is the loop's controller (:func:`samavatar.sim.loop.run`): it publishes
+    :meth:`controller` is the loop's controller (:func:`samavatar.record.log.run`): it publishes
     the sensors and ``/clock``, waits up to :data:`COMMAND_WAIT_S` for the setpoint that answers
     them, and returns the command the robot then flies."""
 
@@ -808,7 +808,7 @@ def run_sim(
     simulated seconds after the onboard side first takes control authority (``wait_s``: give up
     waiting after this long, None: wait for ever; 0: start at once, in the autopilot's failsafe).
     Returns the bridge's figures (latency, failsafes, refused messages) and the run's pace."""
-    from samavatar.sim.loop import run
+    from samavatar.record.loop import run
 
     sim = Simulator(scene, seed=seed, spec=world)
     bridge = SimBridge(sim, router=router, domain_id=domain_id, quiet=quiet, distro=distro)

@@ -1,5 +1,5 @@
 """The simulated robot published live to ROS 2 (over rmw_zenoh's conventions, :mod:`.rmw_zenoh`):
-the same topics, types and frames as the log's ROS 2 flavour (:mod:`samavatar.sim.ros2_log`), plus
+the same topics, types and frames as the log's ROS 2 flavour (:mod:`samavatar.record.rosbag`), plus
 ``/clock`` (rosgraph_msgs/msg/Clock) for nodes on simulated time.
 
 ``samavatar sim --ros2`` runs it (in real time) as a client of the Zenoh router at
@@ -14,8 +14,8 @@ from __future__ import annotations
 from typing import Any
 
 from samavatar.params import RobotParams
+from samavatar.record.rosbag import Ros2Messages
 from samavatar.ros2 import rmw_zenoh as rz
-from samavatar.sim.ros2_log import Ros2Messages
 
 
 class Ros2LiveSink(Ros2Messages):

@@ -51,7 +51,7 @@ static void small_rotation(double roll, double pitch, double E[9]) {
   mat3_mul(rx, ry, E);
 }
 
-/* whether a clock ticks at step k: a time j P in ((k - 1) dt, k dt] (simulator.StepClock.ticks) */
+/* whether a clock ticks at step k: a time j P in ((k - 1) dt, k dt] (core.StepClock.ticks) */
 static int clock_ticks(long k, int every, long period_ns, long dt_ns) {
   if (every) return k % every == 0;
   return k == 0 || (k * dt_ns) / period_ns != ((k - 1) * dt_ns) / period_ns;
@@ -531,7 +531,7 @@ int sam_sense(sam_inner *s, double t, double *out) {
   return SAM_READ_SIZE;
 }
 
-/* The world's truth of one log row (Simulator.truth, samavatar.sim.loop's row) at the offsets
+/* The world's truth of one log row (Simulator.truth, samavatar.record.log's row) at the offsets
  * of native.TRUTH, at time t. The thrust is summed in order (as numpy sums six values). */
 int sam_truth(const sam_inner *s, double t, double *out) {
   const double *qpos = (const double *)s->qpos_ptr, *qvel = (const double *)s->qvel_ptr;

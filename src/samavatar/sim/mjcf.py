@@ -21,6 +21,7 @@ from typing import Literal
 
 import numpy as np
 
+from samavatar.description import ARM_SIDES, FINGERS, rotor_layout
 from samavatar.geometry import Array, quat_from_rotation
 from samavatar.kinematics import dh_transform, mount_transform
 from samavatar.params import DEFAULT_ROBOT, DEFAULT_SIM, Inertial, RobotParams, SimParams
@@ -29,8 +30,6 @@ SceneName = Literal["rig", "crane", "free"]
 SCENES: tuple[SceneName, ...] = ("rig", "crane", "free")
 GeneratorKind = Literal["counterweight", "springs"]
 
-ARM_SIDES = ("left", "right")
-FINGERS = ("thumb", "index", "ring")  # three finger groups of the SoftHand model
 
 # contype / conaffinity bits
 ENV = 1  # tables, props: touch each other, the floor and the robot
@@ -223,16 +222,6 @@ def _airframe(x: _Xml, robot: RobotParams, sim: SimParams) -> None:
             )
     x.add('<site name="imu" pos="0 0 0" size="0.01"/>')
     x.add('<site name="body_origin" pos="0 0 0" size="0.005"/>')
-
-
-def rotor_layout(robot: RobotParams = DEFAULT_ROBOT) -> list[tuple[float, float]]:
-    """(azimuth from body x, spin sign) of each rotor: hex-X, rotors at 30 + 60 k deg.
-
-    Spin sign +1 turns counter-clockwise seen from above, so its reaction torque on the
-    body is clockwise: M_z = -k_m * spin * thrust. Neighbours alternate.
-    """
-    n = robot.airframe.n_rotors
-    return [(math.radians(30.0) + 2.0 * math.pi * k / n, 1.0 if k % 2 == 0 else -1.0) for k in range(n)]
 
 
 def robot_xml(robot: RobotParams = DEFAULT_ROBOT, sim: SimParams = DEFAULT_SIM) -> str:

@@ -8,7 +8,7 @@ readable reference; this module runs the same maths in C, called by MuJoCo at ea
 step, so that one control period is one ``mj_step(nstep=k)`` call. After it, ``sam_sense`` gives
 :meth:`Simulator.state`'s values in one call (the motion capture's buffer and velocity filter
 live in C: :meth:`MotionCapture.attach`; the sensors' noise is drawn there too) and ``sam_truth``
-writes the world's truth into the run's log row (:func:`samavatar.sim.loop.fill_row`). The random
+writes the world's truth into the run's log row (:func:`samavatar.record.log.fill_row`). The random
 numbers are drawn from the simulator's own numpy generators, in the reference's order, through
 numpy's C API (``libnpyrandom``): the two paths draw the same numbers, and their trajectories
 differ only by the rounding of a few small matrix products (``tests/test_native.py``: within
@@ -48,7 +48,7 @@ from samavatar.cbuild import BuildError, build_main, compile_library, field_slic
 from samavatar.sim.sensors import MOCAP_DEPTH
 
 if TYPE_CHECKING:
-    from samavatar.sim.simulator import Simulator
+    from samavatar.sim.core import SimulatorCore
 
 MAX_ROTORS = 8
 MAX_SWITCH = 16  # SDK releases or crane positions in one control period
@@ -80,9 +80,9 @@ READ: dict[str, int] = {
 }
 READ_AT, READ_SIZE = field_slices(READ.items())
 
-TRUTH_ROTORS = 6  # the log's rotor columns (samavatar.sim.loop.SIGNALS)
+TRUTH_ROTORS = 6  # the log's rotor columns (samavatar.record.log.SIGNALS)
 # What ``sam_truth`` writes: the world's truth of one log row, in the order of its first columns
-# (samavatar.sim.loop.ROW); the names are the log's signals. ``sam_row`` writes the sensors'
+# (samavatar.record.log.ROW); the names are the log's signals. ``sam_row`` writes the sensors'
 # values after it (SENSED, from what ``sam_sense`` gave) and, asked to, the command the loop flies
 # (COMMANDED: the values of the period's last command, as _command_values gives them, and whether
 # the autopilot saturated).
@@ -123,7 +123,7 @@ FIELDS: list[tuple[str, Any, int]] = [
     ("hand_body", I, 2),
     ("nbody", I, 1),
     ("crane_mocap", I, 1),
-    ("bus_every", I, 1),  # steps per tick, 0: not a whole number (samavatar.sim.simulator.StepClock)
+    ("bus_every", I, 1),  # steps per tick, 0: not a whole number (samavatar.sim.core.StepClock)
     ("ap_every", I, 1),
     ("bus_period_ns", L, 1),
     ("ap_period_ns", L, 1),
@@ -369,7 +369,7 @@ def _doubles(dst: Any, values: Any) -> None:
 class NativeInner:
     """One simulator's C state: its figures set once, its arrays shared with the reference."""
 
-    def __init__(self, sim: Simulator) -> None:
+    def __init__(self, sim: SimulatorCore) -> None:
         self.lib = library()
         self.st = InnerState()
         st, ids, ap = self.st, sim.ids, sim.autopilot
@@ -477,7 +477,7 @@ class NativeInner:
             )
         self.bind(sim)
 
-    def bind(self, sim: Simulator) -> None:
+    def bind(self, sim: SimulatorCore) -> None:
         """Point the C state at the simulator's arrays and generators (after a reset: new generators)."""
         st = self.st
         shared = {

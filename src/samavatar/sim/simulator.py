@@ -21,202 +21,29 @@ Bad commands (wrong shape, non-finite values) are rejected, counted in
 from __future__ import annotations
 
 import math
-from collections import Counter, deque
-from collections.abc import Callable
-from dataclasses import dataclass, replace
 from typing import Any
 
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike
 
-from samavatar.geometry import Array, all_finite, euler_from_rotation
+from samavatar.geometry import Array, all_finite
 from samavatar.interfaces import AutopilotCommand, Command, RobotState
-from samavatar.params import DEFAULT_SIM, POSES, RobotParams, SimParams
-from samavatar.sim.autopilot import DJIAutopilot
-from samavatar.sim.faults import LINK_KINDS, Fault, FaultSet
-from samavatar.sim.mjcf import GeneratorKind, SceneName, rotor_layout
-from samavatar.sim.native import HEAD_AT as _HEAD_AT
-from samavatar.sim.native import MAX_SWITCH, SENSED, TRUTH_ROTORS, NativeInner, NativeUnavailableError
-from samavatar.sim.native import READ_AT as _AT
+from samavatar.params import POSES, RobotParams, SimParams
+from samavatar.sim.core import Push, SuspensionTrajectory, small_rotation
+from samavatar.sim.faults import LINK_KINDS, Fault
+from samavatar.sim.mjcf import GeneratorKind, SceneName
+from samavatar.sim.native import MAX_SWITCH, NativeInner, NativeUnavailableError
 from samavatar.sim.native import available as native_available
 from samavatar.sim.native import say_once as native_unavailable_once
 from samavatar.sim.realism import WorldSpec
-from samavatar.sim.sensors import MotionCapture, noisy
-from samavatar.sim.world import World, build_world, design_robot, generator_force_n
-from samavatar.tendons import joints_from_motors, motors_from_joints, tendon_matrix
-
-# where Simulator.state finds each value in what samavatar.sim.native's sam_sense writes
-_MOCAP_P, _MOCAP_V, _MOCAP_Q, _MOCAP_E = _AT["mocap_p"], _AT["mocap_v"], _AT["mocap_quat"], _AT["mocap_euler"]
-_GYRO, _Q_LB, _DQ_LB, _AHRS = _AT["gyro"], _AT["q_lb"], _AT["dq_lb"], _AT["ahrs_euler"]
-_MOTORS, _HAND = _AT["motors"], _AT["hand"]
-_TENSION, _AGE = _AT["tension"].start, _AT["mocap_age"].start
-
-SuspensionTrajectory = Callable[[float], ArrayLike]
-"""t [s] -> (3,) world position of the suspension point (crane scene)."""
+from samavatar.sim.sensing import SimulatorSensing
+from samavatar.sim.sensors import MotionCapture
+from samavatar.sim.world import World
+from samavatar.tendons import joints_from_motors, motors_from_joints
 
 
-def _small_rotation(roll: float, pitch: float) -> Array:
-    """Rx(roll) Ry(pitch): an attitude estimate's error."""
-    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
-    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
-    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
-    return np.asarray(rx @ ry, dtype=float)
-
-
-def _rotation(q: Array) -> Array:
-    """:func:`rotation_from_quat` of a quaternion the simulator made (finite, non-zero): the same
-    arithmetic without the checks (this runs every control period)."""
-    w, x, y, z = q.tolist()
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    w, x, y, z = w / n, x / n, y / n, z / n
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
-def _euler(q: Array) -> Array:
-    """``euler_from_rotation(rotation_from_quat(q))`` for the simulator's own quaternions, with the
-    same arithmetic on the five entries it needs."""
-    w, x, y, z = q.tolist()
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    w, x, y, z = w / n, x / n, y / n, z / n
-    r00, r10, r20 = 1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)
-    r21, r22 = 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
-    return np.array([math.atan2(r21, r22), math.asin(min(max(-r20, -1.0), 1.0)), math.atan2(r10, r00)])
-
-
-class StepClock:
-    """An on-board clock of ``rate_hz`` on the physics step ``dt``: it ticks at the first step at or
-    after each of its times (j / rate_hz). Where its period is a whole number of steps that is
-    every ``every`` steps; otherwise the ticks fall ``floor`` or ``ceil`` steps apart (a 200 Hz
-    bus on 2 ms steps: 0, 6, 10, 16, 20 ms), as a clock of its own seen at the step's times."""
-
-    def __init__(self, rate_hz: float, dt: float) -> None:
-        self.period_ns = round(1e9 / rate_hz)
-        self.dt_ns = round(dt * 1e9)
-        whole = self.period_ns % self.dt_ns == 0
-        self.every = self.period_ns // self.dt_ns if whole else 0  # steps per tick, 0: not a whole number
-        self.period_s = self.every * dt if whole else 1.0 / rate_hz
-        """Its period [s] (as the steps give it where they can)."""
-
-    def ticks(self, k: int) -> bool:
-        """Whether it ticks at step ``k`` (a time j / rate in ((k - 1) dt, k dt])."""
-        if self.every:
-            return k % self.every == 0
-        return k == 0 or (k * self.dt_ns) // self.period_ns != ((k - 1) * self.dt_ns) // self.period_ns
-
-    def next_after(self, k: int) -> int:
-        """The first step after ``k`` at which it ticks."""
-        if self.every:
-            return k + self.every - k % self.every
-        j = (k * self.dt_ns) // self.period_ns + 1
-        return -(-j * self.period_ns // self.dt_ns)
-
-
-class ServoBank:
-    """Position servos: first-order lag toward the reference, capped at each motor's speed."""
-
-    def __init__(self, max_speed_rad_s: Array, time_constant_s: Array, period_s: float) -> None:
-        self.max_step = np.asarray(max_speed_rad_s, dtype=float) * period_s
-        self.alpha = 1.0 - np.exp(-period_s / np.asarray(time_constant_s, dtype=float))
-        self.q = np.zeros(len(self.max_step))
-        self.ref = np.zeros(len(self.max_step))
-        self._dq = np.zeros(len(self.max_step))
-
-    def set(self, q: Array, index: slice = slice(None)) -> None:
-        self.q[index] = q
-        self.ref[index] = q
-
-    def update(self) -> None:
-        dq = self._dq
-        np.subtract(self.ref, self.q, out=dq)
-        dq *= self.alpha
-        np.minimum(dq, self.max_step, out=dq)
-        np.maximum(dq, -self.max_step, out=dq)
-        self.q += dq
-
-
-@dataclass
-class Push:
-    body: int
-    force_W: Array
-    point_local: Array  # point of application in the body frame
-    t_start: float
-    t_end: float
-
-
-@dataclass
-class Truth:
-    """Ground truth the onboard software does not see (for logs, tests and plots)."""
-
-    t_s: float
-    p_W: Array
-    quat_WB: Array
-    euler_rad: Array
-    v_W: Array
-    w_B: Array
-    tether_tension_n: float
-    thrust_n: float
-    rotor_thrust_n: Array
-    generator_pos_m: float
-    generator_vel_m_s: float
-    radial_m: float
-    q_lb: Array
-
-
-# The physics step each scene is simulated at, chosen from evidence (issue 16, item 3).
-# - rig: 2 ms. The validation's 30 flights (samavatar validate: 10 per controller, the full
-#   sequence) at 1 and 2 ms: every mean of the table within 0.3 %, every spread within 2 % (dji
-#   theta 1.9164 +-0.1356 against 1.9166 +-0.1357 deg, proposed 1.2122 +-0.1007 against 1.2122
-#   +-0.1005, whole-body 0.3653 against 0.3663; p_z the same to 0.1 mm), max |a_c| 0.640 / 0.530 /
-#   0.537 against 0.623 / 0.524 / 0.583 m/s^2 (all 60 flights under the paper's 0.7). The fast
-#   sequence (benchmarks/bench_step.py --seeds 30: 90 flights at each step): every RMS mean within
-#   0.3 %, no flight over 0.7 at either step (tests/test_sim_scenes.py keeps a sample).
-#   The calibrated rope's 4 ms time constant is MuJoCo's floor at 2 ms (twice the step), where its
-#   damping takes the rope's stretch rate out in one step (B dt = 1; 0.5 at 1 ms). That picks,
-#   flight by flight, whether a climb rests on the rig's upper stop at once or turns back and
-#   reaches it seconds later, and so do an 8 ms rope at 1 ms or other rope figures (validate
-#   --fast's first proposed flight flips with each): the arrival was in the record of 2-3 % of
-#   fast flights at either step while the fast settle was 4 s
-#   (experiments.validation.SETTLE_FAST_S, now 8 s as the full mode's).
-# - crane: 2 ms. The validation's arm motions flown there (benchmarks/bench_step.py --scene crane:
-#   experiments.validation.scene_flight, 4 seeds, proposed and dji, worlds paper-rig and ideal):
-#   roll, pitch and yaw RMS within 1 % seed for seed, horizontal within 0.5 % but for one dji
-#   flight (p_x +4.7 %, p_y -1.5 %), the largest tilt within 0.3 %, p_z (1-16 mm) within 5.4 %.
-#   No contact in the scene.
-# - free: 1 ms. A free robot that holds its attitude flies the same at 2 ms (ideal world, the
-#   paper's controller: within 1 %, p_y and p_z, a few mm, 5 %), but one that tilts away
-#   accelerates off (the DJI baseline under the arms' CoM shift in ideal, 33 m RMS in the record;
-#   both controllers in paper-rig, tilted by the build's CoM error on an autopilot without an
-#   integrator, 57-77 m), and such flights go another way at 2 ms (ideal, dji: a largest tilt
-#   +64 % in one flight; paper-rig, proposed seed 0: 10.2 -> 19.4 deg).
-# - the rig with a task's props: 1 ms. The five tasks, seeds 0-29 at both steps (benchmarks/
-#   bench_step.py --tasks --seeds 30 [--world ideal]): in the ideal world (the tasks' own) debris,
-#   retrieval and securing 30/30 at either step, power 15/30 and 16/30, but reconnection 29/30 at
-#   1 ms and 25/30 at 2 ms, the four seeds that changed all for the worse; in paper-rig (the
-#   default) power 8/30 at 1 ms and 3/30 at 2 ms (six seeds lost, one gained), debris 30/30, the
-#   others 0/30 at 1 ms (securing 1/30 at 2 ms). The scripted operators close their loops on
-#   what they see, and at 2 ms a grasp goes another way: reconnection seed 4 in the ideal world
-#   (tests/test_sim_scenes.py) takes its male plug askew: 8.9 mm into the sleeve it is 15.7 deg off
-#   the sleeve's axis (the latch takes 8 mm and 15 deg). 2 ms would give power 17.5x real time
-#   against 13.1x (two workers).
-SCENE_STEP_S: dict[str, float] = {"rig": 0.002, "crane": 0.002, "free": 0.001}
-
-
-def physics_step_s(scene: str, props_xml: str = "", extra_xml: str = "") -> float:
-    """The physics step a scene is simulated at by default [s] (see SCENE_STEP_S's reasons)."""
-    step = SCENE_STEP_S.get(scene, DEFAULT_SIM.physics_dt_s)
-    if props_xml.strip() or extra_xml.strip():  # contact with props: never coarser than the default
-        step = min(step, DEFAULT_SIM.physics_dt_s)
-    return step
-
-
-class Simulator:
+class Simulator(SimulatorSensing):
     def __init__(
         self,
         scene: SceneName = "rig",
@@ -236,100 +63,17 @@ class Simulator:
         None: where it can be built (``SAMAVATAR_NATIVE=0`` says no), True: or raise, False: the
         Python reference. ``sim``: the simulator's figures; None: :data:`DEFAULT_SIM` at the
         scene's physics step (:func:`physics_step_s`)."""
-        if sim is None:
-            step = physics_step_s(scene, props_xml, extra_xml)
-            sim = DEFAULT_SIM if step == DEFAULT_SIM.physics_dt_s else replace(DEFAULT_SIM, physics_dt_s=step)
-        self.spec = spec
-        cad = robot if robot is not None else design_robot(scene)
-        n_rotors = cad.airframe.n_rotors
-        self._build_gain = np.ones(n_rotors)  # per-rotor thrust at equal throttle (build scatter)
-        if world is None:
-            if spec is not None:
-                plant, self._build_gain = spec.build_robot(cad)
-                world = build_world(scene, plant, spec.build_sim(sim), generator, props_xml, extra_xml)
-            else:
-                world = build_world(scene, cad, sim, generator, props_xml, extra_xml)
-        else:
-            cad = world.robot
-        self.world = world
-        self.cad = cad
-        """The robot as designed: what the onboard software's model is made from."""
-        self.cad_tether_force_n = generator_force_n(cad, world.generator)
-        """The tether force the design gives (the controller's F_t); the plant's may differ."""
-        self.scene = self.world.scene
-        self.robot = self.world.robot
-        self._head_lo = np.array(self.robot.head.chain.q_min_rad, dtype=float)
-        self._head_hi = np.array(self.robot.head.chain.q_max_rad, dtype=float)
-        self.sim = self.world.sim
-        self.model = self.world.model
-        self.data = mujoco.MjData(self.model)
-        self.ids = self.world.ids
-        self.dt = float(self.model.opt.timestep)
-        self.k_control = self.sim.steps_per(self.sim.control_rate_hz)
-        self.ap_clock = StepClock(self.sim.autopilot.inner_rate_hz, self.dt)  # the A3's inner loop
-        self.bus_clock = StepClock(self.sim.arm.motor_bus_rate_hz, self.dt)  # the motor bus
-        self.k_ap = self.sim.steps_per(self.sim.autopilot.inner_rate_hz)  # steps per tick (about, where not whole)
-        self.k_bus = self.sim.steps_per(self.sim.arm.motor_bus_rate_hz)
-        self.control_dt = self.k_control * self.dt
-        self.autopilot = DJIAutopilot(self.sim.autopilot, self.robot, rotor_layout(self.robot))
-        bus_dt = self.bus_clock.period_s
-        arm_speeds = [m.max_output_speed_rad_s for m in self.robot.arm.motors]
-        hd = self.sim.head
-        # one bank for all 14 motors: left arm 0-5, right arm 6-11, neck 12-13
-        self.servos = ServoBank(
-            np.array(arm_speeds + arm_speeds + [hd.max_speed_rad_s] * 2),
-            np.array([self.sim.arm.servo_time_constant_s] * 12 + [hd.servo_time_constant_s] * 2),
-            bus_dt,
+        super().__init__(
+            scene,
+            robot=robot,
+            sim=sim,
+            generator=generator,
+            suspension=suspension,
+            world=world,
+            props_xml=props_xml,
+            extra_xml=extra_xml,
+            spec=spec,
         )
-        self.r = self.robot.arm.tendons.ratio
-        self.F = tendon_matrix(self.r)
-        self.suspension = suspension
-        self.rejections: Counter[str] = Counter()
-        self._pushes: list[Push] = []
-        self._key = int(mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "hover"))
-        self._renderer: mujoco.Renderer | None = None
-        self._renderer_size = (0, 0)
-        self._snapshot: mujoco.MjData | None = None
-        self.faults = FaultSet()
-        n = self.robot.airframe.n_rotors
-        self._rotor_throttle = np.zeros(n)  # what the autopilot asked of each rotor [N]
-        self._rotor_gain = np.ones(n)
-        self._rotor_fixed = np.full(n, np.nan)  # a stuck rotor's thrust [N], nan: free
-        self._ahrs_bias_rad = 0.0
-        self._frozen: dict[tuple[str, int], Any] = {}  # (kind, target) -> what the part said when it stuck
-        imp = spec.imperfections if spec is not None else None
-        self._imp = imp
-        self._sdk_queue: deque[tuple[float, AutopilotCommand]] = deque()
-        self._sdk_latest: AutopilotCommand | None = None
-        self._sdk_next_t = 0.0
-        self._sdk_direct = imp is None or (imp.sdk_rate_hz == 0.0 and imp.sdk_latency_s == 0.0)
-        self._turb = np.zeros(6)  # OU state: force (world) and torque (body)
-        self._ext_base = np.zeros(6)  # world wrench on the base at its CoM (turbulence)
-        self._ext_hands = np.zeros((2, 3))  # world force on each hand (downwash)
-        self._ahrs_world = np.zeros(2)  # the A3's own roll/pitch bias this flight [rad]
-        self._gyro_bias = np.zeros(3)
-        # the OU process's figures, once (None: still air)
-        self._turb_sd = (
-            np.concatenate([imp.turbulence_force_sd_n, imp.turbulence_torque_sd_nm])
-            if imp is not None and imp.has_turbulence
-            else None
-        )
-        self._turb_decay = math.exp(-self.ap_clock.period_s / imp.turbulence_tau_s) if imp is not None else 0.0
-        lay = rotor_layout(self.robot)
-        r = self.robot.airframe.rotor_radius_m
-        self._rotor_xy = np.array([[r * math.cos(a), r * math.sin(a)] for a, _ in lay])
-        self._hand_bodies = np.array([int(self.model.site_bodyid[s]) for s in self.ids.palm_sites])
-        self._hand_closure = np.zeros(2)
-        self._hand_target = np.zeros(2)
-        self._qlb_qpos = np.concatenate([self.ids.arm_qpos, self.ids.head_qpos])  # the 12 joints' qpos
-        self._qlb_qvel = np.concatenate([self.ids.arm_qvel, self.ids.head_qvel])
-        self._native: NativeInner | None = None
-        self._sensed: RobotState | None = None  # the last state read whole in C (its log row is written there)
-        self._native_last = False  # the last control period ran in C (its autopilot state is C's)
-        n_rot, speed, cmd = len(self.ids.rotor_act), _AT["rotor_speed"].start, _AT["rotor_cmd"].start
-        self._speed_at = (slice(speed, speed + n_rot), slice(cmd, cmd + n_rot))  # in sam_sense's output
-        self.native_periods = 0
-        """Calls into the C loop so far (a control period is one; the periods not counted ran the reference)."""
         self.reset(seed)
         if native or (native is None and native_available()):
             try:
@@ -698,7 +442,7 @@ class Simulator:
             w = w + n[3:] * s.ahrs_gyro_noise_rad_s
         bias = self._ahrs_bias()
         if bias[0] or bias[1]:
-            R = R @ _small_rotation(bias[0], bias[1])  # it believes it rolled/pitched by the bias
+            R = R @ small_rotation(bias[0], bias[1])  # it believes it rolled/pitched by the bias
         f = self.autopilot.update(R, w)
         self._rotor_throttle[:] = f
         if imp is not None:
@@ -711,10 +455,6 @@ class Simulator:
         d.ctrl[ids.rotor_act] = f
         if imp is not None and not self._pushing:
             self._apply_pushes()
-
-    def _ahrs_bias(self) -> tuple[float, float]:
-        """The A3's attitude error now (roll, pitch) [rad]: the world's bias and drift, and a fault's."""
-        return float(self._ahrs_world[0]) + self._ahrs_bias_rad, float(self._ahrs_world[1])
 
     def _sample_mocap(self) -> None:
         d, b = self.data, self.ids.base_qpos
@@ -864,195 +604,6 @@ class Simulator:
         self._update_faults()
         self.advance(self.k_control)
         return self.state()
-
-    # -------------------------------------------------------------------- output
-
-    def state(self) -> RobotState:
-        """What the sensors say now (the onboard software's only view of the robot)."""
-        d, ids, s = self.data, self.ids, self.sim.sensors
-        now = float(d.time)
-        nat = self._native
-        self._sensed = None
-        if nat is not None and not self._ahrs_bias_rad:  # read and made noisy in C, the same draws
-            r = nat.sense(now)  # a new array: the state's are views of it
-            p, q, v, euler = r[_MOCAP_P], r[_MOCAP_Q], r[_MOCAP_V], r[_MOCAP_E]
-            w, q_lb, dq_lb, motors, hand, ahrs = r[_GYRO], r[_Q_LB], r[_DQ_LB], r[_MOTORS], r[_HAND], r[_AHRS]
-            age, tension_meas = float(r[_AGE]), float(r[_TENSION])
-            speed, cmd_frac = r[self._speed_at[0]], r[self._speed_at[1]]
-            if not self.faults.faults:  # the usual case: as it is (its log row is written in C too)
-                self._sensed = RobotState(
-                    now, p, v, q, euler, w, q_lb, dq_lb, motors, hand, tension_meas, True, age, ahrs, speed, cmd_frac
-                )
-                return self._sensed
-        else:  # the reference
-            rotor_max = self.robot.airframe.rotor_max_thrust_n
-            p, q, v = self.mocap.read(now)
-            euler = None
-            age = now - self.mocap.delivered_t
-            gyro = d.sensordata[ids.gyro_adr : ids.gyro_adr + 3]
-            q_lb, dq_lb = d.qpos[self._qlb_qpos], d.qvel[self._qlb_qvel]
-            motors, hand = self.servos.q.copy(), self._hand_closure.copy()
-            tension = self.tether_tension()
-            b = ids.base_qpos
-            bias = self._ahrs_bias()
-            if bias[0] or bias[1]:
-                ahrs = euler_from_rotation(_rotation(d.qpos[b + 3 : b + 7]) @ _small_rotation(bias[0], bias[1]))
-            else:
-                ahrs = _euler(d.qpos[b + 3 : b + 7])
-            speed = np.sqrt(np.minimum(np.maximum(d.actuator_force[ids.rotor_act] / rotor_max, 0.0), 1.0))
-            cmd_frac = np.minimum(np.maximum(self._rotor_throttle / rotor_max, 0.0), 1.0)
-            w = noisy(self.rng, gyro, s.gyro_noise_rad_s)
-            if self._imp is not None:
-                w += self._gyro_bias
-            ahrs += self._rng_telemetry.normal(0.0, s.ahrs_attitude_noise_rad, 3)
-            if s.joint_encoder_noise_rad > 0.0:
-                q_lb = noisy(self.rng, q_lb, s.joint_encoder_noise_rad)
-            tension_meas = float(tension + self.rng.normal(0.0, s.tether_load_cell_noise_n)) if tension else 0.0
-        valid = True
-        if self.faults.faults:
-            t, fs = self.time, self.faults
-            for (kind, target), value in self._frozen.items():
-                if kind == "mocap_frozen":
-                    p, q, stamp = value[0].copy(), value[1].copy(), value[2]
-                    v, euler = np.zeros(3), None
-                    age = self.time - stamp  # the last pose it sent, ageing
-                elif kind == "gyro_stuck":
-                    w = value.copy()
-                elif kind == "encoder_stuck":
-                    q_lb[target] = value
-            if fs.any(t, "mocap_dropped"):
-                valid = False
-            if (jump := fs.any(t, "mocap_jump")) is not None:
-                p = p + np.array([jump.value, 0.0, 0.0])
-            if fs.any(t, "gyro_nan"):
-                w = np.full(3, np.nan)
-            for f in fs.active(t, "encoder_nan"):
-                q_lb[f.target] = np.nan
-        return RobotState(
-            t_s=now,
-            p_W=p,
-            v_W=v,
-            quat_WB=q,
-            euler_rad=_euler(q) if euler is None else euler,
-            w_B=w,
-            q_lb=q_lb,
-            dq_lb=dq_lb,
-            q_motors_rad=motors,
-            hand_closure=hand,
-            tether_tension_n=tension_meas,
-            mocap_valid=valid,
-            mocap_age_s=age,
-            ahrs_euler_rad=ahrs,
-            rotor_speed_frac=speed,
-            rotor_cmd_frac=cmd_frac,
-        )
-
-    def _load_cell(self, tension: float) -> float:
-        if tension <= 0.0:
-            return 0.0
-        return float(tension + self.rng.normal(0.0, self.sim.sensors.tether_load_cell_noise_n))
-
-    def tether_tension(self) -> float:
-        """Rope tension at the robot [N] (zero when slack or untethered)."""
-        if self.ids.tether_tension_adr < 0:
-            return 0.0
-        return abs(float(self.data.sensordata[self.ids.tether_tension_adr]))
-
-    def radial_m(self) -> float:
-        """Distance from the rig axis of the rod where it passes the upper ring (rig), else of O'."""
-        d, ids = self.data, self.ids
-        if ids.ring_point_site >= 0 and self.world.layout.upper_ring_W is not None:
-            p = d.site_xpos[ids.ring_point_site]
-            c = self.world.layout.upper_ring_W
-        else:
-            p = d.xpos[ids.base_body]
-            c = (
-                self.world.layout.pulley_W
-                if self.world.layout.pulley_W is not None
-                else self.world.layout.body_origin_W
-            )
-        return float(math.hypot(p[0] - c[0], p[1] - c[1]))
-
-    def truth(self) -> Truth:
-        d, ids = self.data, self.ids
-        if self._native is not None:  # read in C
-            r, n = self._native.read(), len(ids.rotor_act)
-            quat, rotor = r[_AT["quat"]].copy(), r[_AT["rotor_thrust"]][:n].copy()
-            p, euler, v, w = r[_AT["p"]].copy(), r[_AT["euler"]].copy(), r[_AT["v"]].copy(), r[_AT["w"]].copy()
-            gpos, gvel = float(r[_AT["generator"]][0]), float(r[_AT["generator"]][1])
-            q_lb = r[_AT["q_lb"]].copy()
-        else:
-            b = ids.base_qpos
-            quat, rotor = d.qpos[b + 3 : b + 7].copy(), d.actuator_force[ids.rotor_act]
-            p, euler = d.qpos[b : b + 3].copy(), _euler(quat)
-            v, w = (
-                d.qvel[ids.base_qvel : ids.base_qvel + 3].copy(),
-                d.qvel[ids.base_qvel + 3 : ids.base_qvel + 6].copy(),
-            )
-            gpos = float(d.qpos[ids.generator_qpos]) if ids.generator_qpos >= 0 else 0.0
-            gvel = float(d.qvel[ids.generator_qvel]) if ids.generator_qvel >= 0 else 0.0
-            q_lb = d.qpos[self._qlb_qpos]
-        return Truth(
-            t_s=self.time,
-            p_W=p,
-            quat_WB=quat,
-            euler_rad=euler,
-            v_W=v,
-            w_B=w,
-            tether_tension_n=self.tether_tension(),
-            thrust_n=float(rotor.sum()),
-            rotor_thrust_n=rotor,
-            generator_pos_m=gpos,
-            generator_vel_m_s=gvel,
-            radial_m=self.radial_m(),
-            q_lb=q_lb,
-        )
-
-    def truth_into(self, buf: Array, i: int) -> None:
-        """Row ``i`` of the log buffer ``buf`` (2-D, C-contiguous float64) gets :meth:`truth` in its
-        first columns, in the order of :data:`samavatar.sim.native.TRUTH` (in C where the inner
-        loops are; the same values, the radial distance to the last bit)."""
-        if self._native is not None:
-            self._native.truth_into(buf, i, float(self.data.time))
-            return
-        tr, row = self.truth(), buf[i]
-        n = min(len(tr.rotor_thrust_n), TRUTH_ROTORS)
-        for name, value in (
-            ("t_s", tr.t_s),
-            ("p_W", tr.p_W),
-            ("euler_rad", tr.euler_rad),
-            ("v_W", tr.v_W),
-            ("w_B", tr.w_B),
-            ("tether_tension_n", tr.tether_tension_n),
-            ("thrust_n", tr.thrust_n),
-            ("rotor_thrust_n", np.pad(tr.rotor_thrust_n[:n], (0, TRUTH_ROTORS - n))),
-            ("generator_pos_m", tr.generator_pos_m),
-            ("generator_vel_m_s", tr.generator_vel_m_s),
-            ("radial_m", tr.radial_m),
-            ("q_lb", tr.q_lb),
-        ):
-            row[_HEAD_AT[name]] = value
-
-    def log_row_into(self, buf: Array, i: int, state: RobotState) -> bool:
-        """Row ``i`` of the log buffer ``buf`` gets :meth:`truth_into`'s values and, after them, what
-        the sensors said in ``state`` (:data:`samavatar.sim.native.SENSED`): in one call into C
-        where ``state`` is the last one :meth:`state` read there. True: the command flown is in
-        the row too (:data:`samavatar.sim.native.COMMANDED`: the last period ran in C and its
-        command is the autopilot's)."""
-        nat = self._native
-        if nat is not None and state is self._sensed:
-            command = self._native_last and nat.cmd_obj is self.autopilot.command
-            nat.row_into(buf, i, float(self.data.time), command)
-            return command
-        self.truth_into(buf, i)
-        row = buf[i]
-        for name, value in zip(
-            SENSED,
-            (state.p_W, state.euler_rad, state.tether_tension_n, state.q_motors_rad, state.hand_closure),
-            strict=True,
-        ):
-            row[_HEAD_AT[name]] = value
-        return False
 
     def snapshot(self) -> mujoco.MjData:
         """A copy of the physics state, to render from without holding up the simulation."""

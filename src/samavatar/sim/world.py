@@ -14,19 +14,17 @@ import mujoco
 import numpy as np
 
 from samavatar.compensation import nominal_tether_force
+from samavatar.description import ARM_SIDES, FINGERS, rotor_layout
 from samavatar.dynamics import RigidBody, hover_equilibrium
 from samavatar.geometry import Array, Index
 from samavatar.params import DEFAULT_ROBOT, DEFAULT_SIM, POSES, RobotParams, SimParams
 from samavatar.sim.autopilot import mixer_matrix
 from samavatar.sim.mjcf import (
-    ARM_SIDES,
-    FINGERS,
     SCENES,
     GeneratorKind,
     SceneLayout,
     SceneName,
     robot_xml,
-    rotor_layout,
     scene_layout,
     scene_xml,
 )

@@ -15,8 +15,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from samavatar.description import FINGERS
 from samavatar.geometry import Array
-from samavatar.sim.mjcf import FINGERS
 from samavatar.sim.simulator import Simulator
 from samavatar.tasks.scenes import CONNECTOR_HALF_LEN, CONNECTOR_R, SOCKET_R, TaskLayout
 

@@ -19,14 +19,14 @@ from pathlib import Path
 from typing import Any
 
 from samavatar.control.base import BASE_MODES, BaseMode
-from samavatar.robot import RobotSide
+from samavatar.record.video import VideoRecorder
 from samavatar.sim.faults import Fault
 from samavatar.sim.realism import WorldSpec
-from samavatar.sim.video import VideoRecorder
 from samavatar.tasks.monitor import TaskMonitor
 from samavatar.tasks.scenes import TASKS, build
 from samavatar.tasks.scripts import SCRIPTS
 from samavatar.teleop.local import LocalOperator
+from samavatar.teleop.side import RobotSide
 
 
 def run_task(

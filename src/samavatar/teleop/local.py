@@ -17,9 +17,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from samavatar.geometry import Array, quat_from_rotation, rotation_from_axis_angle
-from samavatar.robot import RobotSide
 from samavatar.teleop.mapping import R_BX
 from samavatar.teleop.protocol import ControllerState, InputMessage, Pose, input_json, parse_operator_message
+from samavatar.teleop.side import RobotSide
 
 SIDES = {"left": 0, "right": 1}
 MAX_LEAD_M = 0.04  # how far ahead of a hand that has stopped following the operator drags its controller

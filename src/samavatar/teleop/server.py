@@ -46,8 +46,8 @@ from typing import Any
 from urllib.parse import parse_qs, urlparse
 
 from samavatar.control.link import InputGate
-from samavatar.robot import RobotSide
 from samavatar.teleop.protocol import VERSION, ProtocolError, encode, encode_frame, parse_operator_message
+from samavatar.teleop.side import RobotSide
 
 log = logging.getLogger("samavatar.teleop")
 WEB_DIR = Path(__file__).parent / "web"
@@ -603,7 +603,7 @@ class TeleopServer:
 
     def _video_loop(self) -> None:
         """Render, send, and give way: the robot loop comes first."""
-        from samavatar.sim.render_process import RenderProcessError, StereoRenderProcess
+        from samavatar.record.render_process import RenderProcessError, StereoRenderProcess
 
         cfg, vs = self.video, self.video_state
         floor = min(cfg.min_fps, cfg.fps)  # the rate never gives way below this

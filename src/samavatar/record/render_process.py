@@ -115,7 +115,7 @@ def _worker(conn: Connection) -> None:  # pragma: no cover - runs in the child p
 class StereoRenderProcess:
     """A child process that renders the two eye cameras and JPEG-encodes them side by side.
 
-    The child is a fresh interpreter (``python -m samavatar.sim.render_process``) joined by a
+    The child is a fresh interpreter (``python -m samavatar.record.render_process``) joined by a
     socket pair, so that it neither forks a process holding threads and a GL context nor
     re-imports the caller's main module."""
 
@@ -125,7 +125,7 @@ class StereoRenderProcess:
         env.setdefault("LP_NUM_THREADS", RENDER_THREADS)
         env.setdefault("MUJOCO_GL", "osmesa" if not env.get("DISPLAY") else "glfw")
         self._proc = subprocess.Popen(
-            [sys.executable, "-m", "samavatar.sim.render_process", str(child.fileno())],
+            [sys.executable, "-m", "samavatar.record.render_process", str(child.fileno())],
             pass_fds=(child.fileno(),),
             stdin=subprocess.DEVNULL,
             env=env,
@@ -225,5 +225,5 @@ class StereoRenderProcess:
         self.close()
 
 
-if __name__ == "__main__":  # pragma: no cover - the child: python -m samavatar.sim.render_process FD
+if __name__ == "__main__":  # pragma: no cover - the child: python -m samavatar.record.render_process FD
     _worker(Connection(int(sys.argv[1])))

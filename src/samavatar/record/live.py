@@ -1,5 +1,5 @@
 """A live Foxglove WebSocket server (foxglove-sdk) publishing what a run's log holds: the tick
-rows, the robot's frames, model and eyes, and its events (:mod:`samavatar.sim.scene_log`).
+rows, the robot's frames, model and eyes, and its events (:mod:`samavatar.record.scene`).
 
 ``--foxglove`` on ``samavatar sim`` and ``samavatar teleop`` starts one (port 8765 by default,
 ``--foxglove-port``); open Foxglove, "Open connection", ``ws://127.0.0.1:8765``. The model and
@@ -12,7 +12,7 @@ import json
 from typing import Any
 
 from samavatar.params import RobotParams
-from samavatar.sim.loop import SceneSink
+from samavatar.record.log import SceneSink
 
 DEFAULT_PORT = 8765
 

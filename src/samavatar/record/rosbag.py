@@ -33,8 +33,8 @@ import numpy as np
 
 from samavatar.geometry import quat_from_euler
 from samavatar.params import RobotParams
-from samavatar.sim.loop import SceneSink
-from samavatar.sim.scene_log import joint_names
+from samavatar.record.log import SceneSink
+from samavatar.record.scene import joint_names
 
 ROS_DISTRO = "jazzy"
 
@@ -47,7 +47,7 @@ def eye_topics(eye: str) -> tuple[str, str]:
 
 
 class Ros2Messages(SceneSink):
-    """A :class:`~samavatar.sim.loop.SceneSink` that turns ticks, eyes and events into ROS 2
+    """A :class:`~samavatar.record.log.SceneSink` that turns ticks, eyes and events into ROS 2
     messages (rosbags' classes, Jazzy); subclasses say where each goes (``_put``)."""
 
     SENSORS_FROM_ROWS = True  # False: a subclass publishes the sensors from the robot's state

@@ -155,7 +155,7 @@ class SceneEncoder:
         return out
 
     def tick(self, row: dict[str, Any]) -> list[tuple[str, Any, str, bytes]]:
-        """The ``/tf`` message of one tick row of :mod:`samavatar.sim.loop`."""
+        """The ``/tf`` message of one tick row of :mod:`samavatar.record.log`."""
         stamp = _stamp(float(row["t_s"]))
         tfs = [
             fm.FrameTransform(
