@@ -17,7 +17,7 @@ from pathlib import Path
 
 import mujoco
 
-from samavatar.cli import hold_controller_for
+from samavatar.cli.sim import hold_controller_for
 from samavatar.record.loop import run
 from samavatar.sim.simulator import Simulator
 

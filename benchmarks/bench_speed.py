@@ -151,7 +151,7 @@ def main() -> None:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
 
-    from samavatar.cli import hold_controller_for
+    from samavatar.cli.sim import hold_controller_for
     from samavatar.experiments.validation import Flight, fly
     from samavatar.parallel import run_many
     from samavatar.params import DEFAULT_SIM

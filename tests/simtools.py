@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from samavatar.cli import hold_controller_for
+from samavatar.cli.sim import hold_controller_for
 from samavatar.control.hold import HoldController
 from samavatar.interfaces import Command
 from samavatar.record.log import RunLog

@@ -381,7 +381,7 @@ def test_webxr_each_eye_sees_its_camera_and_the_controllers_drive(server: Teleop
 
 
 def test_a_task_scene_shows_what_the_referee_sees(browser: Any) -> None:
-    from samavatar.cli import robot_side_for
+    from samavatar.cli.teleop import robot_side_for
 
     robot = robot_side_for("power", seed=1)
     s = TeleopServer(robot, "127.0.0.1", 0, video=VideoConfig(enabled=False))

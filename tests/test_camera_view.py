@@ -83,7 +83,7 @@ def test_the_neutral_view_sees_both_hands_at_home_in_both_eyes() -> None:
 
 @pytest.mark.parametrize("task", ["debris", "retrieval", "reconnection", "securing"])
 def test_the_neutral_view_sees_the_work_on_the_table(task: str) -> None:
-    from samavatar.cli import robot_side_for
+    from samavatar.cli.teleop import robot_side_for
     from samavatar.tasks.scenes import build
 
     robot = robot_side_for(task, seed=0)

@@ -77,7 +77,7 @@ def test_tasks_sweep_reports_the_rate_per_task(capsys: pytest.CaptureFixture[str
 
 
 def test_seeds_are_parsed_and_bad_ones_named() -> None:
-    from samavatar.cli import parse_seeds
+    from samavatar.cli.options import parse_seeds
 
     assert parse_seeds("0-3") == [0, 1, 2, 3]
     assert parse_seeds("5, 1-2,2") == [5, 1, 2]

@@ -15,7 +15,7 @@ from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 from PIL import Image
 
-from samavatar.cli import hold_controller_for
+from samavatar.cli.sim import hold_controller_for
 from samavatar.geometry import rotation_from_quat
 from samavatar.record.log import read_log
 from samavatar.record.loop import run

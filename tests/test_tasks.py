@@ -220,7 +220,7 @@ def test_power_needs_the_turn_and_the_lever() -> None:
 def test_task_scenes_open_for_teleoperation() -> None:
     from websockets.sync.client import connect
 
-    from samavatar.cli import robot_side_for
+    from samavatar.cli.teleop import robot_side_for
     from samavatar.teleop.server import TeleopServer, VideoConfig
 
     robot = robot_side_for("power", seed=2)
