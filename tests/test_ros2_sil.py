@@ -23,7 +23,9 @@ import pytest
 
 from samavatar.interfaces import AutopilotCommand, Command
 from samavatar.ros2 import bridge as br
+from samavatar.ros2 import onboard
 from samavatar.ros2 import rmw_zenoh as rz
+from samavatar.ros2 import topics as tp
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -53,16 +55,16 @@ def test_the_setpoint_is_the_dji_wrappers_generic_joy() -> None:
     """Angle mode flies flag 0x2B (VERTICAL_THRUST | HORIZONTAL_ANGLE | YAW_RATE | HORIZONTAL_BODY |
     STABLE), rate mode 0xEB; thrust in percent; FLU angles in rad pass unchanged (DJI's wrapper
     turns them to FRD); 0 % stops the rotors."""
-    assert (br.FLAG_ANGLE, br.FLAG_RATE) == (0x2B, 0xEB)
+    assert (tp.FLAG_ANGLE, tp.FLAG_RATE) == (0x2B, 0xEB)
     ap = AutopilotCommand(thrust_fraction=0.292, roll=0.01, pitch=-0.02, yaw_rate=0.05)
-    axes = br.joy_axes(ap)
+    axes = tp.joy_axes(ap)
     assert axes == pytest.approx([0.01, -0.02, 29.2, 0.05, 43.0])
-    back = br.autopilot_from_joy(np.asarray(axes, dtype=np.float32))
+    back = tp.autopilot_from_joy(np.asarray(axes, dtype=np.float32))
     assert back.horizontal_mode == "angle" and not back.motors_off
     assert back.thrust_fraction == pytest.approx(0.292, abs=1e-6) and back.pitch == pytest.approx(-0.02, abs=1e-7)
-    rate = br.autopilot_from_joy(br.joy_axes(AutopilotCommand(0.3, 0.1, 0.2, 0.0, "rate")))
+    rate = tp.autopilot_from_joy(tp.joy_axes(AutopilotCommand(0.3, 0.1, 0.2, 0.0, "rate")))
     assert rate.horizontal_mode == "rate" and rate.roll == pytest.approx(0.1)
-    off = br.autopilot_from_joy(br.joy_axes(AutopilotCommand(0.4, motors_off=True)))
+    off = tp.autopilot_from_joy(tp.joy_axes(AutopilotCommand(0.4, motors_off=True)))
     assert off.motors_off and off.thrust_fraction == 0.0
     for axes_bad, why in (
         ([0.0, 0.0, 30.0, 0.0], "5 values"),
@@ -72,7 +74,7 @@ def test_the_setpoint_is_the_dji_wrappers_generic_joy() -> None:
         ([0.0, 0.0, 130.0, 0.0, 43.0], "thrust"),
     ):
         with pytest.raises(ValueError, match=why):
-            br.autopilot_from_joy(axes_bad)
+            tp.autopilot_from_joy(axes_bad)
 
 
 def test_a_trajectory_is_read_by_joint_name() -> None:
@@ -92,11 +94,11 @@ def test_a_trajectory_is_read_by_joint_name() -> None:
         header = T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id="")
         return T["trajectory_msgs/msg/JointTrajectory"](header=header, joint_names=names, points=[point])
 
-    assert list(br.trajectory_positions(traj(["head_q2", "head_q1"], [0.2, 0.1]), br.NECK_JOINTS)) == [0.1, 0.2]
+    assert list(tp.trajectory_positions(traj(["head_q2", "head_q1"], [0.2, 0.1]), tp.NECK_JOINTS)) == [0.1, 0.2]
     with pytest.raises(ValueError, match="joint_names"):
-        br.trajectory_positions(traj(["head_q1"], [0.1]), br.NECK_JOINTS)
+        tp.trajectory_positions(traj(["head_q1"], [0.1]), tp.NECK_JOINTS)
     with pytest.raises(ValueError, match="positions"):
-        br.trajectory_positions(traj(["head_q1", "head_q2"], [0.1, float("inf")]), br.NECK_JOINTS)
+        tp.trajectory_positions(traj(["head_q1", "head_q2"], [0.1, float("inf")]), tp.NECK_JOINTS)
 
 
 def test_the_readmes_topic_table_is_the_bridges() -> None:
@@ -104,7 +106,7 @@ def test_the_readmes_topic_table_is_the_bridges() -> None:
     readme = (ROOT / "README.md").read_text()
     section = readme.split("## The robot over ROS 2", 1)[1].split("\n## ", 1)[0]
     rows = {m.group(1): m.group(2) for m in re.finditer(r"^\| `(/[^`]+)` \| `([^`]+)` \|", section, flags=re.M)}
-    assert {t.name: t.type for t in br.TOPICS} == rows
+    assert {t.name: t.type for t in tp.TOPICS} == rows
 
 
 # ---------------------------------------------------------------------- the bridge in one process
@@ -120,9 +122,9 @@ def test_the_sim_bridge_flies_fresh_setpoints_only_and_refuses_bad_messages(rout
     bridge = br.SimBridge(sim, router=router, quiet=True, command_wait_s=0.05)
     onboard = rz.Node("onboard", connect=router)
     try:
-        joy = onboard.publisher(br.SETPOINT, "sensor_msgs/msg/Joy")
-        head = onboard.publisher(br.HEAD_TRAJECTORY, "trajectory_msgs/msg/JointTrajectory")
-        obtain = onboard.client(br.OBTAIN_AUTHORITY, "std_srvs/srv/Trigger")
+        joy = onboard.publisher(tp.SETPOINT, "sensor_msgs/msg/Joy")
+        head = onboard.publisher(tp.HEAD_TRAJECTORY, "trajectory_msgs/msg/JointTrajectory")
+        obtain = onboard.client(tp.OBTAIN_AUTHORITY, "std_srvs/srv/Trigger")
         time.sleep(0.5)  # discovery through the router
 
         def send(axes: list[float], t_s: float) -> None:
@@ -139,7 +141,7 @@ def test_the_sim_bridge_flies_fresh_setpoints_only_and_refuses_bad_messages(rout
         assert cmd.autopilot.thrust_fraction == 0.0 and cmd.autopilot.roll == 0.0  # no authority: failsafe
         assert bridge.failsafes == 0 and bridge._in_failsafe  # from the start
 
-        reply = obtain.call(br.trigger_request(onboard))
+        reply = obtain.call(tp.trigger_request(onboard))
         assert reply.success and bridge.authority
         send([0.01, -0.02, 35.0, 0.0, 43.0], state.t_s)
         time.sleep(0.1)
@@ -161,11 +163,11 @@ def test_the_sim_bridge_flies_fresh_setpoints_only_and_refuses_bad_messages(rout
         cmd = bridge.controller(state)
         assert cmd.autopilot.roll == pytest.approx(0.01)  # the last good setpoint, still fresh
         assert cmd.head_rad is None
-        assert any(k.startswith(f"{br.SETPOINT}: flag") for k in bridge.rejected), bridge.rejected
-        assert any(k.startswith(f"{br.HEAD_TRAJECTORY}: joint_names") for k in bridge.rejected), bridge.rejected
+        assert any(k.startswith(f"{tp.SETPOINT}: flag") for k in bridge.rejected), bridge.rejected
+        assert any(k.startswith(f"{tp.HEAD_TRAJECTORY}: joint_names") for k in bridge.rejected), bridge.rejected
 
         state = sim.step(cmd)  # the next period: no answer to it comes
-        time.sleep(br.SETPOINT_TIMEOUT_S + 0.05)  # the onboard side goes quiet
+        time.sleep(tp.SETPOINT_TIMEOUT_S + 0.05)  # the onboard side goes quiet
         cmd = bridge.controller(state)
         assert bridge.failsafes == 1 and cmd.autopilot.roll == 0.0 and cmd.autopilot.pitch == 0.0
         assert cmd.autopilot.thrust_fraction == pytest.approx(0.35)  # the last collective thrust
@@ -187,7 +189,7 @@ def test_the_onboard_robot_sees_what_the_sensors_said_and_notices_the_rc_taking_
 
     sim = Simulator("rig", seed=0)
     bridge = br.SimBridge(sim, router=router, quiet=True, command_wait_s=0.0)
-    robot = br.Ros2Robot("rig", router=router)
+    robot = onboard.Ros2Robot("rig", router=router)
     stop = threading.Event()
     last: list[object] = []
 
@@ -229,7 +231,7 @@ def test_the_onboard_robot_sees_what_the_sensors_said_and_notices_the_rc_taking_
         # a pose in another frame (a tracker set up in its own "map") is refused and counted
         liar = rz.Node("liar", connect=router)
         try:
-            pub = liar.publisher(br.MOCAP_POSE, "geometry_msgs/msg/PoseStamped")
+            pub = liar.publisher(tp.MOCAP_POSE, "geometry_msgs/msg/PoseStamped")
             time.sleep(0.3)
             m = liar.msg
             pose = m(

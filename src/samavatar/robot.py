@@ -7,7 +7,7 @@ A :class:`Robot` is what the onboard stack sees of a robot: :meth:`Robot.state` 
 
 - :class:`SimRobot`: the MuJoCo simulator (:class:`samavatar.sim.simulator.Simulator`), whose
   clock is the simulation's: :meth:`~Robot.wait` runs one control period;
-- :class:`samavatar.ros2.bridge.Ros2Robot`: any robot that offers the ROS 2 topics of the real one
+- :class:`samavatar.ros2.onboard.Ros2Robot`: any robot that offers the ROS 2 topics of the real one
   (``samavatar ros2 sim`` or the real robot's drivers), whose clock is ``/clock`` or the wall.
 
 The operator's side of a robot (a robot, the onboard stack and the operator's mapping run in real

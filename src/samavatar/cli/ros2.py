@@ -21,12 +21,14 @@ if TYPE_CHECKING:
     pass
 
 
-def _ros2_bridge() -> Any:
+def _ros2_bridge(side: str = "bridge") -> Any:
+    """The ROS 2 module of one side (``bridge``: the simulator's; ``onboard``: the stack's)."""
+    import importlib
+
     try:
-        from samavatar.ros2 import bridge
+        return importlib.import_module(f"samavatar.ros2.{side}")
     except ImportError as exc:
         raise SystemExit(f"samavatar ros2 needs the ros2 extra: pip install -e '.[ros2]' ({exc})") from None
-    return bridge
 
 
 def _ros2_link(args: argparse.Namespace) -> dict[str, Any]:
@@ -47,7 +49,7 @@ def _cmd_ros2_sim(args: argparse.Namespace) -> int:
 
 
 def _cmd_ros2_onboard(args: argparse.Namespace) -> int:
-    run = _ros2_bridge().run_onboard
+    run = _ros2_bridge("onboard").run_onboard
     summary = run(
         args.scene, controller=args.controller, sequence=args.sequence, duration_s=args.duration,
         connect_timeout_s=args.connect_timeout, link_timeout_s=args.link_timeout, **_ros2_link(args),
