@@ -22,7 +22,8 @@ from samavatar.control import native
 from samavatar.control.arm import ArmClik
 from samavatar.control.base import ControllerModel
 from samavatar.control.estimation import HandForceEstimator
-from samavatar.control.health import Health, HealthMonitor
+from samavatar.control.health import HealthMonitor
+from samavatar.control.health_state import Health
 from samavatar.control.planner import OperatorIntent
 from samavatar.control.stack import OnboardStack
 from samavatar.interfaces import Command, RobotState, zeros_state

@@ -40,7 +40,8 @@ from samavatar.control.base import BaseController, BaseMode, BaseReferences, Con
 from samavatar.control.estimation import HandForceEstimator, WrenchObserver
 from samavatar.control.hand import HandCommand
 from samavatar.control.head import HeadIK
-from samavatar.control.health import Health, HealthMonitor, number, vector
+from samavatar.control.health import HealthMonitor
+from samavatar.control.health_state import Health, number, vector
 from samavatar.control.planner import OperatorIntent, Planner, References
 from samavatar.control.supervisor import Supervisor
 from samavatar.geometry import F8, Array
