@@ -13,15 +13,7 @@ from samavatar.cli import main
 from samavatar.control.base import ControllerModel
 from samavatar.control.planner import OperatorIntent
 from samavatar.control.stack import OnboardStack
-from samavatar.experiments.validation import (
-    METRICS,
-    PAPER,
-    Flight,
-    Sequence,
-    flight_seeds,
-    fly_all,
-    statistics,
-)
+from samavatar.experiments.validation import METRICS, PAPER, Flight, Sequence, flight_seeds, fly_all, statistics
 from samavatar.mass import com
 from samavatar.params import DEFAULT_ROBOT
 from samavatar.record.log import SceneSink

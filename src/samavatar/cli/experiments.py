@@ -39,14 +39,8 @@ def _print_study(
 
 def _cmd_validate(args: argparse.Namespace) -> int:
 
-    from samavatar.experiments.validation import (
-        sensitivity,
-        sensitivity_table,
-        sweep,
-        sweep_table,
-        table,
-        validate,
-    )
+    from samavatar.experiments.studies import sensitivity, sensitivity_table, sweep, sweep_table
+    from samavatar.experiments.validation import table, validate
 
     out_dir = None if args.no_output else Path(args.out)
     progress = not args.json

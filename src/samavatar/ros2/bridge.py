@@ -72,7 +72,7 @@ class SimBridge(Ros2LiveSink):
     """The simulator as the real robot on ROS 2 (node ``samavatar_sim``): its sensors, the
     frames, eyes and events of :class:`~samavatar.ros2.live.Ros2LiveSink`, and the commands.
 
-    :meth:`controller` is the loop's controller (:func:`samavatar.record.log.run`): it publishes
+    :meth:`controller` is the loop's controller (:func:`samavatar.record.loop.run`): it publishes
     the sensors and ``/clock``, waits up to :data:`COMMAND_WAIT_S` for the setpoint that answers
     them, and returns the command the robot then flies."""
 
