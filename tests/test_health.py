@@ -13,7 +13,8 @@ from samavatar.control.base import ControllerModel
 from samavatar.control.health import HealthMonitor
 from samavatar.control.link import InputGate
 from samavatar.control.planner import OperatorIntent
-from samavatar.control.stack import TILT_LIMIT_RAD, YAW_RATE_LIMIT_RAD_S, OnboardStack
+from samavatar.control.stack import OnboardStack
+from samavatar.control.stack_core import TILT_LIMIT_RAD, YAW_RATE_LIMIT_RAD_S
 from samavatar.interfaces import Command, RobotState, zeros_state
 from samavatar.params import DEFAULT_CONTROL, DEFAULT_ROBOT, POSES
 
