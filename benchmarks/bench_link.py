@@ -34,7 +34,8 @@ from websockets.sync.client import connect  # noqa: E402
 
 from samavatar.record.log import read_log  # noqa: E402
 from samavatar.teleop.protocol import encode  # noqa: E402
-from samavatar.teleop.server import TeleopServer, VideoConfig  # noqa: E402
+from samavatar.teleop.server import TeleopServer  # noqa: E402
+from samavatar.teleop.session import VideoConfig  # noqa: E402
 from samavatar.teleop.side import RobotSide  # noqa: E402
 
 

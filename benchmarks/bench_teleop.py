@@ -30,7 +30,8 @@ os.environ.setdefault("MUJOCO_GL", "osmesa")
 import numpy as np
 
 from samavatar.teleop.headless import CHROMIUM, HEADLESS_ARGS
-from samavatar.teleop.server import TeleopServer, VideoConfig
+from samavatar.teleop.server import TeleopServer
+from samavatar.teleop.session import VideoConfig
 from samavatar.teleop.side import RobotSide
 
 

@@ -27,7 +27,8 @@ import numpy as np
 import pytest
 
 from samavatar.teleop.headless import CHROMIUM, HEADLESS_ARGS, WEBGL_ARGS
-from samavatar.teleop.server import TeleopServer, VideoConfig
+from samavatar.teleop.server import TeleopServer
+from samavatar.teleop.session import VideoConfig
 from samavatar.teleop.side import RobotSide
 
 # one test process runs the module (pytest-xdist): one browser, and the pages' real-time loops do not compete

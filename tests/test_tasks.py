@@ -221,7 +221,8 @@ def test_task_scenes_open_for_teleoperation() -> None:
     from websockets.sync.client import connect
 
     from samavatar.cli.teleop import robot_side_for
-    from samavatar.teleop.server import TeleopServer, VideoConfig
+    from samavatar.teleop.server import TeleopServer
+    from samavatar.teleop.session import VideoConfig
 
     robot = robot_side_for("power", seed=2)
     assert robot.sim.model.body("lever").id > 0

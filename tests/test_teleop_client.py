@@ -7,7 +7,8 @@ import time
 import numpy as np
 
 from samavatar.teleop.client import OperatorClient
-from samavatar.teleop.server import TeleopServer, VideoConfig
+from samavatar.teleop.server import TeleopServer
+from samavatar.teleop.session import VideoConfig
 from samavatar.teleop.side import RobotSide
 
 

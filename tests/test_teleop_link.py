@@ -17,7 +17,8 @@ from websockets.exceptions import InvalidStatus
 from websockets.sync.client import connect
 
 from samavatar.teleop.protocol import encode
-from samavatar.teleop.server import LEASE_TIMEOUT_S, TeleopServer, VideoConfig
+from samavatar.teleop.server import LEASE_TIMEOUT_S, TeleopServer
+from samavatar.teleop.session import VideoConfig
 from tests.test_teleop_server import _input, _messages, _start, _telemetry
 
 NO_VIDEO = VideoConfig(enabled=False)

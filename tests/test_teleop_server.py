@@ -19,7 +19,8 @@ from websockets.sync.client import connect
 
 from samavatar.teleop.protocol import ControllerState, InputMessage, Pose, decode_frame, encode, input_json
 from samavatar.teleop.replay import replay
-from samavatar.teleop.server import TeleopServer, VideoConfig
+from samavatar.teleop.server import TeleopServer
+from samavatar.teleop.session import VideoConfig
 from samavatar.teleop.side import RobotSide
 
 NO_VIDEO = VideoConfig(enabled=False)

@@ -70,7 +70,8 @@ def _cmd_teleop(args: argparse.Namespace) -> int:
     import asyncio
 
     default_gl_backend()
-    from samavatar.teleop.server import TeleopServer, VideoConfig
+    from samavatar.teleop.server import TeleopServer
+    from samavatar.teleop.session import VideoConfig
 
     video = VideoConfig(args.video_width, args.video_height, args.fps, enabled=not args.no_video)
     robot = robot_side_for(

@@ -30,23 +30,20 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import hmac
-import json
 import logging
 import secrets
 import ssl
 import sys
 import threading
 import time
-from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from http.cookies import CookieError, SimpleCookie
 from pathlib import Path
 from typing import Any
 from urllib.parse import parse_qs, urlparse
 
-from samavatar.control.link import InputGate
 from samavatar.teleop.protocol import VERSION, ProtocolError, encode, encode_frame, parse_operator_message
+from samavatar.teleop.session import DEFAULT_VIDEO, Client, Recorder, VideoConfig, VideoState
 from samavatar.teleop.side import RobotSide
 
 log = logging.getLogger("samavatar.teleop")
@@ -59,112 +56,10 @@ STATIC = {
     "/app.js": ("app.js", "text/javascript; charset=utf-8"),
     "/style.css": ("style.css", "text/css; charset=utf-8"),
 }
-ZED_ASPECT = 16.0 / 9.0  # a ZED Mini image (HD720: 1280 x 720); the eye cameras' field of view assumes it
 SWITCH_INTERVAL_S = 0.0005  # the robot thread waits at most this long for the interpreter lock
-MAX_QUEUED_EVENTS = 64  # replies and events waiting for one slow client
 SEND_TIMEOUT_S = 5.0  # a client that takes longer than this to take one message is cut off
 CLOSE_TIMEOUT_S = 1.0  # the closing handshake of one connection waits at most this long
 LEASE_TIMEOUT_S = 2.0  # an operator silent this long loses the lease (the robot holds after 0.4 s)
-
-
-@dataclass(frozen=True)
-class VideoConfig:
-    """Per-eye image size and rate (16:9, as a ZED Mini). The defaults suit a 2-core CPU
-    rendering with OSMesa in a render process of its own (~55 ms a stereo pair); with a GPU
-    (MUJOCO_GL=egl) ask for more, e.g. 1280 x 720 at 30 frames/s as the real ZED streams.
-    The rate gives way (down to ``min_fps``) when the robot loop runs late or
-    rendering cannot keep up, and comes back when it can."""
-
-    width: int = 480
-    height: int = 270
-    fps: float = 10.0
-    jpeg_quality: int = 80
-    enabled: bool = True
-    min_fps: float = 5.0
-
-    def __post_init__(self) -> None:
-        if not (16 <= self.width <= 2560 and 16 <= self.height <= 1440):
-            raise ValueError(f"video size must be within 16..2560 x 16..1440, got {self.width} x {self.height}")
-        aspect = self.width / self.height
-        if abs(aspect / ZED_ASPECT - 1.0) > 0.03:
-            raise ValueError(
-                f"video size must be 16:9 like the ZED Mini (e.g. 640 x 360, 320 x 180), got {self.width} x "
-                f"{self.height} ({aspect:.2f}:1)"
-            )
-        if not 0.0 < self.fps <= 60.0:
-            raise ValueError(f"video fps must be in (0, 60], got {self.fps}")
-        if not 0.0 < self.min_fps <= 60.0:
-            raise ValueError(f"video min_fps must be in (0, 60], got {self.min_fps}")
-        if not 10 <= self.jpeg_quality <= 95:
-            raise ValueError(f"jpeg quality must be in [10, 95], got {self.jpeg_quality}")
-
-
-class Recorder:
-    """Every accepted operator message with its arrival time (JSON lines), for replay."""
-
-    def __init__(self, path: Path) -> None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        self._f = path.open("w", encoding="utf-8")
-        self._lock = threading.Lock()
-
-    def write(self, t_robot_s: float, text: str) -> None:
-        with self._lock:
-            if not self._f.closed:
-                self._f.write(json.dumps({"t_s": t_robot_s, "msg": text}) + "\n")
-                self._f.flush()
-
-    def close(self) -> None:
-        with self._lock:
-            self._f.close()
-
-
-@dataclass
-class _Client:
-    """One WebSocket connection: its role, what it got wrong, and what waits to be sent to it.
-
-    Sending goes through a small outbox with one sender task per connection, so a client that
-    reads slowly or not at all only ever delays itself: its replies and events queue (at most
-    ``MAX_QUEUED_EVENTS``, the oldest dropped), its telemetry and video frame are each the
-    newest only (an older one not yet sent is replaced, never queued)."""
-
-    ws: Any
-    name: str
-    role: str = "watcher"
-    client: str = ""
-    rejected: int = 0
-    rejections: dict[str, int] = field(default_factory=dict)
-    waiting: bool = False  # asked for the lease while it was taken: gets it when it comes free
-    last_heard: float = field(default_factory=time.monotonic)
-    gate: InputGate = field(default_factory=InputGate)
-    events: deque[str] = field(default_factory=lambda: deque(maxlen=MAX_QUEUED_EVENTS))
-    telemetry: str | None = None
-    frame: bytes | None = None
-    wake: asyncio.Event = field(default_factory=asyncio.Event)
-    sender: asyncio.Task[None] | None = None
-    last_gate_warning: float = 0.0
-
-    def post(self, text: str) -> None:
-        self.events.append(text)
-        self.wake.set()
-
-    def post_telemetry(self, text: str) -> None:
-        self.telemetry = text
-        self.wake.set()
-
-    def post_frame(self, frame: bytes) -> None:
-        self.frame = frame  # an older one not yet sent is replaced
-        self.wake.set()
-
-
-@dataclass
-class VideoState:
-    """What the video loop is doing now, and why (reported to the operator)."""
-
-    fps: float
-    render_ms: float = 0.0
-    degraded: bool = False
-    note: str = ""
-    error: str = ""
 
 
 class TeleopServer:
@@ -177,7 +72,7 @@ class TeleopServer:
         token: str | None = None,
         certfile: str | None = None,
         keyfile: str | None = None,
-        video: VideoConfig = VideoConfig(),
+        video: VideoConfig = DEFAULT_VIDEO,
         record: Path | None = None,
         telemetry_hz: float = 20.0,
         allowed_origins: tuple[str, ...] = (),
@@ -203,7 +98,7 @@ class TeleopServer:
         self.rejections: dict[str, int] = {}
         self.dropped: dict[str, int] = {}  # inputs the gate let go (rate_limited, stale_input), all connections
         self.lease_holder: Any = None  # the operator's connection, or None
-        self.clients: dict[Any, _Client] = {}
+        self.clients: dict[Any, Client] = {}
         self._n_clients = 0
         self._frame_seq = 0
         self._threads: list[threading.Thread] = []
@@ -348,7 +243,7 @@ class TeleopServer:
 
     # ------------------------------------------------------------ WebSocket
 
-    def _reject(self, c: _Client, code: str) -> None:
+    def _reject(self, c: Client, code: str) -> None:
         self.rejected += 1
         self.rejections[code] = self.rejections.get(code, 0) + 1
         c.rejected += 1
@@ -365,7 +260,7 @@ class TeleopServer:
             video={"width": self.video.width, "height": self.video.height, "fps": fps},
         )
 
-    async def _sender(self, c: _Client) -> None:
+    async def _sender(self, c: Client) -> None:
         """The only place that writes to this connection: events first, then the newest
         telemetry, then the newest frame. A client that will not take one within
         ``SEND_TIMEOUT_S`` is cut off."""
@@ -393,7 +288,7 @@ class TeleopServer:
         except Exception:  # the connection is gone: its handler cleans up
             return
 
-    def _give_lease(self, c: _Client, why: str) -> None:
+    def _give_lease(self, c: Client, why: str) -> None:
         self.lease_holder = c.ws
         c.role, c.waiting = "operator", False
         c.last_heard = time.monotonic()
@@ -423,7 +318,7 @@ class TeleopServer:
         if holder is not None and time.monotonic() - holder.last_heard > LEASE_TIMEOUT_S:
             self._free_lease(f"{holder.name} silent for {LEASE_TIMEOUT_S:.0f} s")
 
-    def _gate_input(self, c: _Client, t_client_ms: float | None) -> bool:
+    def _gate_input(self, c: Client, t_client_ms: float | None) -> bool:
         """Rate limit (``t_client_ms`` None, before parsing) or staleness (after) of one
         connection's input (:class:`InputGate`)."""
         now = time.monotonic()
@@ -446,7 +341,7 @@ class TeleopServer:
 
     async def _handler(self, ws: Any) -> None:
         self._n_clients += 1
-        c = _Client(ws, f"client {self._n_clients}")
+        c = Client(ws, f"client {self._n_clients}")
         self.clients[ws] = c
         c.sender = asyncio.create_task(self._sender(c))
         try:
