@@ -22,8 +22,6 @@ from samavatar.params import DEFAULT_SIM, RobotParams, SimParams
 from samavatar.sim.autopilot import DJIAutopilot
 from samavatar.sim.faults import FaultSet
 from samavatar.sim.mjcf import GeneratorKind, SceneName
-from samavatar.sim.native import READ_AT as _AT
-from samavatar.sim.native import NativeInner
 from samavatar.sim.realism import WorldSpec
 from samavatar.sim.sensors import MotionCapture
 from samavatar.sim.world import World, build_world, design_robot, generator_force_n
@@ -307,11 +305,8 @@ class SimulatorCore:
         self._hand_target = np.zeros(2)
         self._qlb_qpos = np.concatenate([self.ids.arm_qpos, self.ids.head_qpos])  # the 12 joints' qpos
         self._qlb_qvel = np.concatenate([self.ids.arm_qvel, self.ids.head_qvel])
-        self._native: NativeInner | None = None
         self._sensed: RobotState | None = None  # the last state read whole in C (its log row is written there)
         self._native_last = False  # the last control period ran in C (its autopilot state is C's)
-        n_rot, speed, cmd = len(self.ids.rotor_act), _AT["rotor_speed"].start, _AT["rotor_cmd"].start
-        self._speed_at = (slice(speed, speed + n_rot), slice(cmd, cmd + n_rot))  # in sam_sense's output
         self.native_periods = 0
         """Calls into the C loop so far (a control period is one; the periods not counted ran the reference)."""
 

@@ -6,6 +6,7 @@ experiments'."""
 from __future__ import annotations
 
 import math
+from functools import cached_property
 
 import numpy as np
 
@@ -14,7 +15,7 @@ from samavatar.interfaces import RobotState
 from samavatar.sim.core import SimulatorCore, Truth, quat_euler, quat_rotation, small_rotation
 from samavatar.sim.native import HEAD_AT as _HEAD_AT
 from samavatar.sim.native import READ_AT as _AT
-from samavatar.sim.native import SENSED, TRUTH_ROTORS
+from samavatar.sim.native import SENSED, TRUTH_ROTORS, NativeInner
 from samavatar.sim.sensors import noisy
 
 # where Simulator.state finds each value in what samavatar.sim.native's sam_sense writes
@@ -26,6 +27,14 @@ _TENSION, _AGE = _AT["tension"].start, _AT["mocap_age"].start
 
 class SimulatorSensing(SimulatorCore):
     """The sensors and the truth of a simulator (the base of :class:`samavatar.sim.simulator.Simulator`)."""
+
+    _native: NativeInner | None  # the inner loops in C (samavatar.sim.native), None: the reference
+
+    @cached_property
+    def _speed_at(self) -> tuple[slice, slice]:
+        """Where the rotors' speeds and commands are in sam_sense's output."""
+        n_rot, speed, cmd = len(self.ids.rotor_act), _AT["rotor_speed"].start, _AT["rotor_cmd"].start
+        return slice(speed, speed + n_rot), slice(cmd, cmd + n_rot)
 
     def _ahrs_bias(self) -> tuple[float, float]:
         """The A3's attitude error now (roll, pitch) [rad]: the world's bias and drift, and a fault's."""

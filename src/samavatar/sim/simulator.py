@@ -74,6 +74,7 @@ class Simulator(SimulatorSensing):
             extra_xml=extra_xml,
             spec=spec,
         )
+        self._native = None  # the inner loops in C (below), once the first reset has set the run up
         self.reset(seed)
         if native or (native is None and native_available()):
             try:
