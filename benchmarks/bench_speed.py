@@ -6,7 +6,7 @@
   the same scene (target: at most 1.25x), with the native inner loops and with the Python
   reference;
 - one fast validation flight (the onboard stack on, paper-rig world, the rig's own physics step:
-  2 ms, samavatar.sim.simulator.SCENE_STEP_S): real-time factor (target at least 50x);
+  2 ms, samavatar.sim.core.SCENE_STEP_S): real-time factor (target at least 50x);
 - one task run (power, the scripted operator): real-time factor (target at least 20x);
 - both again with every mj_step call timed: the physics' share of each and the real-time factor
   its steps alone would allow (``*_physics_share``, ``*_physics_only_rtf``);

@@ -12,7 +12,7 @@ with that scene's design model (samavatar.experiments.validation.scene_flight), 
 where the record starts. With ``--tasks``, the five tasks (the rig with their props, the scripted
 operators) at both steps instead: per task the successes, the seeds that failed, the largest
 tilt and hand contact, MuJoCo's warnings and the runs' real-time factor. The evidence for
-choosing a scene's step (issue 16, item 3; samavatar.sim.simulator.SCENE_STEP_S says what it
+choosing a scene's step (issue 16, item 3; samavatar.sim.core.SCENE_STEP_S says what it
 chose and why).
 """
 

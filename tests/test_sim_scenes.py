@@ -84,7 +84,7 @@ def test_control_period_is_a_whole_number_of_steps() -> None:
 
 def test_each_scene_steps_at_the_step_chosen_for_it() -> None:
     """The rig and the crane at 2 ms, the rig with a task's props and the free scene at 1 ms
-    (samavatar.sim.simulator.SCENE_STEP_S gives the evidence; the tests below keep a sample of
+    (samavatar.sim.core.SCENE_STEP_S gives the evidence; the tests below keep a sample of
     it); an explicit SimParams wins."""
     from dataclasses import replace
 

@@ -186,7 +186,7 @@ class Flight:
     com_scale: float = 1.0  # model-error sweep: its c(q)
     log_path: Path | None = None
     keep_log: bool = False
-    # the simulator's step [s]; None: the rig's (samavatar.sim.simulator.SCENE_STEP_S: 2 ms, and
+    # the simulator's step [s]; None: the rig's (samavatar.sim.core.SCENE_STEP_S: 2 ms, and
     # why; benchmarks/bench_step.py compares 1 and 2 ms)
     physics_dt_s: float | None = None
 

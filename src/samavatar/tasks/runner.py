@@ -45,7 +45,7 @@ def run_task(
 ) -> dict[str, Any]:
     """Run one task; with ``video`` an MP4 of it from the chase camera (or the robot's head) is written there.
     With ``foxglove_port`` the run is served live to Foxglove there and keeps to real time.
-    ``physics_dt_s``: the simulator's step [s]; None: the props' (1 ms: samavatar.sim.simulator.SCENE_STEP_S
+    ``physics_dt_s``: the simulator's step [s]; None: the props' (1 ms: samavatar.sim.core.SCENE_STEP_S
     says why; benchmarks/bench_step.py --tasks compares 1 and 2 ms).
     ``faults`` are injected into the world (their start times count from the task's start); what the
     onboard stack's health monitor saw is reported under ``faults_seen``."""
