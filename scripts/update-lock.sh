@@ -15,7 +15,7 @@ echo "== uv pip compile"
 UV_PYTHON_DOWNLOADS=never .venv/bin/uv pip compile pyproject.toml requirements/installers.in \
     --all-extras --universal --generate-hashes --python-version 3.11 \
     --custom-compile-command "bash scripts/update-lock.sh" \
-    "${upgrade[@]}" "${args[@]}" -o requirements/lock.txt
+    "${upgrade[@]}" "${args[@]}" -o requirements/lock.txt >/dev/null  # (it prints the lock too)
 git --no-pager diff --stat -- requirements/lock.txt || true
 echo "== the suite on the new lock"
 exec bash scripts/test.sh
