@@ -248,3 +248,38 @@ def test_fingers_adapt_to_the_shape() -> None:
         run_for(sim, with_arms(c, motors_from_joints(GRASP_Q), None, np.array([1.0, 0.0])), 2.0)
         finals.append(sim.data.qpos[sim.ids.finger_qpos[0]].copy())
     assert np.abs(finals[0] - finals[1]).max() > 0.3
+
+
+def _finger_speed_at_rest(margin: float, dt_s: float = 0.002) -> tuple[float, float]:
+    """(the fingers' armature, their largest speed [rad/s]) over 2 s of the rig at rest, hands open,
+    with the synergy's step margin at ``margin``."""
+    from dataclasses import replace
+
+    base = replace(DEFAULT_SIM, physics_dt_s=dt_s)
+    sim = Simulator("rig", sim=replace(base, hand=replace(base.hand, synergy_step_margin=margin)), seed=0)
+    m, d = sim.model, sim.data
+    fingers = set(sim.ids.finger_qpos.ravel().tolist())
+    dofs = [int(m.jnt_dofadr[j]) for j in range(m.njnt) if int(m.jnt_qposadr[j]) in fingers]
+    assert len(dofs) == 12
+    top = 0.0
+    for k in range(300):
+        sim.step()
+        if k >= 100:
+            top = max(top, float(np.abs(d.qvel[dofs]).max()))
+    return float(m.dof_armature[dofs[0]]), top
+
+
+def test_the_synergy_loop_is_stable_at_the_rigs_step_and_chatters_past_its_limit() -> None:
+    """MuJoCo (4.2 on) integrates the synergy tendon's damping explicitly (it spans several
+    branches): stable while 6 kv dt / armature < 2. The fingers' armature keeps the 1 ms margin
+    (1.2) at every step: 0.0001 at 1 ms (the tasks' figure), 0.0002 at the rig's 2 ms. Just inside
+    the limit (1.9) the open hands rest; just past it (2.1) they chatter at rad/s."""
+    h = DEFAULT_SIM.hand
+    assert h.finger_armature(0.001) == h.joint_armature == 0.0001
+    assert h.finger_armature(0.002) == pytest.approx(0.0002, rel=1e-12)
+    arm, quiet = _finger_speed_at_rest(h.synergy_step_margin)
+    assert arm == pytest.approx(0.0002) and quiet < 0.05
+    arm, inside = _finger_speed_at_rest(1.9)
+    assert arm == pytest.approx(6 * h.synergy_kv * 0.002 / 1.9) and inside < 0.05
+    _, past = _finger_speed_at_rest(2.1)
+    assert past > 1.0

@@ -139,30 +139,29 @@ def test_the_crane_flies_at_2_ms_as_at_1_ms(world: str) -> None:
 def test_the_free_scene_keeps_1_ms_a_runaway_flight_goes_another_way_at_2_ms() -> None:
     """The guard of the free scene's 1 ms step: in paper-rig the free robot, tilted by the build's
     CoM error, accelerates away, and its first seed's flight at 2 ms is another one (the largest
-    tilt 13.3 deg at 1 ms, 19.4 at 2 ms; 8.3 at 0.5 ms: MuJoCo 4.2, the fingers' armature 0.0005).
-    The day it is not, the free scene may take 2 ms."""
+    tilt 10.2 deg at 1 ms, 19.4 at 2 ms). The day it is not, the free scene may take 2 ms."""
     from samavatar.experiments.validation import scene_flight
     from samavatar.sim.realism import load_world
 
     spec = load_world("paper-rig")
     a, b = (scene_flight("free", "proposed", 0, spec, physics_dt_s=dt) for dt in (0.001, 0.002))
     assert a["px_m"] > 10.0 and b["px_m"] > 10.0  # away from where it started, both
-    assert b["max_tilt_deg"] > 1.3 * a["max_tilt_deg"]
+    assert b["max_tilt_deg"] > 1.5 * a["max_tilt_deg"]
 
 
 def test_a_task_keeps_1_ms_its_grasp_goes_another_way_at_2_ms() -> None:
-    """The guard of the props' 1 ms step: in the ideal world (the tasks' own) reconnection seed 4
-    mates at 1 ms; at 2 ms the sink to the grasp starts 0.6 s sooner, the hands close sooner,
-    the male plug is taken askew, and 8.9 mm into the sleeve (the latch takes 8) it is
-    15.7 deg off its axis (the latch takes 15); then it slides back. The day it mates at 2 ms too,
-    run the sweep in SCENE_STEP_S's comment again (benchmarks/bench_step.py --tasks)."""
+    """The guard of the props' 1 ms step: in the ideal world (the tasks' own) reconnection seed 13
+    mates at 1 ms and not at 2 ms, one of the three seeds (13, 24, 28) that the sweep in
+    SCENE_STEP_S's comment loses at 2 ms (MuJoCo 4.2; under 4.1 seed 4 was the sample, and mates
+    at both steps now). The day it mates at 2 ms too, run that sweep again
+    (benchmarks/bench_step.py --tasks)."""
     from samavatar.sim.realism import load_world
     from samavatar.tasks.runner import run_task
 
     world = load_world("ideal")
     mated = {}
     for dt in (0.001, 0.002):
-        r = run_task("reconnection", seed=4, world=world, timeout_s=35.0, physics_dt_s=dt)
+        r = run_task("reconnection", seed=13, world=world, timeout_s=35.0, physics_dt_s=dt)
         assert not r["mujoco_warnings"], (dt, r["mujoco_warnings"])
         mated[dt] = r["success"]
     assert mated == {0.001: True, 0.002: False}

@@ -303,11 +303,15 @@ def test_a_sweep_summary_counts_successes_and_keeps_the_worst() -> None:
 
 def test_a_task_whose_rope_is_cut_refuses_the_tare_and_runs_on() -> None:
     """The tare reads the load cell; with the rope cut there is nothing valid to read: the run
-    says so and goes on with the nominal F_t instead of stopping."""
+    says so and goes on with the nominal F_t instead of stopping. (Whether the task then gets done
+    is the robot's: in the ideal world the stack holds on thrust alone and the scripted operator
+    finishes debris, seed 0, in 38.6 s; with MuJoCo 4.1 it did not.)"""
     from samavatar.sim.faults import Fault
 
     r = run_task("debris", seed=0, timeout_s=4.0, faults=[Fault.parse("tether_cut@0")], world=load_world("ideal"))
-    assert r["tare"].startswith("refused:") and not r["success"]
+    assert r["tare"].startswith("refused: tare force must be a finite reading") and r["tare"].endswith("got 0.0")
+    assert "error" not in r and r["sim_seconds"] > 4.0  # it ran on past the tare
+    assert r["tether_tension_range_n"] == [0.0, 0.0]  # the rope carried nothing all along
     assert "tether_cut" in r["faults_seen"]
 
 

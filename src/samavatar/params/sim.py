@@ -103,13 +103,17 @@ class HandModel:
     joint_range_rad: float = 1.6
     joint_stiffness: float = 0.05  # opening spring [N m/rad]
     joint_damping: float = 0.004
-    # Each joint's share of the synergy motor's reflected inertia [kg m^2]. MuJoCo (4.2 on)
-    # integrates a tendon's damping explicitly where the tendon spans several kinematic branches,
-    # as the synergy does (its implicit derivative would couple the fingers): the motor loop's
-    # damping then stays stable only while n kv dt / armature is well under 2 (n = 6 joints, the
-    # rig's 2 ms step: 0.48 here; 0.0001, as before, gave 2.4, a chatter at the step's Nyquist
-    # frequency that shook the arms and made every trajectory chaotic).
-    joint_armature: float = 0.0005
+    # Each joint's share of the synergy motor's reflected inertia [kg m^2], the figure every
+    # task was tuned with. MuJoCo (4.2 on) integrates a tendon's damping explicitly where the
+    # tendon spans several kinematic branches, as the synergy does: the motor loop's damping is
+    # then stable only while n kv dt / armature stays under 2 (n = 6 joints). At the props' 1 ms
+    # step that is 1.2; at the rig's 2 ms it would be 2.4, a chatter at the step's Nyquist
+    # frequency that shook the arms and made every flight chaotic. finger_armature raises the
+    # armature where a step needs it to keep the 1 ms margin (the rig's 2 ms: 0.0002). A fixed
+    # 0.0005 instead cost the reconnection task 7 of 30 seeds in the ideal world (29 -> 22;
+    # 0.0002 everywhere: 24), a heavier finger taking the plug another way.
+    joint_armature: float = 0.0001
+    synergy_step_margin: float = 1.2  # n kv dt / armature at most this (the margin at 1 ms)
     friction: float = 2.0  # silicone-covered pads: rubber on dry wood or plastic reaches 1-2
     synergy_length_closed: float = 8.4  # tendon length (sum of the six joint angles) at closure 1
     synergy_kp: float = 2.0  # motor position loop on the tendon [N m per rad of tendon]
@@ -127,6 +131,12 @@ class HandModel:
         for f in fields(self):
             if f.name != "palm_half_size_m":
                 _positive(f"hand_model.{f.name}", getattr(self, f.name))
+
+    def finger_armature(self, physics_dt_s: float) -> float:
+        """Each finger joint's armature at a physics step: :attr:`joint_armature`, or more where
+        the explicit synergy damping needs it (see ``synergy_step_margin``)."""
+        n_joints = 6  # the synergy runs through the three finger groups' two joints each
+        return max(self.joint_armature, n_joints * self.synergy_kv * physics_dt_s / self.synergy_step_margin)
 
 
 @dataclass(frozen=True)

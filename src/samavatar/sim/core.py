@@ -171,15 +171,15 @@ class Truth:
 #   integrator, 57-77 m), and such flights go another way at 2 ms (ideal, dji: a largest tilt
 #   +64 % in one flight; paper-rig, proposed seed 0: 10.2 -> 19.4 deg).
 # - the rig with a task's props: 1 ms. The five tasks, seeds 0-29 at both steps (benchmarks/
-#   bench_step.py --tasks --seeds 30 [--world ideal]): in the ideal world (the tasks' own) debris,
-#   retrieval and securing 30/30 at either step, power 15/30 and 16/30, but reconnection 29/30 at
-#   1 ms and 25/30 at 2 ms, the four seeds that changed all for the worse; in paper-rig (the
-#   default) power 8/30 at 1 ms and 3/30 at 2 ms (six seeds lost, one gained), debris 30/30, the
-#   others 0/30 at 1 ms (securing 1/30 at 2 ms). The scripted operators close their loops on
-#   what they see, and at 2 ms a grasp goes another way: reconnection seed 4 in the ideal world
-#   (tests/test_sim_scenes.py) takes its male plug askew: 8.9 mm into the sleeve it is 15.7 deg off
-#   the sleeve's axis (the latch takes 8 mm and 15 deg). 2 ms would give power 17.5x real time
-#   against 13.1x (two workers).
+#   bench_step.py --tasks --seeds 30 [--world ideal]; MuJoCo 4.2, the lock's): in the ideal world
+#   (the tasks' own) debris, retrieval and securing 30/30 at either step, reconnection 29/30 at
+#   1 ms and 27/30 at 2 ms (seeds 13, 24, 28 lost, none gained), power 17/30 and 21/30; in
+#   paper-rig (the default) power 7/30 at 1 ms and 4/30 at 2 ms, debris 30/30, retrieval 0/30,
+#   reconnection and securing 0/30 at 1 ms and 1/30 at 2 ms. The scripted operators close their
+#   loops on what they see, and at 2 ms a grasp goes another way (reconnection seed 13 in the
+#   ideal world mates at 1 ms only: tests/test_sim_scenes.py). Under MuJoCo 4.1 the same sweep
+#   gave reconnection 29 against 25 and paper-rig power 8 against 3. 2 ms would run the power
+#   task 1.4-1.5x faster. The figures of the other scenes above were measured under MuJoCo 4.1.
 SCENE_STEP_S: dict[str, float] = {"rig": 0.002, "crane": 0.002, "free": 0.001}
 
 

@@ -264,7 +264,7 @@ def robot_xml(robot: RobotParams = DEFAULT_ROBOT, sim: SimParams = DEFAULT_SIM) 
     x.open('<default class="finger">')
     x.add(
         f'<joint type="hinge" limited="true" range="-0.1 {_f(h.joint_range_rad)}" stiffness="{_f(h.joint_stiffness)}" '
-        f'springref="0" damping="{_f(h.joint_damping)}" armature="{_f(h.joint_armature)}"/>'
+        f'springref="0" damping="{_f(h.joint_damping)}" armature="{_f(h.finger_armature(sim.physics_dt_s))}"/>'
     )
     x.close("default")
     x.open('<default class="rotor">')

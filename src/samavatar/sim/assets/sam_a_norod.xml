@@ -26,7 +26,7 @@
         <position kp="8" kv="0.2" forcelimited="true" forcerange="-2.5 2.5"/>
       </default>
       <default class="finger">
-        <joint type="hinge" limited="true" range="-0.1 1.6" stiffness="0.05" springref="0" damping="0.004" armature="0.0005"/>
+        <joint type="hinge" limited="true" range="-0.1 1.6" stiffness="0.05" springref="0" damping="0.004" armature="0.0001"/>
       </default>
       <default class="rotor">
         <general dyntype="filter" dynprm="0.05" gaintype="fixed" gainprm="1" biastype="none" ctrllimited="true" ctrlrange="0 54.5"/>
