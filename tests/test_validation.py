@@ -102,6 +102,30 @@ def test_the_counterweight_accelerates_below_the_papers_bound(fast_run: dict) ->
     assert (
         set(per) == {"dji", "proposed", "whole_body"} and max(per.values()) == fast_run["max_counterweight_accel_m_s2"]
     )
+    # the raw 100 Hz finite difference beside it, never below the averaged (the rope's vibration)
+    raw = fast_run["max_counterweight_accel_raw_by_controller"]
+    assert max(raw.values()) == fast_run["max_counterweight_accel_raw_m_s2"]
+    assert all(raw[k] >= per[k] for k in per)
+
+
+def test_the_counterweight_acceleration_raw_and_through_its_50_ms_average() -> None:
+    """a_c from the logged velocity: the raw finite difference follows a 1 Hz swing and a 20 Hz
+    vibration both; the 50 ms average (a 20 Hz accelerometer) takes the 20 Hz out whole."""
+    from samavatar.experiments.validation import A_C_FILTER_S, counterweight_accel
+    from samavatar.record.log import RunLog
+
+    assert A_C_FILTER_S == 0.05
+    t = np.arange(0.0, 10.0, 0.01)  # the log's 100 Hz
+    swing, buzz = 0.02, 0.002  # [m/s]: peak accelerations 2 pi 0.02 = 0.126 and 2 pi 20 0.002 = 0.251
+    v = swing * np.sin(2 * np.pi * t) + buzz * np.sin(2 * np.pi * 20.0 * t + 0.3)
+    log = RunLog({"t_s": t, "generator_vel_m_s": v})
+    raw, avg = counterweight_accel(log, 0.0), counterweight_accel(log)
+    inner = slice(10, -10)  # away from the ends, where the average sees half a window
+    want_swing = 2 * np.pi * swing * np.cos(2 * np.pi * t)
+    # the 20 Hz buzz is sampled 5 times a period: the central difference sees sin(2 pi/5)/(2 pi/5) of it
+    assert np.abs(raw[inner]).max() == pytest.approx(2 * np.pi * (swing + 20 * buzz * 0.757), rel=0.03)
+    assert np.abs(avg[inner] - want_swing[inner]).max() < 0.01 * np.abs(want_swing).max()
+    assert np.array_equal(counterweight_accel(log, 0.001), raw)  # a window under one sample: raw
 
 
 def test_figure_json_table_and_logs_are_written(fast_run: dict) -> None:  # type: ignore[type-arg]
@@ -232,6 +256,7 @@ def test_validate_with_a_live_view_keeps_every_flight_in_its_place(monkeypatch: 
             **{k: 0.001 * f.seed for k in v.METRICS},
             **{k: 0.0 for k in v.OFFSETS},
             "max_counterweight_accel_m_s2": 0.0,
+            "max_counterweight_accel_raw_m_s2": 0.0,
             "sim_s": 1.0,
             "seed": f.seed,
         }
@@ -264,6 +289,7 @@ def test_a_flight_that_does_not_come_back_is_named_and_left_out(monkeypatch: pyt
             **{k: 0.001 * (1 + f.seed % 7) for k in v.METRICS},
             **{k: 0.0 for k in v.OFFSETS},
             "max_counterweight_accel_m_s2": 0.0,
+            "max_counterweight_accel_raw_m_s2": 0.0,
             "sim_s": 1.0,
             "seed": f.seed,
         }

@@ -40,7 +40,7 @@ def _print_study(
 def _cmd_validate(args: argparse.Namespace) -> int:
 
     from samavatar.experiments.studies import sensitivity, sensitivity_table, sweep, sweep_table
-    from samavatar.experiments.validation import table, validate
+    from samavatar.experiments.validation import A_C_FILTER_S, table, validate
 
     out_dir = None if args.no_output else Path(args.out)
     progress = not args.json
@@ -90,6 +90,11 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     print(table(summary))
     per = ", ".join(f"{k} {v:.3f}" for k, v in summary["max_counterweight_accel_by_controller"].items())
     print(f"max |a_c| of the counterweight: {summary['max_counterweight_accel_m_s2']:.3f} m/s^2 ({per}; paper: < 0.7)")
+    raw = ", ".join(f"{k} {v:.3f}" for k, v in summary["max_counterweight_accel_raw_by_controller"].items())
+    print(
+        f"  (through a {1000 * A_C_FILTER_S:.0f} ms average; the raw 100 Hz finite difference: "
+        f"{summary['max_counterweight_accel_raw_m_s2']:.3f} m/s^2, {raw})"
+    )
     print(f"note: {summary['note']}")
     if out_dir is not None:
         print(f"figure {summary['figure']}, summary {out_dir / 'validation.json'}, logs {', '.join(summary['logs'])}")

@@ -161,15 +161,16 @@ def rms_metrics(log: RunLog, ref_W: Array | None = None, psi_ref: float = 0.0) -
 A_C_FILTER_S = 0.05
 
 
-def counterweight_accel(log: RunLog) -> Array:
-    """a_c(t) [m/s^2] of the counterweight from its logged velocity (zeros without one)."""
+def counterweight_accel(log: RunLog, filter_s: float = A_C_FILTER_S) -> Array:
+    """a_c(t) [m/s^2] of the counterweight from its logged velocity (zeros without one), through a
+    ``filter_s`` moving average; 0: the raw finite difference at the log's rate (100 Hz)."""
     v = np.asarray(log["generator_vel_m_s"], dtype=float)
     t = log.t_s
     if len(v) < 3:
         return np.zeros(len(v))
     a = np.gradient(v, t)
-    k = max(1, round(A_C_FILTER_S / float(t[1] - t[0])))
-    return np.convolve(a, np.ones(k) / k, mode="same")
+    k = max(1, round(filter_s / float(t[1] - t[0])))
+    return a if k == 1 else np.convolve(a, np.ones(k) / k, mode="same")
 
 
 @dataclass(frozen=True)
@@ -297,6 +298,7 @@ def fly(f: Flight, live: Any = None) -> dict[str, Any]:
     out: dict[str, Any] = {
         **rms_metrics(log, ref),
         "max_counterweight_accel_m_s2": float(np.max(np.abs(counterweight_accel(log)))),
+        "max_counterweight_accel_raw_m_s2": float(np.max(np.abs(counterweight_accel(log, 0.0)))),
         "wall_s": wall,
         "sim_s": Sequence(f.time_scale).duration_s + settle_s(f.time_scale),
         "seed": f.seed,
@@ -557,9 +559,19 @@ def validate(
         "max_counterweight_accel_by_controller": {
             m.replace("-", "_"): max(r["max_counterweight_accel_m_s2"] for r in by_mode[m]) for m in modes
         },
+        # the same from the raw 100 Hz finite difference (the rope's vibration in it: not the
+        # paper's a_c, but what an accelerometer read without a filter would show)
+        "max_counterweight_accel_raw_m_s2": max(r["max_counterweight_accel_raw_m_s2"] for r in rows),
+        "max_counterweight_accel_raw_by_controller": {
+            m.replace("-", "_"): max(r["max_counterweight_accel_raw_m_s2"] for r in by_mode[m]) for m in modes
+        },
         "per_flight": {
             m.replace("-", "_"): [
-                {k: r[k] for k in (*METRICS, "max_counterweight_accel_m_s2", "seed")} for r in by_mode[m]
+                {
+                    k: r[k]
+                    for k in (*METRICS, "max_counterweight_accel_m_s2", "max_counterweight_accel_raw_m_s2", "seed")
+                }
+                for r in by_mode[m]
             ]
             for m in modes
         },
