@@ -7,7 +7,7 @@ import json
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from samavatar.cli.options import (
     SEED,
@@ -18,9 +18,6 @@ from samavatar.cli.options import (
     float_in,
     int_in,
 )
-
-if TYPE_CHECKING:
-    pass
 
 
 def _print_study(

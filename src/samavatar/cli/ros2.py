@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from samavatar.cli.options import (
     DAY_S,
@@ -16,9 +16,6 @@ from samavatar.cli.options import (
     float_in,
     int_in,
 )
-
-if TYPE_CHECKING:
-    pass
 
 
 def _ros2_bridge(side: str = "bridge") -> Any:
